@@ -1,0 +1,90 @@
+cmake_minimum_required(VERSION 3.20)
+project(aerograd VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless the user asked for something else: the whole point is speed.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(AEROGRAD_NATIVE "Build for the host CPU (-march=native); propagated to users of the package" ON)
+option(AEROGRAD_BUILD_TESTS "Build the unit tests" ON)
+option(AEROGRAD_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+option(AEROGRAD_BUILD_APPS "Build the command-line tools" ON)
+option(AEROGRAD_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 flags _mm512_undefined_pd() inside Eigen's AVX-512 GEMM kernels
+  # (system headers, inlined into our code) as "maybe uninitialized": a known
+  # false positive of the intrinsic, not of this project's code.
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
+if(AEROGRAD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Flags every aerograd target carries and passes on to its users (Eigen's
+# alignment depends on the instruction set, so a consumer must match it).
+add_library(aerograd_flags INTERFACE)
+add_library(aerograd::flags ALIAS aerograd_flags)
+target_compile_features(aerograd_flags INTERFACE cxx_std_20)
+if(AEROGRAD_NATIVE)
+  target_compile_options(aerograd_flags INTERFACE -march=native)
+endif()
+
+# Version and commit, compiled into the tools and written into every run.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  OUTPUT_VARIABLE AEROGRAD_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT AEROGRAD_GIT_COMMIT)
+  set(AEROGRAD_GIT_COMMIT "unknown")
+endif()
+
+include(GNUInstallDirs)
+include(cmake/AerogradLibrary.cmake)
+
+add_subdirectory(random)
+add_subdirectory(autograd)
+add_subdirectory(nn)
+add_subdirectory(env)
+add_subdirectory(stats)
+add_subdirectory(rl)
+if(AEROGRAD_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+if(AEROGRAD_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(AEROGRAD_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+# ---- install: headers, libraries and a CMake package for find_package(aerograd)
+include(CMakePackageConfigHelpers)
+install(TARGETS aerograd_flags EXPORT aerogradTargets)
+install(EXPORT aerogradTargets NAMESPACE aerograd::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aerograd)
+configure_package_config_file(cmake/aerogradConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/aerogradConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aerograd)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/aerogradConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aerogradConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/aerogradConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aerograd)

@@ -1,0 +1,14 @@
+#pragma once
+// Each subcommand of the `aerograd` tool lives in its own cmd_*.cpp and adds
+// itself to the app here. A command reports bad input by throwing
+// std::invalid_argument (or std::runtime_error for files); main() turns that
+// into a one-line message and exit code 2.
+#include <CLI/CLI.hpp>
+
+namespace ag::apps {
+
+// Each returns nothing; the subcommand's callback does the work.
+void register_replay(CLI::App& app);
+void register_baseline(CLI::App& app);
+
+}  // namespace ag::apps

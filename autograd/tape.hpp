@@ -1,0 +1,284 @@
+#pragma once
+// The tape: reverse-mode automatic differentiation over Eigen matrices.
+//
+// Every op appends one node to a flat record, in creation order. Creation
+// order is a topological order, so backward is one loop from the root down to
+// node 0 calling each node's backward closure: no graph search, no recursion,
+// no reference-counted node chains.
+//
+// Shapes: rows are the batch. A Var is a (tape, index) handle; it is valid
+// until the tape is cleared.
+//
+// Accumulation contract
+// - backward() ADDS into gradients; it never overwrites them.
+// - Parameters live off the tape (value, grad, optimiser state). Their grad
+//   accumulates across backward() calls until someone zeroes it: the optimiser
+//   (zero_grad) or the user. Call backward twice, get twice the gradient.
+// - Gradients of intermediate nodes belong to one backward() call: each call
+//   starts them afresh, so calling backward() twice on the same tape gives
+//   every parameter exactly twice the gradient.
+// - clear() forgets the nodes but keeps their memory, so a training loop that
+//   records the same graph every step allocates nothing after the first step.
+// - A parameter changed (version bumped, e.g. by an optimiser step) after a
+//   node read it makes backward() throw instead of silently mixing values.
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <new>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace ag {
+
+template <class T>
+using Mat = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
+
+// A trainable tensor that outlives any tape. Optimisers keep their state
+// (e.g. Adam's moments) in `state`, so one object holds all a checkpoint needs.
+template <class T>
+struct Parameter {
+  std::string name;
+  Mat<T> value;
+  Mat<T> grad;
+  std::vector<Mat<T>> state;  // optimiser state, sized by the optimiser
+  std::uint64_t version = 0;  // bumped by every in-place change of `value`
+
+  Parameter() = default;
+  Parameter(std::string n, Mat<T> v)
+      : name(std::move(n)), value(std::move(v)), grad(Mat<T>::Zero(value.rows(), value.cols())) {}
+
+  void zero_grad() { grad.setZero(); }
+  Eigen::Index rows() const { return value.rows(); }
+  Eigen::Index cols() const { return value.cols(); }
+  Eigen::Index size() const { return value.size(); }
+};
+
+template <class T>
+class Tape;
+
+// A handle to one node of a tape.
+template <class T>
+struct Var {
+  Tape<T>* tape = nullptr;
+  int id = -1;
+
+  const Mat<T>& value() const { return tape->value(id); }
+  Eigen::Index rows() const { return value().rows(); }
+  Eigen::Index cols() const { return value().cols(); }
+  bool requires_grad() const { return tape->requires_grad(id); }
+  // The gradient this node received in the last backward(); for a parameter
+  // leaf, the parameter's accumulated gradient.
+  const Mat<T>& grad() const { return tape->grad(id); }
+  T item() const;  // the value of a 1x1 node
+};
+
+// A type-erased backward closure stored inline (no heap): captures must be
+// small and trivially copyable (node indices and scalars).
+template <class T>
+class BackwardFn {
+ public:
+  static constexpr std::size_t kCapacity = 48;
+
+  template <class F>
+  void set(F f) {
+    static_assert(sizeof(F) <= kCapacity, "backward closure captures too much");
+    static_assert(std::is_trivially_copyable_v<F> && std::is_trivially_destructible_v<F>,
+                  "backward closures capture indices and scalars only");
+    ::new (static_cast<void*>(buf_)) F(f);
+    call_ = [](const unsigned char* p, Tape<T>& t) { (*std::launder(reinterpret_cast<const F*>(p)))(t); };
+  }
+  void operator()(Tape<T>& t) const { call_(buf_, t); }
+  explicit operator bool() const { return call_ != nullptr; }
+  void reset() { call_ = nullptr; }
+
+ private:
+  alignas(std::max_align_t) unsigned char buf_[kCapacity];
+  void (*call_)(const unsigned char*, Tape<T>&) = nullptr;
+};
+
+template <class T>
+struct Node {
+  Mat<T> value;
+  Mat<T> grad;
+  Mat<T> saved;               // op-specific data kept for backward
+  std::vector<int> index;     // op-specific integer data (gather indices)
+  Parameter<T>* param = nullptr;  // leaf bound to an off-tape parameter
+  std::uint64_t param_version = 0;
+  bool requires_grad = false;
+  bool has_grad = false;      // `grad` holds this backward pass's gradient
+  BackwardFn<T> backward;
+};
+
+template <class T>
+class Tape {
+ public:
+  Tape() = default;
+  Tape(const Tape&) = delete;
+  Tape& operator=(const Tape&) = delete;
+
+  // A leaf holding a copy of `v` that receives no gradient (data, targets).
+  template <class Derived>
+  Var<T> constant(const Eigen::MatrixBase<Derived>& v) {
+    const int o = push(false);
+    nodes_[o].value = v;
+    return {this, o};
+  }
+
+  // A leaf that reads `p.value` in place and accumulates into `p.grad`.
+  Var<T> param(Parameter<T>& p) { return bind(p, grad_enabled_); }
+  // A leaf that reads `p.value` but receives no gradient: a network held
+  // fixed inside another's loss (the critics in SAC's actor step).
+  Var<T> frozen(Parameter<T>& p) { return bind(p, false); }
+
+  // Reverse pass from a 1x1 root, seeded with 1.
+  void backward(Var<T> root);
+  // Reverse pass seeded with `seed` (same shape as the root): a vector-Jacobian product.
+  void backward(Var<T> root, const Mat<T>& seed);
+
+  // Forget every node, keep the memory for the next recording.
+  void clear() { size_ = 0; }
+  int size() const { return size_; }
+  bool grad_enabled() const { return grad_enabled_; }
+
+  // ---- the interface ops are written against
+  const Mat<T>& value(int id) const {
+    const Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    return n.param ? n.param->value : n.value;
+  }
+  bool requires_grad(int id) const { return nodes_[static_cast<std::size_t>(id)].requires_grad; }
+  const Mat<T>& grad(int id) const {
+    const Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    return n.param ? n.param->grad : n.grad;
+  }
+  Node<T>& node(int id) { return nodes_[static_cast<std::size_t>(id)]; }
+
+  // Appends a node (reusing an old one's memory) and returns its index.
+  // Nodes live in a deque, so references to earlier nodes stay valid.
+  int push(bool requires_grad) {
+    if (static_cast<std::size_t>(size_) == nodes_.size()) nodes_.emplace_back();
+    Node<T>& n = nodes_[static_cast<std::size_t>(size_)];
+    n.param = nullptr;
+    n.requires_grad = requires_grad && grad_enabled_;
+    n.has_grad = false;
+    n.backward.reset();
+    return size_++;
+  }
+
+  // Adds `g` (an Eigen matrix expression of the node's shape) to node id's
+  // gradient; the first contribution of a pass is assigned, so intermediate
+  // gradients need no zeroing pass.
+  template <class Expr>
+  void accumulate(int id, const Expr& g) {
+    Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    if (n.param) {
+      n.param->grad.noalias() += g;
+    } else if (n.has_grad) {
+      n.grad.noalias() += g;
+    } else {
+      n.grad.noalias() = g;
+      n.has_grad = true;
+    }
+  }
+
+  // Node id's gradient buffer for ops that scatter into part of it (slices,
+  // gathers): zeroed on the first contribution of a pass.
+  Mat<T>& grad_buffer(int id) {
+    Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    if (n.param) return n.param->grad;
+    if (!n.has_grad) {
+      const Mat<T>& v = n.value;
+      n.grad.setZero(v.rows(), v.cols());
+      n.has_grad = true;
+    }
+    return n.grad;
+  }
+
+  // The new node's requires_grad when its inputs are `ins`.
+  template <class... V>
+  bool any_requires_grad(const V&... ins) const {
+    return grad_enabled_ && (requires_grad(ins.id) || ...);
+  }
+
+ private:
+  template <class U>
+  friend class NoGradGuard;
+
+  Var<T> bind(Parameter<T>& p, bool rg) {
+    if (p.grad.rows() != p.value.rows() || p.grad.cols() != p.value.cols())
+      p.grad.setZero(p.value.rows(), p.value.cols());
+    const int o = push(rg);
+    Node<T>& n = nodes_[static_cast<std::size_t>(o)];
+    n.param = &p;
+    n.param_version = p.version;
+    return {this, o};
+  }
+
+  std::deque<Node<T>> nodes_;
+  int size_ = 0;
+  bool grad_enabled_ = true;
+};
+
+// RAII: while alive, ops on `tape` record values only (no gradient, no
+// closures): for target computations and evaluation.
+template <class T>
+class NoGradGuard {
+ public:
+  explicit NoGradGuard(Tape<T>& t) : tape_(t), previous_(t.grad_enabled_) { t.grad_enabled_ = false; }
+  ~NoGradGuard() { tape_.grad_enabled_ = previous_; }
+  NoGradGuard(const NoGradGuard&) = delete;
+  NoGradGuard& operator=(const NoGradGuard&) = delete;
+
+ private:
+  Tape<T>& tape_;
+  bool previous_;
+};
+
+template <class T>
+T Var<T>::item() const {
+  const Mat<T>& v = value();
+  if (v.rows() != 1 || v.cols() != 1)
+    throw std::invalid_argument("item(): node is " + std::to_string(v.rows()) + "x" +
+                                std::to_string(v.cols()) + ", expected 1x1");
+  return v(0, 0);
+}
+
+template <class T>
+void Tape<T>::backward(Var<T> root) {
+  const Mat<T>& v = value(root.id);
+  if (v.rows() != 1 || v.cols() != 1)
+    throw std::invalid_argument("backward(): root is " + std::to_string(v.rows()) + "x" +
+                                std::to_string(v.cols()) +
+                                "; a non-scalar root needs an explicit seed gradient");
+  backward(root, Mat<T>::Ones(1, 1));
+}
+
+template <class T>
+void Tape<T>::backward(Var<T> root, const Mat<T>& seed) {
+  if (root.tape != this || root.id < 0 || root.id >= size_)
+    throw std::invalid_argument("backward(): the root is not a node of this tape");
+  const Mat<T>& v = value(root.id);
+  if (seed.rows() != v.rows() || seed.cols() != v.cols())
+    throw std::invalid_argument("backward(): seed is " + std::to_string(seed.rows()) + "x" +
+                                std::to_string(seed.cols()) + " but the root is " +
+                                std::to_string(v.rows()) + "x" + std::to_string(v.cols()));
+  for (int i = 0; i <= root.id; ++i) {
+    Node<T>& n = nodes_[static_cast<std::size_t>(i)];
+    n.has_grad = false;
+    if (n.param && n.requires_grad && n.param->version != n.param_version)
+      throw std::logic_error("backward(): parameter '" + n.param->name +
+                             "' changed after the tape read it; record the graph again");
+  }
+  if (!requires_grad(root.id)) return;
+  accumulate(root.id, seed);
+  for (int i = root.id; i >= 0; --i) {
+    Node<T>& n = nodes_[static_cast<std::size_t>(i)];
+    if (n.has_grad && n.backward) n.backward(*this);
+  }
+}
+
+}  // namespace ag

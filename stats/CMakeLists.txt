@@ -1,0 +1,12 @@
+# Statistics for comparing agents: descriptive summaries, t-tests, ANOVA,
+# multiple-comparison corrections, effect sizes and rliable-style interval
+# estimates. Every p-value and quantile comes from Boost.Math's distributions.
+aerograd_library(stats
+  SOURCES
+    checks.cpp
+    descriptive.cpp
+    hypothesis.cpp
+    corrections.cpp
+    pairwise.cpp
+    interval_estimates.cpp
+  DEPS Boost::headers aerograd::random)

@@ -1,0 +1,135 @@
+// aerograd replay: run a fixed action sequence in a scenario and write every
+// step's state, reward terms and observation as CSV.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <env/drone_env.hpp>
+#include <env/scenario.hpp>
+
+#include "commands.hpp"
+
+namespace ag::apps {
+
+namespace {
+
+struct ReplayOptions {
+  std::string scenario;
+  std::string actions;
+  std::string out = "replay.csv";
+  bool discrete = false;
+};
+
+std::string where(const std::string& file, int line) { return file + ":" + std::to_string(line); }
+
+double parse_number(const std::string& token, const std::string& file, int line) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(token, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != token.size() || !std::isfinite(v))
+    throw std::invalid_argument(where(file, line) + ": '" + token + "' is not a finite number");
+  return v;
+}
+
+// One action a line: "ux, uy, uz" (commas or blanks) or, with --discrete, one
+// index in [0, 27). Blank lines and lines starting with '#' are skipped.
+std::vector<env::Vec3> read_actions(const std::string& file, bool discrete) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file + ": cannot open the actions file");
+  std::vector<env::Vec3> actions;
+  std::string text;
+  int line = 0;
+  while (std::getline(in, text)) {
+    ++line;
+    for (char& c : text)
+      if (c == ',' || c == '\t' || c == '\r') c = ' ';
+    std::istringstream fields(text);
+    std::vector<std::string> tokens;
+    for (std::string t; fields >> t;) tokens.push_back(t);
+    if (tokens.empty() || tokens[0][0] == '#') continue;
+    if (discrete) {
+      if (tokens.size() != 1)
+        throw std::invalid_argument(where(file, line) + ": expected one action index, found " +
+                                    std::to_string(tokens.size()) + " values");
+      const double v = parse_number(tokens[0], file, line);
+      if (v != std::floor(v) || v < 0 || v >= env::kNumDiscreteActions)
+        throw std::invalid_argument(where(file, line) + ": action index '" + tokens[0] + "' must be an integer in [0, 27)");
+      actions.push_back(env::discrete_action(static_cast<int>(v)));
+    } else {
+      if (tokens.size() != 3)
+        throw std::invalid_argument(where(file, line) + ": expected 3 numbers, found " + std::to_string(tokens.size()));
+      actions.emplace_back(parse_number(tokens[0], file, line), parse_number(tokens[1], file, line),
+                           parse_number(tokens[2], file, line));
+    }
+  }
+  return actions;
+}
+
+void write_row(std::ostream& out, const env::DroneEnv& e, double reward, const env::StepInfo& info,
+               const env::Observation& obs, bool terminated, bool truncated) {
+  out << info.step << ',' << e.position().x() << ',' << e.position().y() << ',' << e.position().z() << ','
+      << e.velocity().x() << ',' << e.velocity().y() << ',' << e.velocity().z() << ',' << e.battery() << ',' << reward
+      << ',' << info.terms.step << ',' << info.terms.progress << ',' << info.terms.energy << ','
+      << info.terms.terminal;
+  for (int i = 0; i < env::kObsDim; ++i) out << ',' << obs(i);
+  out << ',' << int(terminated) << ',' << int(truncated) << ',' << int(info.success) << ',' << int(info.crash) << ','
+      << int(info.out_of_bounds) << ',' << int(info.depleted) << '\n';
+}
+
+void run_replay(const ReplayOptions& opt) {
+  const env::Scenario scenario = env::load_scenario(opt.scenario);
+  const std::vector<env::Vec3> actions = read_actions(opt.actions, opt.discrete);
+  env::DroneEnv e(scenario.config, scenario.seed);
+  const env::ResetResult start = e.reset_to(scenario.layout);
+
+  const std::filesystem::path out_path(opt.out);
+  std::filesystem::path tmp = out_path;
+  tmp += ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
+    out.precision(17);  // every double reads back exactly
+    out << "step,x,y,z,vx,vy,vz,battery,reward,r_step,r_progress,r_energy,r_terminal";
+    for (int i = 0; i < env::kObsDim; ++i) out << ",obs" << i;
+    out << ",terminated,truncated,success,crash,out_of_bounds,depleted\n";
+    write_row(out, e, 0.0, start.info, start.obs, false, false);
+    std::size_t used = 0;
+    while (used < actions.size() && !e.episode_over()) {
+      const env::StepResult r = e.step(actions[used++]);
+      write_row(out, e, r.reward, r.info, r.obs, r.terminated, r.truncated);
+    }
+    if (used < actions.size())
+      std::fprintf(stderr, "aerograd replay: episode ended at step %d; %zu of %zu actions not used\n", e.steps(),
+                   actions.size() - used, actions.size());
+    out.flush();
+    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, out_path, ec);
+  if (ec) throw std::runtime_error(out_path.string() + ": cannot move the finished file into place: " + ec.message());
+}
+
+}  // namespace
+
+void register_replay(CLI::App& app) {
+  auto opt = std::make_shared<ReplayOptions>();
+  CLI::App* cmd = app.add_subcommand("replay", "Run an action sequence in a scenario and write each step as CSV");
+  cmd->add_option("--scenario", opt->scenario, "Scenario JSON file (docs/environment.md)")->required();
+  cmd->add_option("--actions", opt->actions,
+                  "Actions file: one action per line, three numbers separated by commas or blanks")
+      ->required();
+  cmd->add_option("--out", opt->out, "CSV file to write (default replay.csv)");
+  cmd->add_flag("--discrete", opt->discrete, "Actions are discrete indices in [0, 27), one per line");
+  cmd->callback([opt] { run_replay(*opt); });
+}
+
+}  // namespace ag::apps

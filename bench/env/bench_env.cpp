@@ -1,0 +1,75 @@
+// Environment steps per second: 8 obstacles, uniform random actions from
+// ag::Rng, auto-reset when an episode ends (resets are counted in the time).
+#include <benchmark/benchmark.h>
+
+#include <env/drone_env.hpp>
+#include <env/vec_env.hpp>
+#include <random/rng.hpp>
+
+namespace {
+
+void add_context() {
+  benchmark::AddCustomContext("aerograd_native", AEROGRAD_NATIVE_BUILD ? "yes" : "no");
+}
+
+void run_steps(benchmark::State& state, ag::env::EnvConfig config) {
+  ag::env::DroneEnv env(config, 1);
+  ag::Rng rng(2);
+  env.reset();
+  std::int64_t episodes = 0;
+  for (auto _ : state) {
+    const ag::env::Vec3 u(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const ag::env::StepResult r = env.step(u);
+    benchmark::DoNotOptimize(r.reward);
+    if (r.terminated || r.truncated) {
+      env.reset();
+      ++episodes;
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["episodes"] = static_cast<double>(episodes);
+}
+
+void BM_EnvStep(benchmark::State& state) { run_steps(state, ag::env::EnvConfig{}); }
+
+void BM_EnvStepNoiseWind(benchmark::State& state) {
+  ag::env::EnvConfig config;
+  config.sensor_noise = 0.05;
+  config.wind_sigma = 0.5;
+  run_steps(state, config);
+}
+
+void BM_EnvReset(benchmark::State& state) {
+  ag::env::DroneEnv env(ag::env::EnvConfig{}, 1);
+  for (auto _ : state) benchmark::DoNotOptimize(env.reset().obs(0));
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_VecEnvStep(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  ag::env::VecEnv vec(n, ag::env::EnvConfig{}, 1);
+  ag::Rng rng(2);
+  Eigen::MatrixXd actions(n, 3);
+  for (auto _ : state) {
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < 3; ++j) actions(i, j) = rng.uniform(-1, 1);
+    benchmark::DoNotOptimize(vec.step(actions).rewards.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
+}  // namespace
+
+BENCHMARK(BM_EnvStep);
+BENCHMARK(BM_EnvStepNoiseWind);
+BENCHMARK(BM_EnvReset);
+BENCHMARK(BM_VecEnvStep)->Arg(16);
+
+int main(int argc, char** argv) {
+  add_context();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

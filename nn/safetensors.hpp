@@ -1,0 +1,41 @@
+#pragma once
+// Parameters to and from the safetensors format:
+//   8 bytes: little-endian u64 N, the header length
+//   N bytes: JSON {"<name>": {"dtype": "F32"|"F64", "shape": [rows, cols],
+//                             "data_offsets": [begin, end]}, ...,
+//                  "__metadata__": {"key": "value", ...}}
+//            padded with spaces to a multiple of 8 bytes
+//   then the raw little-endian data; offsets are relative to its start.
+// Eigen matrices are column-major but safetensors tensors are row-major, so a
+// (rows x cols) parameter is written row by row: numpy/torch readers see the
+// same matrix.
+#include <autograd/tape.hpp>
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace ag::nn {
+
+// Atomic: writes "<file>.tmp", flushes it to disk, renames it over `file`.
+// Duplicate or empty names, or a name "__metadata__", throw
+// std::invalid_argument; I/O failures std::runtime_error naming the file.
+template <class T>
+void save_safetensors(const std::filesystem::path& file, const std::vector<Parameter<T>*>& params,
+                      const std::map<std::string, std::string>& metadata = {});
+
+// Every parameter must be present with the same shape and dtype (tensors in
+// the file that match no parameter are ignored). Everything is checked and
+// decoded before any parameter changes, so a failed load leaves them all as
+// they were; a successful one bumps each parameter's version. Errors throw
+// std::runtime_error naming the file and the tensor: missing name, wrong shape
+// ("expected 128x16, file has 16x128"), wrong dtype, truncated data, header
+// length beyond the file, bad JSON, non-finite values.
+template <class T>
+void load_safetensors(const std::filesystem::path& file, const std::vector<Parameter<T>*>& params);
+
+// The "__metadata__" map (empty when absent).
+std::map<std::string, std::string> read_safetensors_metadata(const std::filesystem::path& file);
+
+}  // namespace ag::nn

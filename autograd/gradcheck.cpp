@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 
 namespace ag {
 namespace {
@@ -23,23 +24,39 @@ double weighted_output(const GradcheckFn& f, const Mat<double>& upstream) {
 GradcheckResult gradcheck(const GradcheckFn& f, const std::vector<Parameter<double>*>& params,
                           const GradcheckOptions& options) {
   if (!(options.eps > 0) || !(options.atol >= 0) || !(options.rtol >= 0))
-    throw std::invalid_argument("gradcheck: eps must be > 0 and atol, rtol >= 0");
+    throw std::invalid_argument("gradcheck: need eps > 0, atol >= 0 and rtol >= 0; got eps = " +
+                                std::to_string(options.eps) + ", atol = " + std::to_string(options.atol) +
+                                ", rtol = " + std::to_string(options.rtol));
   Rng rng(options.seed);
 
-  // Analytic: one backward pass with a random upstream gradient. Parameter
-  // gradients are poisoned with NaN first and then zeroed, so an op that reads
-  // a gradient it never wrote cannot pass silently.
+  // Analytic: one backward pass with a random upstream gradient, under two
+  // traps for ops that break the accumulation contract:
+  // - each parameter's gradient starts at a random offset that is subtracted
+  //   afterwards, so a closure that assigns into a parameter's gradient instead
+  //   of adding to it loses the offset and fails;
+  // - every intermediate gradient buffer starts as NaN, so a closure that adds
+  //   into a buffer it never initialised (bypassing accumulate/grad_buffer)
+  //   turns the result into NaN and fails.
   Tape<double> tape;
   const Var<double> out = f(tape);
   Mat<double> upstream(out.rows(), out.cols());
   for (Eigen::Index i = 0; i < upstream.size(); ++i) upstream(i) = rng.normal();
+  std::vector<Mat<double>> offset;
   for (Parameter<double>* p : params) {
-    p->grad.setConstant(p->value.rows(), p->value.cols(), std::nan(""));
-    p->grad.setZero();
+    offset.emplace_back(p->value.rows(), p->value.cols());
+    for (Eigen::Index i = 0; i < offset.back().size(); ++i) offset.back()(i) = rng.normal();
+    p->grad = offset.back();
+  }
+  for (int i = 0; i < tape.size(); ++i) {
+    Node<double>& n = tape.node(i);
+    if (!n.param) n.grad.setConstant(n.value.rows(), n.value.cols(), std::nan(""));
   }
   tape.backward(out, upstream);
   std::vector<Mat<double>> analytic;
-  for (Parameter<double>* p : params) analytic.push_back(p->grad);
+  for (std::size_t k = 0; k < params.size(); ++k) {
+    analytic.push_back(params[k]->grad - offset[k]);
+    params[k]->grad = analytic.back();
+  }
 
   GradcheckResult result;
   for (std::size_t k = 0; k < params.size(); ++k) {

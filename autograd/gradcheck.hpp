@@ -10,7 +10,8 @@
 // where analytic = d sum(R * f) / dp from one backward pass and numeric =
 // (L(p + eps) - L(p - eps)) / (2 eps). The function must be deterministic
 // (draw any noise outside it) and be checked away from kinks (ReLU at 0,
-// clamp edges, min/max ties).
+// clamp edges, min/max ties). Each parameter's previous grad is overwritten:
+// on return it holds the analytic gradient.
 #include <autograd/tape.hpp>
 
 #include <cstdint>

@@ -67,7 +67,7 @@ Var<T> unary(const char* op, Var<T> x, Forward f, Derivative) {
   return {&t, o};
 }
 
-// Sum over all elements of an expression, as a 1x1 gradient helper.
+// The gradient arriving at a 1x1 node (a loss or a reduction), as a scalar.
 template <class T>
 T scalar_grad(Tape<T>& t, int o) {
   return t.grad(o)(0, 0);

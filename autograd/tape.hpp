@@ -208,6 +208,12 @@ class Tape {
   template <class U>
   friend class NoGradGuard;
 
+  const Mat<T>& root_value(Var<T> root) const;
+  // `seed` is any Eigen expression of the root's shape, so the unit seed of a
+  // scalar root is a constant expression and the pass allocates nothing.
+  template <class Seed>
+  void run_backward(Var<T> root, const Seed& seed);
+
   Var<T> bind(Parameter<T>& p, bool rg) {
     if (p.grad.rows() != p.value.rows() || p.grad.cols() != p.value.cols())
       p.grad.setZero(p.value.rows(), p.value.cols());
@@ -248,28 +254,42 @@ T Var<T>::item() const {
 }
 
 template <class T>
+const Mat<T>& Tape<T>::root_value(Var<T> root) const {
+  if (root.tape != this || root.id < 0 || root.id >= size_)
+    throw std::invalid_argument("backward(): the root is not a node of this tape");
+  return value(root.id);
+}
+
+template <class T>
 void Tape<T>::backward(Var<T> root) {
-  const Mat<T>& v = value(root.id);
+  const Mat<T>& v = root_value(root);
   if (v.rows() != 1 || v.cols() != 1)
     throw std::invalid_argument("backward(): root is " + std::to_string(v.rows()) + "x" +
                                 std::to_string(v.cols()) +
                                 "; a non-scalar root needs an explicit seed gradient");
-  backward(root, Mat<T>::Ones(1, 1));
+  run_backward(root, Mat<T>::Ones(1, 1));
 }
 
 template <class T>
 void Tape<T>::backward(Var<T> root, const Mat<T>& seed) {
-  if (root.tape != this || root.id < 0 || root.id >= size_)
-    throw std::invalid_argument("backward(): the root is not a node of this tape");
-  const Mat<T>& v = value(root.id);
+  const Mat<T>& v = root_value(root);
   if (seed.rows() != v.rows() || seed.cols() != v.cols())
     throw std::invalid_argument("backward(): seed is " + std::to_string(seed.rows()) + "x" +
                                 std::to_string(seed.cols()) + " but the root is " +
                                 std::to_string(v.rows()) + "x" + std::to_string(v.cols()));
+  run_backward(root, seed);
+}
+
+template <class T>
+template <class Seed>
+void Tape<T>::run_backward(Var<T> root, const Seed& seed) {
+  // Frozen leaves are checked too: their values are read by the backward
+  // closures of the ops that consumed them (a critic's weights in the actor's
+  // gradient), so a changed frozen parameter would mix values just as silently.
   for (int i = 0; i <= root.id; ++i) {
     Node<T>& n = nodes_[static_cast<std::size_t>(i)];
     n.has_grad = false;
-    if (n.param && n.requires_grad && n.param->version != n.param_version)
+    if (n.param && n.param->version != n.param_version)
       throw std::logic_error("backward(): parameter '" + n.param->name +
                              "' changed after the tape read it; record the graph again");
   }

@@ -1,0 +1,172 @@
+// gradcheck itself: it must fail on wrong backward closures, name the worst
+// element, and catch closures that break the accumulation contract.
+#include <gtest/gtest.h>
+
+#include <autograd/gradcheck.hpp>
+#include <autograd/ops.hpp>
+#include <cmath>
+#include <stdexcept>
+
+#include "tape_test_util.hpp"
+
+namespace {
+using ag::Mat;
+using ag::Node;
+using ag::Parameter;
+using ag::Tape;
+using ag::Var;
+using P = Parameter<double>;
+
+// Ways a hand-written backward closure of y = x^2 can be wrong.
+enum class SquareBackward {
+  kCorrect,                  // accumulate(x, 2 x g)
+  kForgetsFactorTwo,         // accumulate(x, x g)
+  kAssignsGradient,          // grad_buffer(x) = 2 x g: overwrites instead of adding
+  kAddsIntoUnclaimedBuffer,  // marks x's buffer as written and adds into it without zeroing
+};
+
+// y = x^2 recorded by hand, the way ops.cpp records its ops.
+template <SquareBackward kind>
+Var<double> hand_square(Var<double> x) {
+  Tape<double>& t = *x.tape;
+  const int o = t.push(t.any_requires_grad(x));
+  Node<double>& out = t.node(o);
+  out.value = x.value().array().square().matrix();
+  if (out.requires_grad)
+    out.backward.set([x = x.id, o](Tape<double>& t) {
+      const auto g = t.grad(o).array();
+      const auto xv = t.value(x).array();
+      if constexpr (kind == SquareBackward::kCorrect) {
+        t.accumulate(x, (2 * xv * g).matrix());
+      } else if constexpr (kind == SquareBackward::kForgetsFactorTwo) {
+        t.accumulate(x, (xv * g).matrix());
+      } else if constexpr (kind == SquareBackward::kAssignsGradient) {
+        t.grad_buffer(x) = (2 * xv * g).matrix();
+      } else {
+        Node<double>& in = t.node(x);
+        in.has_grad = true;
+        in.grad.array() += 2 * xv * g;
+      }
+    });
+  return {&t, o};
+}
+
+TEST(Gradcheck, PassesOnACorrectHandWrittenOp) {
+  ag::Rng rng(201);
+  P x("x", ag::test::normal_matrix(rng, 3, 4));
+  const auto r =
+      ag::gradcheck([&](Tape<double>& t) { return hand_square<SquareBackward::kCorrect>(t.param(x)); }, {&x});
+  EXPECT_TRUE(r.ok) << r.report;
+  EXPECT_EQ(r.checked, 12);
+}
+
+TEST(Gradcheck, CatchesAMissingFactorAndNamesTheWorstElement) {
+  ag::Rng rng(202);
+  P w("w", ag::test::normal_matrix(rng, 2, 3));
+  // x is small everywhere except (2,1). With a scalar output the upstream
+  // gradient R is one number; at element e numeric = 2 R x_e and analytic =
+  // R x_e, so the ratio |R x_e| / (atol + rtol * 2 |R x_e|) grows with |x_e|
+  // and (2,1) is the worst element.
+  Mat<double> xv = ag::test::uniform_matrix(rng, 3, 4, 0.1, 0.5);
+  xv(2, 1) = 3.0;
+  P x("x", xv);
+  auto f = [&](Tape<double>& t) {
+    return ag::add(ag::sum(hand_square<SquareBackward::kCorrect>(t.param(w))),
+                   ag::sum(hand_square<SquareBackward::kForgetsFactorTwo>(t.param(x))));
+  };
+  const auto r = ag::gradcheck(f, {&w, &x});
+  EXPECT_FALSE(r.ok) << r.report;
+  EXPECT_EQ(r.checked, 6 + 12);
+  EXPECT_EQ(r.worst_param, "x");
+  EXPECT_EQ(r.worst_row, 2);
+  EXPECT_EQ(r.worst_col, 1);
+  // The wrong closure returns R x instead of 2 R x: half the numeric value.
+  EXPECT_NEAR(r.worst_analytic / r.worst_numeric, 0.5, 1e-6);
+  EXPECT_GT(r.worst_ratio, 1.0);
+  EXPECT_NE(r.report.find("FAILED"), std::string::npos) << r.report;
+  EXPECT_NE(r.report.find("x(2,1)"), std::string::npos) << r.report;
+}
+
+TEST(Gradcheck, NamesAnUnnamedParameterByPosition) {
+  ag::Rng rng(203);
+  P named("named", ag::test::normal_matrix(rng, 2, 2)), unnamed("", ag::test::normal_matrix(rng, 2, 2));
+  const auto r = ag::gradcheck(
+      [&](Tape<double>& t) {
+        return ag::concat_cols(hand_square<SquareBackward::kCorrect>(t.param(named)),
+                               hand_square<SquareBackward::kForgetsFactorTwo>(t.param(unnamed)));
+      },
+      {&named, &unnamed});
+  EXPECT_FALSE(r.ok) << r.report;
+  EXPECT_EQ(r.worst_param, "param#1");
+}
+
+TEST(Gradcheck, CatchesAClosureThatOverwritesAParameterGradient) {
+  ag::Rng rng(204);
+  P x("x", ag::test::normal_matrix(rng, 3, 4));
+  auto f = [&](Tape<double>& t) { return hand_square<SquareBackward::kAssignsGradient>(t.param(x)); };
+  // From a zeroed gradient one pass gives the right numbers, so a check that
+  // starts from zero would pass it; it still breaks accumulation across passes.
+  {
+    Tape<double> t;
+    const Var<double> y = f(t);
+    x.zero_grad();
+    t.backward(y, Mat<double>::Ones(3, 4));
+    EXPECT_LT(ag::test::max_abs_diff(x.grad, 2 * x.value), 1e-15);
+  }
+  const auto r = ag::gradcheck(f, {&x});
+  EXPECT_FALSE(r.ok) << r.report;
+  const auto control =
+      ag::gradcheck([&](Tape<double>& t) { return hand_square<SquareBackward::kCorrect>(t.param(x)); }, {&x});
+  EXPECT_TRUE(control.ok) << control.report;
+}
+
+TEST(Gradcheck, CatchesAClosureThatAddsIntoAnUnwrittenIntermediateGradient) {
+  ag::Rng rng(205);
+  P x("x", ag::test::normal_matrix(rng, 3, 4));
+  // The faulty square reads h's gradient buffer before anyone wrote it this
+  // pass; gradcheck fills such buffers with NaN, so the result is NaN.
+  auto f = [&](Tape<double>& t) { return hand_square<SquareBackward::kAddsIntoUnclaimedBuffer>(ag::tanh(t.param(x))); };
+  const auto r = ag::gradcheck(f, {&x});
+  EXPECT_FALSE(r.ok) << r.report;
+  EXPECT_TRUE(std::isnan(r.worst_analytic)) << r.report;
+  const auto control =
+      ag::gradcheck([&](Tape<double>& t) { return hand_square<SquareBackward::kCorrect>(ag::tanh(t.param(x))); }, {&x});
+  EXPECT_TRUE(control.ok) << control.report;
+}
+
+TEST(Gradcheck, LeavesTheAnalyticGradientInTheParameter) {
+  ag::Rng rng(206);
+  P x("x", ag::test::normal_matrix(rng, 3, 4));
+  x.grad.setConstant(5.0);
+  // d sum(x^2) / dx = 2x whatever the gradient held before.
+  const auto r = ag::gradcheck([&](Tape<double>& t) { return ag::sum(ag::square(t.param(x))); }, {&x});
+  ASSERT_TRUE(r.ok) << r.report;
+  // The analytic gradient of sum(R * f) with a 1x1 R is R * 2x; R is unknown
+  // here, but the ratio grad / (2x) must be one constant.
+  const Mat<double> ratio = x.grad.cwiseQuotient(2 * x.value);
+  EXPECT_LT((ratio.array() - ratio(0)).abs().maxCoeff(), 1e-12) << ratio;
+  EXPECT_GT(std::abs(ratio(0)), 0.0);
+}
+
+TEST(Gradcheck, SamplesElementsWhenAsked) {
+  ag::Rng rng(207);
+  P x("x", ag::test::normal_matrix(rng, 5, 7));
+  ag::GradcheckOptions options;
+  options.max_elements_per_param = 6;
+  const auto r = ag::gradcheck([&](Tape<double>& t) { return ag::tanh(t.param(x)); }, {&x}, options);
+  EXPECT_TRUE(r.ok) << r.report;
+  EXPECT_EQ(r.checked, 6);
+}
+
+TEST(Gradcheck, RejectsBadOptions) {
+  P x("x", Mat<double>::Ones(1, 1));
+  auto f = [&](Tape<double>& t) { return t.param(x); };
+  ag::GradcheckOptions bad_eps;
+  bad_eps.eps = 0;
+  EXPECT_THROW(ag::gradcheck(f, {&x}, bad_eps), std::invalid_argument);
+  ag::GradcheckOptions bad_rtol;
+  bad_rtol.rtol = -1;
+  EXPECT_THROW(ag::gradcheck(f, {&x}, bad_rtol), std::invalid_argument);
+}
+
+}  // namespace

@@ -1,0 +1,396 @@
+// Every op of ops.hpp against central finite differences (gradcheck, double),
+// with respect to every input, at random points away from kinks; plus the
+// forward values of the numerically delicate ops against direct formulas.
+#include <gtest/gtest.h>
+
+#include <autograd/gradcheck.hpp>
+#include <autograd/ops.hpp>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "tape_test_util.hpp"
+
+namespace {
+using ag::Mat;
+using ag::Parameter;
+using ag::Tape;
+using ag::Var;
+using ag::test::normal_matrix;
+using ag::test::signed_magnitude_matrix;
+using ag::test::uniform_matrix;
+using P = Parameter<double>;
+using BinaryOp = Var<double> (*)(Var<double>, Var<double>);
+
+// Passes when gradcheck passes and compared every element of every parameter
+// (a check that silently compared nothing must not count as a pass).
+::testing::AssertionResult gradcheck_passes(const ag::GradcheckFn& f, const std::vector<P*>& params) {
+  long total = 0;
+  for (const P* p : params) total += static_cast<long>(p->size());
+  const ag::GradcheckResult r = ag::gradcheck(f, params);
+  if (r.ok && r.checked == total) return ::testing::AssertionSuccess() << r.report;
+  return ::testing::AssertionFailure() << r.report << " [compared " << r.checked << " of " << total << "]";
+}
+
+// ---------------------------------------------------------------- linear algebra
+
+TEST(OpsGradcheck, Matmul) {
+  ag::Rng rng(101);
+  P a("a", normal_matrix(rng, 3, 4)), b("b", normal_matrix(rng, 4, 5));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::matmul(t.param(a), t.param(b)); }, {&a, &b}));
+}
+
+TEST(OpsGradcheck, Linear) {
+  ag::Rng rng(102);
+  P x("x", normal_matrix(rng, 3, 4)), w("w", normal_matrix(rng, 4, 5)), b("b", normal_matrix(rng, 1, 5));
+  EXPECT_TRUE(
+      gradcheck_passes([&](Tape<double>& t) { return ag::linear(t.param(x), t.param(w), t.param(b)); }, {&x, &w, &b}));
+}
+
+TEST(OpsGradcheck, AddRowwise) {
+  ag::Rng rng(103);
+  P x("x", normal_matrix(rng, 3, 5)), row("row", normal_matrix(rng, 1, 5));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::add_rowwise(t.param(x), t.param(row)); }, {&x, &row}));
+}
+
+// ---------------------------------------------------------------- elementwise binaries
+
+struct NamedBinary {
+  const char* name;
+  BinaryOp op;
+};
+
+TEST(OpsGradcheck, AddSubMulSameShapeAndBroadcastScalarOnEitherSide) {
+  const NamedBinary ops[] = {{"add", &ag::add<double>}, {"sub", &ag::sub<double>}, {"mul", &ag::mul<double>}};
+  ag::Rng rng(104);
+  for (const NamedBinary& nb : ops) {
+    SCOPED_TRACE(nb.name);
+    P a("a", normal_matrix(rng, 3, 4)), b("b", normal_matrix(rng, 3, 4)), s("s", normal_matrix(rng, 1, 1));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(a), t.param(b)); }, {&a, &b}));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(a), t.param(s)); }, {&a, &s}));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(s), t.param(a)); }, {&s, &a}));
+  }
+}
+
+TEST(OpsGradcheck, BroadcastScalarValues) {
+  // s = 2 against a = [1 -3]: a+s = [3 -1], s-a = [1 5], a*s = [2 -6].
+  Tape<double> t;
+  Mat<double> a(1, 2), s(1, 1);
+  a << 1, -3;
+  s << 2;
+  const Var<double> va = t.constant(a), vs = t.constant(s);
+  Mat<double> sum_expected(1, 2), diff_expected(1, 2), prod_expected(1, 2);
+  sum_expected << 3, -1;
+  diff_expected << 1, 5;
+  prod_expected << 2, -6;
+  EXPECT_EQ(ag::add(va, vs).value(), sum_expected);
+  EXPECT_EQ(ag::sub(vs, va).value(), diff_expected);
+  EXPECT_EQ(ag::mul(va, vs).value(), prod_expected);
+}
+
+TEST(OpsGradcheck, DivOnPositiveDenominators) {
+  ag::Rng rng(105);
+  P a("a", normal_matrix(rng, 3, 4)), b("b", uniform_matrix(rng, 3, 4, 0.5, 2.0));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::div(t.param(a), t.param(b)); }, {&a, &b}));
+}
+
+TEST(OpsGradcheck, MinimumAndMaximumAwayFromTies) {
+  const NamedBinary ops[] = {{"minimum", &ag::minimum<double>}, {"maximum", &ag::maximum<double>}};
+  ag::Rng rng(106);
+  for (const NamedBinary& nb : ops) {
+    SCOPED_TRACE(nb.name);
+    const Mat<double> av = normal_matrix(rng, 3, 4);
+    P a("a", av), b("b", av + signed_magnitude_matrix(rng, 3, 4, 0.1, 1.0));  // |a - b| >= 0.1
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(a), t.param(b)); }, {&a, &b}));
+  }
+}
+
+// ---------------------------------------------------------------- scalar and unary
+
+TEST(OpsGradcheck, ScaleShiftNeg) {
+  ag::Rng rng(107);
+  P x("x", normal_matrix(rng, 3, 4));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::scale(t.param(x), -1.7); }, {&x}));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::shift(t.param(x), 0.3); }, {&x}));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::neg(t.param(x)); }, {&x}));
+}
+
+struct NamedUnary {
+  const char* name;
+  Var<double> (*op)(Var<double>);
+  double lo, hi;  // magnitude range of the test points
+  bool positive;  // domain needs x > 0
+};
+
+TEST(OpsGradcheck, UnaryElementwise) {
+  const NamedUnary ops[] = {
+      {"relu", &ag::relu<double>, 0.1, 2.0, false},  // |x| >= 0.1: away from the kink
+      {"tanh", &ag::tanh<double>, 0.0, 2.0, false},         {"sigmoid", &ag::sigmoid<double>, 0.0, 3.0, false},
+      {"exp", &ag::exp<double>, 0.0, 2.0, false},           {"log", &ag::log<double>, 0.5, 3.0, true},
+      {"softplus", &ag::softplus<double>, 0.0, 3.0, false}, {"square", &ag::square<double>, 0.0, 2.0, false},
+      {"sqrt", &ag::sqrt<double>, 0.5, 3.0, true},
+  };
+  ag::Rng rng(108);
+  for (const NamedUnary& nu : ops) {
+    SCOPED_TRACE(nu.name);
+    P x("x", nu.positive ? uniform_matrix(rng, 3, 5, nu.lo, nu.hi) : signed_magnitude_matrix(rng, 3, 5, nu.lo, nu.hi));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nu.op(t.param(x)); }, {&x}));
+  }
+}
+
+TEST(OpsGradcheck, SoftplusAtLargeMagnitudes) {
+  Mat<double> v(1, 4);
+  v << -30, 30, -1000, 1000;
+  {
+    P x("x", v.leftCols(2));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::softplus(t.param(x)); }, {&x}));
+  }
+  Tape<double> t;
+  const Mat<double> y = ag::softplus(t.constant(v)).value();
+  ASSERT_TRUE(y.allFinite()) << y;
+  // Series softplus(x) = e^x - e^{2x}/2 + O(e^{3x}) for x -> -inf, and
+  // softplus(x) = x + softplus(-x); the tail e^-30 ~ 9.4e-14 must survive.
+  const double tail = std::exp(-30.0) - std::exp(-60.0) / 2;
+  EXPECT_NEAR(y(0), tail, 1e-28);
+  EXPECT_NEAR(y(1), 30.0 + tail, 1e-14);
+  // softplus(-1000) = e^-1000 underflows to 0; softplus(1000) = 1000 + e^-1000 rounds to 1000.
+  EXPECT_GE(y(2), 0.0);
+  EXPECT_LT(y(2), 1e-300);
+  EXPECT_EQ(y(3), 1000.0);
+}
+
+TEST(OpsGradcheck, ClampAwayFromItsEdges) {
+  const double lo = -0.5, hi = 0.75;
+  ag::Rng rng(109);
+  // Each point in one of three bands at least 0.1 from an edge: below lo,
+  // between, above hi.
+  Mat<double> v(3, 5);
+  int below = 0, inside = 0, above = 0;
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    const int band = static_cast<int>(i % 3);
+    v(i) = band == 0   ? rng.uniform(-1.5, lo - 0.1)
+           : band == 1 ? rng.uniform(lo + 0.1, hi - 0.1)
+                       : rng.uniform(hi + 0.1, 1.5);
+    below += v(i) < lo;
+    inside += v(i) > lo && v(i) < hi;
+    above += v(i) > hi;
+  }
+  ASSERT_GT(below, 0);
+  ASSERT_GT(inside, 0);
+  ASSERT_GT(above, 0);
+  P x("x", v);
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::clamp(t.param(x), lo, hi); }, {&x}));
+}
+
+// ---------------------------------------------------------------- reductions
+
+TEST(OpsGradcheck, Reductions) {
+  const NamedUnary ops[] = {
+      {"sum", &ag::sum<double>, 0, 0, false},         {"mean", &ag::mean<double>, 0, 0, false},
+      {"row_sum", &ag::row_sum<double>, 0, 0, false}, {"row_mean", &ag::row_mean<double>, 0, 0, false},
+      {"col_sum", &ag::col_sum<double>, 0, 0, false}, {"col_mean", &ag::col_mean<double>, 0, 0, false},
+  };
+  ag::Rng rng(110);
+  for (const NamedUnary& nu : ops) {
+    SCOPED_TRACE(nu.name);
+    P x("x", normal_matrix(rng, 3, 5));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nu.op(t.param(x)); }, {&x}));
+  }
+}
+
+// ---------------------------------------------------------------- structure
+
+TEST(OpsGradcheck, ConcatCols) {
+  ag::Rng rng(111);
+  P a("a", normal_matrix(rng, 3, 2)), b("b", normal_matrix(rng, 3, 5));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::concat_cols(t.param(a), t.param(b)); }, {&a, &b}));
+}
+
+TEST(OpsGradcheck, TwoOverlappingSlicesOfAParameter) {
+  ag::Rng rng(112);
+  P x("x", normal_matrix(rng, 3, 5));
+  // Columns [0,3) and [2,5) overlap in column 2, which collects both shares.
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& t) {
+        const Var<double> xv = t.param(x);
+        return ag::concat_cols(ag::square(ag::slice_cols(xv, 0, 3)), ag::tanh(ag::slice_cols(xv, 2, 3)));
+      },
+      {&x}));
+}
+
+TEST(OpsGradcheck, SlicesOfAnIntermediateMixedWithWholeUses) {
+  ag::Rng rng(113);
+  P x("x", normal_matrix(rng, 3, 5));
+  // Backward visits later nodes first. In `slices_last` the two slices
+  // scatter into h's buffer before the whole use adds its share; in
+  // `slices_first` the whole use writes first and the slices add on top.
+  auto slices_last = [&](Tape<double>& t) {
+    const Var<double> h = ag::tanh(t.param(x));
+    const Var<double> whole = ag::square(h);
+    const Var<double> s1 = ag::slice_cols(h, 0, 3), s2 = ag::slice_cols(h, 2, 3);
+    return ag::concat_cols(ag::concat_cols(s1, ag::exp(s2)), whole);
+  };
+  auto slices_first = [&](Tape<double>& t) {
+    const Var<double> h = ag::tanh(t.param(x));
+    const Var<double> s1 = ag::slice_cols(h, 0, 3), s2 = ag::slice_cols(h, 2, 3);
+    const Var<double> whole = ag::square(h);
+    return ag::concat_cols(whole, ag::concat_cols(ag::exp(s1), s2));
+  };
+  EXPECT_TRUE(gradcheck_passes(slices_last, {&x}));
+  EXPECT_TRUE(gradcheck_passes(slices_first, {&x}));
+}
+
+TEST(OpsGradcheck, GatherRowsTwiceFromOneInput) {
+  ag::Rng rng(114);
+  P x("x", normal_matrix(rng, 3, 4));
+  const std::vector<int> first = {2, 0, 3}, second = {2, 1, 0};  // row 0 picks column 2 twice
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& t) {
+        const Var<double> h = ag::sigmoid(t.param(x));
+        return ag::concat_cols(ag::gather_rows(h, first), ag::square(ag::gather_rows(h, second)));
+      },
+      {&x}));
+  Tape<double> t;
+  const Mat<double> g = ag::gather_rows(t.constant(x.value), first).value();
+  ASSERT_EQ(g.rows(), 3);
+  ASSERT_EQ(g.cols(), 1);
+  EXPECT_EQ(g(0), x.value(0, 2));
+  EXPECT_EQ(g(1), x.value(1, 0));
+  EXPECT_EQ(g(2), x.value(2, 3));
+}
+
+// ---------------------------------------------------------------- probability and losses
+
+TEST(OpsGradcheck, LogSoftmax) {
+  ag::Rng rng(115);
+  P x("x", 2.0 * normal_matrix(rng, 3, 5));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::log_softmax(t.param(x)); }, {&x}));
+
+  Tape<double> t;
+  const Mat<double> y = ag::log_softmax(t.constant(x.value)).value();
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    const double log_z = std::log(x.value.row(i).array().exp().sum());  // direct, no max shift
+    for (Eigen::Index j = 0; j < 5; ++j) EXPECT_NEAR(y(i, j), x.value(i, j) - log_z, 1e-12) << i << "," << j;
+  }
+}
+
+TEST(OpsGradcheck, LogSoftmaxOfLargeInputsStaysFinite) {
+  ag::Rng rng(116);
+  const Mat<double> small = normal_matrix(rng, 3, 4);
+  const Mat<double> large = (small.array() + 1000.0).matrix();  // e^1000 overflows a double
+  Tape<double> t;
+  const Mat<double> y = ag::log_softmax(t.constant(large)).value();
+  ASSERT_TRUE(y.allFinite()) << y;
+  // log_softmax(x + c) = log_softmax(x): compare with the direct formula on the unshifted values.
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    const double log_z = std::log(small.row(i).array().exp().sum());
+    for (Eigen::Index j = 0; j < 4; ++j) EXPECT_NEAR(y(i, j), small(i, j) - log_z, 1e-10);
+  }
+}
+
+TEST(OpsGradcheck, MseLoss) {
+  ag::Rng rng(117);
+  P pred("pred", normal_matrix(rng, 3, 4)), target("target", normal_matrix(rng, 3, 4));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::mse_loss(t.param(pred), t.param(target)); },
+                               {&pred, &target}));
+  // pred - target = [1 -2; 0 3]: mean of squares = (1 + 4 + 0 + 9) / 4 = 3.5.
+  Tape<double> t;
+  Mat<double> p(2, 2), q(2, 2);
+  p << 1, 0, 2, 3;
+  q << 0, 2, 2, 0;
+  EXPECT_DOUBLE_EQ(ag::mse_loss(t.constant(p), t.constant(q)).item(), 3.5);
+}
+
+TEST(OpsGradcheck, HuberLossOnBothSidesOfDelta) {
+  const double delta = 1.0;
+  ag::Rng rng(118);
+  const Mat<double> target_value = normal_matrix(rng, 3, 5);
+  Mat<double> residual(3, 5);
+  int quadratic = 0, linear_part = 0;
+  for (Eigen::Index i = 0; i < residual.size(); ++i) {
+    const double magnitude = i % 2 == 0 ? rng.uniform(0.2, 0.8) : rng.uniform(1.3, 2.5);  // away from |r| = delta
+    residual(i) = rng.uniform() < 0.5 ? -magnitude : magnitude;
+    (magnitude < delta ? quadratic : linear_part) += 1;
+  }
+  ASSERT_GT(quadratic, 0);
+  ASSERT_GT(linear_part, 0);
+  P pred("pred", target_value + residual), target("target", target_value);
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::huber_loss(t.param(pred), t.param(target), delta); },
+                               {&pred, &target}));
+  // r = [0.5, -3] with delta 1: 0.5 * 0.25 = 0.125 and 1 * (3 - 0.5) = 2.5; mean 1.3125.
+  Tape<double> t;
+  Mat<double> p(1, 2), q(1, 2);
+  p << 0.5, -3;
+  q << 0, 0;
+  EXPECT_DOUBLE_EQ(ag::huber_loss(t.constant(p), t.constant(q), 1.0).item(), 1.3125);
+}
+
+// sum_j log N(x_ij; mu_ij, sigma_ij^2) written out from the density.
+Mat<double> gaussian_log_prob_closed_form(const Mat<double>& x, const Mat<double>& mu, const Mat<double>& log_std) {
+  Mat<double> out = Mat<double>::Zero(x.rows(), 1);
+  for (Eigen::Index i = 0; i < x.rows(); ++i)
+    for (Eigen::Index j = 0; j < x.cols(); ++j) {
+      const double sigma = std::exp(log_std(log_std.rows() == 1 ? 0 : i, j));
+      const double d = x(i, j) - mu(i, j);
+      out(i) += std::log(std::exp(-d * d / (2 * sigma * sigma)) / (sigma * std::sqrt(2 * std::numbers::pi)));
+    }
+  return out;
+}
+
+TEST(OpsGradcheck, GaussianLogProbWithFullLogStd) {
+  ag::Rng rng(119);
+  P x("x", normal_matrix(rng, 3, 4)), mu("mean", normal_matrix(rng, 3, 4)),
+      log_std("log_std", uniform_matrix(rng, 3, 4, -1.0, 0.5));
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& t) { return ag::gaussian_log_prob(t.param(x), t.param(mu), t.param(log_std)); },
+      {&x, &mu, &log_std}));
+  Tape<double> t;
+  const Mat<double> y =
+      ag::gaussian_log_prob(t.constant(x.value), t.constant(mu.value), t.constant(log_std.value)).value();
+  EXPECT_LT(ag::test::max_abs_diff(y, gaussian_log_prob_closed_form(x.value, mu.value, log_std.value)), 1e-12);
+}
+
+TEST(OpsGradcheck, GaussianLogProbWithBroadcastLogStdRow) {
+  ag::Rng rng(120);
+  P x("x", normal_matrix(rng, 3, 4)), mu("mean", normal_matrix(rng, 3, 4)),
+      log_std("log_std", uniform_matrix(rng, 1, 4, -1.0, 0.5));
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& t) { return ag::gaussian_log_prob(t.param(x), t.param(mu), t.param(log_std)); },
+      {&x, &mu, &log_std}));
+  Tape<double> t;
+  const Mat<double> y =
+      ag::gaussian_log_prob(t.constant(x.value), t.constant(mu.value), t.constant(log_std.value)).value();
+  ASSERT_EQ(y.rows(), 3);
+  ASSERT_EQ(y.cols(), 1);
+  EXPECT_LT(ag::test::max_abs_diff(y, gaussian_log_prob_closed_form(x.value, mu.value, log_std.value)), 1e-12);
+}
+
+TEST(OpsGradcheck, TanhLogDetJacobian) {
+  ag::Rng rng(121);
+  P u("u", 1.5 * normal_matrix(rng, 3, 4));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::tanh_log_det_jacobian(t.param(u)); }, {&u}));
+
+  Tape<double> t;
+  const Mat<double> y = ag::tanh_log_det_jacobian(t.constant(u.value)).value();
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    double naive = 0;
+    for (Eigen::Index j = 0; j < 4; ++j) naive += std::log(1 - std::tanh(u.value(i, j)) * std::tanh(u.value(i, j)));
+    EXPECT_NEAR(y(i), naive, 1e-10) << "row " << i;
+  }
+}
+
+TEST(OpsGradcheck, TanhLogDetJacobianStaysFiniteWhereTheNaiveFormFails) {
+  Mat<double> u(1, 2);
+  u << 20, -20;
+  // tanh(20) rounds to exactly 1 in double, so the naive log(1 - tanh^2) is -inf.
+  ASSERT_EQ(std::log(1 - std::tanh(20.0) * std::tanh(20.0)), -INFINITY);
+  Tape<double> t;
+  const double y = ag::tanh_log_det_jacobian(t.constant(u)).item();
+  ASSERT_TRUE(std::isfinite(y)) << y;
+  // 1 - tanh^2 = sech^2, so log(1 - tanh(u)^2) = -2 log cosh(u); cosh(20) ~ 2.4e8 is exact enough.
+  EXPECT_NEAR(y, -4 * std::log(std::cosh(20.0)), 1e-12);
+  P p("u", u);
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& tp) { return ag::tanh_log_det_jacobian(tp.param(p)); }, {&p}));
+}
+
+}  // namespace

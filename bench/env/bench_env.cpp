@@ -2,6 +2,7 @@
 // ag::Rng, auto-reset when an episode ends (resets are counted in the time).
 #include <benchmark/benchmark.h>
 
+#include <env/astar.hpp>
 #include <env/drone_env.hpp>
 #include <env/vec_env.hpp>
 #include <random/rng.hpp>
@@ -18,7 +19,7 @@ void run_steps(benchmark::State& state, ag::env::EnvConfig config) {
   env.reset();
   std::int64_t episodes = 0;
   for (auto _ : state) {
-    const ag::env::Vec3 u(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const ag::env::Vec3 u = ag::env::uniform_random_action(rng);  // x, then y, then z
     const ag::env::StepResult r = env.step(u);
     benchmark::DoNotOptimize(r.reward);
     if (r.terminated || r.truncated) {

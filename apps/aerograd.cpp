@@ -2,15 +2,42 @@
 #include <cstdio>
 #include <exception>
 #include <stdexcept>
+#include <string>
 
 #include "commands.hpp"
+
+namespace {
+
+// CLI11 only says "A subcommand is required" for a misspelt command; name it
+// and the allowed ones instead. Returns an empty string when `name` is known.
+std::string unknown_command_message(const CLI::App& app, const std::string& name) {
+  std::string allowed;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    if (sub->get_name() == name) return {};
+    allowed += (allowed.empty() ? "" : ", ") + sub->get_name();
+  }
+  return "unknown command '" + name + "' (allowed: " + allowed + ")";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"aerograd: energy-aware drone navigation with a small tape autodiff"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(AEROGRAD_VERSION) + " (" + AEROGRAD_GIT_COMMIT + ")");
-  ag::apps::register_replay(app);
+  ag::apps::register_train(app);
+  ag::apps::register_eval(app);
   ag::apps::register_baseline(app);
+  ag::apps::register_experiment(app);
+  ag::apps::register_report(app);
+  ag::apps::register_replay(app);
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string message = unknown_command_message(app, argv[1]);
+    if (!message.empty()) {
+      std::fprintf(stderr, "aerograd: error: %s\n", message.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -7,8 +7,11 @@
 
 namespace ag::apps {
 
-// Each returns nothing; the subcommand's callback does the work.
 void register_replay(CLI::App& app);
 void register_baseline(CLI::App& app);
+void register_train(CLI::App& app);
+void register_eval(CLI::App& app);
+void register_experiment(CLI::App& app);  // also registers `run`
+void register_report(CLI::App& app);
 
 }  // namespace ag::apps

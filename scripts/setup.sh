@@ -16,7 +16,7 @@ esac
 packages=(cmake g++ make git libeigen3-dev googletest libgtest-dev libbenchmark-dev
           libcli11-dev libboost-dev nlohmann-json3-dev gnuplot-nox parallel)
 if [ "$mode" = test ]; then
-  packages+=()
+  packages+=(slurmctld slurmd slurm-client munge)
 fi
 
 missing=()
@@ -28,6 +28,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   sudo=""
   [ "$(id -u)" -ne 0 ] && sudo=sudo
   $sudo apt-get -o DPkg::Lock::Timeout=600 update -qq
+  # Without a policy-rc.d, the munge and Slurm packages' init scripts try to
+  # start their daemons (with no configuration yet) during the install.
+  if [ ! -e /usr/sbin/policy-rc.d ]; then
+    printf '#!/bin/sh\nexit 101\n' | $sudo tee /usr/sbin/policy-rc.d >/dev/null
+    $sudo chmod 0755 /usr/sbin/policy-rc.d
+    trap '$sudo rm -f /usr/sbin/policy-rc.d' EXIT
+  fi
   DEBIAN_FRONTEND=noninteractive $sudo apt-get -o DPkg::Lock::Timeout=600 install -y -qq \
     --no-install-recommends "${missing[@]}"
 fi
@@ -39,8 +46,13 @@ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$build" -j "$jobs"
 
 if [ "$mode" = run ]; then
-  echo "== running the small default job"
-  "$build/apps/aerograd_demo"
+  # A small study: SAC and A*+P on the paper's arena, 2 seeds, a short budget.
+  out=${AEROGRAD_RUNS:-$root/runs/quickstart}
+  echo "== running a small default study in $out"
+  "$build/apps/aerograd" experiment main --algos sac --seeds 42,123 --steps 50000 --eval-every 5000 \
+    --eval-episodes 40 --jobs 2 --out "$out"
+  "$build/apps/aerograd" report "$out"
+  echo "== report: $out/report/report.md"
 else
   echo "== running the test suite"
   ctest --test-dir "$build" --output-on-failure -j "$jobs"

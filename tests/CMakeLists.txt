@@ -32,7 +32,7 @@ function(aerograd_test_folder)
   endforeach()
 endfunction()
 
-foreach(sub random autograd nn env stats rl apps install)
+foreach(sub random autograd nn env stats rl apps install slurm)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

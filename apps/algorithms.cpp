@@ -1,0 +1,142 @@
+#include "algorithms.hpp"
+
+#include <rl/dqn.hpp>
+#include <rl/ppo.hpp>
+#include <rl/sac.hpp>
+#include <rl/td3.hpp>
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace ag::nn {
+NLOHMANN_JSON_SERIALIZE_ENUM(Init, {{Init::he, "he"}, {Init::xavier, "xavier"}, {Init::orthogonal, "orthogonal"}})
+}  // namespace ag::nn
+
+namespace ag::rl {
+NLOHMANN_JSON_SERIALIZE_ENUM(TdLossKind, {{TdLossKind::mse, "mse"}, {TdLossKind::huber, "huber"}})
+NLOHMANN_JSON_SERIALIZE_ENUM(EpsilonSchedule,
+                             {{EpsilonSchedule::multiplicative, "multiplicative"}, {EpsilonSchedule::linear, "linear"}})
+
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SacConfig, hidden, buffer_capacity, batch_size, warmup, gamma, tau, actor_lr,
+                                   critic_lr, alpha_lr, alpha, auto_alpha, target_entropy, log_std_min, log_std_max,
+                                   updates_per_step, random_warmup_actions, grad_clip_norm)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DqnConfig, hidden, replay_capacity, batch_size, warmup_steps,
+                                   target_update_interval, update_every, gamma, lr, loss, huber_delta, double_dqn,
+                                   max_grad_norm, reward_scale, epsilon_schedule, epsilon_start, epsilon_end, epsilon_decay,
+                                   total_steps, exploration_fraction)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PpoConfig, hidden, n_steps, epochs, minibatch_size, gamma, gae_lambda, clip_range,
+                                   entropy_coef, value_coef, max_grad_norm, lr, normalize_advantages, log_std_init,
+                                   learn_log_std, init, reward_scale)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Td3Config, hidden, buffer_capacity, batch_size, warmup, gamma, tau, actor_lr,
+                                   critic_lr, exploration_sigma, target_noise_sigma, target_noise_clip, policy_delay,
+                                   updates_per_step, random_warmup_actions, grad_clip_norm)
+}  // namespace ag::rl
+
+namespace ag::apps {
+namespace {
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+template <class Config>
+Config parse_config(const nlohmann::json& j, const char* algo) {
+  Config c;
+  try {
+    c = j.get<Config>();
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(std::string(algo) + " configuration: " + e.what());
+  }
+  // Unknown keys would be silently ignored by get<>(): refuse them.
+  const nlohmann::json round = c;
+  for (const auto& [key, value] : j.items())
+    if (!round.contains(key))
+      throw std::invalid_argument(std::string(algo) + " configuration: unknown key '" + key + "'");
+  c.validate();
+  return c;
+}
+
+const char* kind(const nlohmann::json& v) {
+  if (v.is_boolean()) return "a boolean";
+  if (v.is_number()) return "a number";
+  if (v.is_string()) return "a string";
+  if (v.is_array()) return "an array";
+  return "an object";
+}
+
+}  // namespace
+
+const std::vector<std::string>& algorithm_names() {
+  static const std::vector<std::string> names = {"sac", "td3", "ppo", "dqn"};
+  return names;
+}
+
+const std::vector<std::string>& preset_names() {
+  static const std::vector<std::string> names = {"paper", "tuned"};
+  return names;
+}
+
+void check_algorithm(const std::string& algo) {
+  const auto& n = algorithm_names();
+  if (std::find(n.begin(), n.end(), algo) == n.end())
+    throw std::invalid_argument("unknown algorithm '" + algo + "' (allowed: " + joined(n) + ")");
+}
+
+void check_preset(const std::string& preset) {
+  const auto& n = preset_names();
+  if (std::find(n.begin(), n.end(), preset) == n.end())
+    throw std::invalid_argument("unknown preset '" + preset + "' (allowed: " + joined(n) + ")");
+}
+
+nlohmann::json preset_config(const std::string& algo, const std::string& preset) {
+  check_algorithm(algo);
+  check_preset(preset);
+  const bool paper = preset == "paper";
+  if (algo == "sac") return paper ? rl::SacConfig::paper() : rl::SacConfig::tuned();
+  if (algo == "td3") return paper ? rl::Td3Config::paper() : rl::Td3Config::tuned();
+  if (algo == "ppo") return paper ? rl::PpoConfig::paper() : rl::PpoConfig::tuned();
+  return paper ? rl::DqnConfig::paper() : rl::DqnConfig::tuned();
+}
+
+void apply_override(nlohmann::json& config, const std::string& key_value) {
+  const auto eq = key_value.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw std::invalid_argument("override '" + key_value + "' must have the form key=value");
+  const std::string key = key_value.substr(0, eq);
+  const std::string text = key_value.substr(eq + 1);
+  if (!config.contains(key)) {
+    std::vector<std::string> keys;
+    for (const auto& [k, v] : config.items()) keys.push_back(k);
+    throw std::invalid_argument("unknown hyperparameter '" + key + "' (allowed: " + joined(keys) + ")");
+  }
+  nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (value.is_discarded()) value = text;  // a bare word: a string
+  nlohmann::json& slot = config[key];
+  const bool same_kind = (slot.is_number() && value.is_number()) || (slot.is_boolean() && value.is_boolean()) ||
+                         (slot.is_string() && value.is_string()) || (slot.is_array() && value.is_array());
+  if (!same_kind)
+    throw std::invalid_argument("hyperparameter '" + key + "' = '" + text + "': expected " + kind(slot));
+  if (slot.is_number_integer() && !value.is_number_integer())
+    throw std::invalid_argument("hyperparameter '" + key + "' = '" + text + "': expected an integer");
+  slot = value;
+}
+
+void validate_algo_config(const std::string& algo, const nlohmann::json& config) {
+  check_algorithm(algo);
+  if (algo == "sac") parse_config<rl::SacConfig>(config, "sac");
+  if (algo == "td3") parse_config<rl::Td3Config>(config, "td3");
+  if (algo == "ppo") parse_config<rl::PpoConfig>(config, "ppo");
+  if (algo == "dqn") parse_config<rl::DqnConfig>(config, "dqn");
+}
+
+std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed) {
+  check_algorithm(algo);
+  if (algo == "sac") return std::make_unique<rl::SacAgent>(parse_config<rl::SacConfig>(config, "sac"), seed);
+  if (algo == "td3") return std::make_unique<rl::Td3Agent>(parse_config<rl::Td3Config>(config, "td3"), seed);
+  if (algo == "ppo") return std::make_unique<rl::PpoAgent>(parse_config<rl::PpoConfig>(config, "ppo"), seed);
+  return std::make_unique<rl::DqnAgent>(parse_config<rl::DqnConfig>(config, "dqn"), seed);
+}
+
+}  // namespace ag::apps

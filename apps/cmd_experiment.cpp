@@ -1,0 +1,178 @@
+// aerograd experiment / aerograd run: the paper's study as independent runs,
+// executed here (in-process or as GNU parallel processes) or emitted for
+// GNU parallel and Slurm job arrays. No scheduler of our own.
+#include "commands.hpp"
+#include "experiments.hpp"
+#include "run.hpp"
+#include "run_files.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace ag::apps {
+namespace fs = std::filesystem;
+namespace {
+
+std::vector<std::uint64_t> parse_seed_list(const std::string& text) {
+  std::vector<std::uint64_t> seeds;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos || item.size() > 19)
+      throw std::invalid_argument("--seeds '" + text + "': '" + item +
+                                  "' is not a non-negative integer (expected e.g. 42,123,456)");
+    seeds.push_back(std::stoull(item));
+  }
+  if (seeds.empty()) throw std::invalid_argument("--seeds '" + text + "': no seed given");
+  return seeds;
+}
+
+std::vector<std::string> parse_list(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) items.push_back(item);
+  return items;
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string self_exe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("aerograd") : p.string();
+}
+
+struct ExperimentOptions {
+  std::string name, out = "runs/study", seeds, algos, emit;
+  StudyOptions study;
+  int jobs = 1;
+};
+
+void run_experiment(ExperimentOptions& o) {
+  if (!o.seeds.empty()) o.study.seeds = parse_seed_list(o.seeds);
+  if (!o.algos.empty()) o.study.algos = parse_list(o.algos);
+  const std::vector<PlannedRun> runs = plan_experiment(o.name, o.study);  // validates everything first
+  for (const auto& r : runs) r.spec.validate();
+
+  const fs::path root = fs::absolute(o.out);
+  fs::create_directories(root / "plan");
+  std::string jobs;
+  for (const auto& r : runs) {
+    std::string flat = r.id;
+    for (char& c : flat)
+      if (c == '/') c = '.';
+    const fs::path spec_file = root / "plan" / (flat + ".json");
+    write_json_atomic(spec_file, to_json(r.spec));
+    jobs += shell_quote(self_exe()) + " run --spec " + shell_quote(spec_file.string()) + " --out " +
+            shell_quote((root / r.id).string()) + "\n";
+  }
+  const fs::path jobs_file = root / "jobs.txt";
+  write_file_atomic(jobs_file, jobs);
+
+  if (o.emit == "jobs") {
+    std::printf("%zu runs, one command per line: %s\nrun them with: parallel -j N --joblog %s --resume < %s\n",
+                runs.size(), jobs_file.c_str(), (root / "joblog.txt").c_str(), jobs_file.c_str());
+    return;
+  }
+  if (o.emit == "slurm") {
+    const fs::path script = root / "experiment.sbatch";
+    std::string s = "#!/usr/bin/env bash\n";
+    s += "#SBATCH --job-name=aerograd-" + o.name + "\n";
+    s += "#SBATCH --array=0-" + std::to_string(runs.size() - 1) + "\n";
+    s += "#SBATCH --cpus-per-task=1\n";
+    s += "#SBATCH --output=" + (root / "slurm-%A_%a.out").string() + "\n";
+    s += "# One array task per run: task i runs line i+1 of jobs.txt. A complete run is skipped,\n";
+    s += "# so resubmitting the array finishes only what is missing.\n";
+    s += "set -euo pipefail\n";
+    s += "line=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " + shell_quote(jobs_file.string()) + ")\n";
+    s += "eval \"$line\"\n";
+    write_file_atomic(script, s);
+    std::printf("%zu runs as a Slurm job array: sbatch %s\n", runs.size(), script.c_str());
+    return;
+  }
+
+  std::fprintf(stderr, "experiment %s: %zu runs in %s (%d at a time)\n", o.name.c_str(), runs.size(), root.c_str(),
+               o.jobs);
+  if (o.jobs == 1) {
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const bool ran = execute_run(runs[i].spec, root / runs[i].id, false, false);
+      std::fprintf(stderr, "[%zu/%zu] %s %s\n", i + 1, runs.size(), runs[i].id.c_str(),
+                   ran ? "done" : "already complete, skipped");
+    }
+  } else {
+    const std::string cmd = "parallel --line-buffer -j " + std::to_string(o.jobs) + " --joblog " +
+                            shell_quote((root / "joblog.txt").string()) + " < " + shell_quote(jobs_file.string());
+    const int status = std::system(cmd.c_str());
+    if (status != 0)
+      throw std::runtime_error("GNU parallel reported failed runs (exit " +
+                               std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : status) + "); see " +
+                               (root / "joblog.txt").string());
+  }
+  std::printf("runs in %s\nreport: aerograd report %s\n", root.c_str(), root.c_str());
+}
+
+}  // namespace
+
+void register_experiment(CLI::App& app) {
+  auto o = std::make_shared<ExperimentOptions>();
+  CLI::App* cmd = app.add_subcommand("experiment", "Run (or emit) one of the paper's experiments as independent runs");
+  cmd->add_option("name", o->name, "main | ablation | robustness | efficiency | density | all")
+      ->required()
+      ->check(CLI::IsMember(experiment_names()));
+  cmd->add_option("--out", o->out, "Root directory of the study's runs")->capture_default_str();
+  cmd->add_option("--seeds", o->seeds, "Comma-separated seeds (default: the paper's 42,123,456,789,1011)");
+  cmd->add_option("--steps", o->study.steps, "Training steps per run")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--preset", o->study.preset, "Hyperparameter preset")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"paper", "tuned"}));
+  cmd->add_option("--algos", o->algos, "Comma-separated learned agents of the main comparison (default sac,td3,ppo,dqn)");
+  cmd->add_option("--eval-every", o->study.eval_every, "Learning-curve period in steps")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--curve-episodes", o->study.curve_episodes, "Episodes per learning-curve point")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--eval-episodes", o->study.eval_episodes, "Final evaluation episodes (paper: 40)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--robustness-seeds", o->study.robustness_seeds, "Seeds retrained per robustness condition")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--density-seeds", o->study.density_seeds, "Seeds per obstacle density")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--jobs", o->jobs, "Runs at a time, as separate processes through GNU parallel")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
+  cmd->add_option("--emit", o->emit, "Write the runs out instead: 'jobs' (one command per line) or 'slurm' (a job array)")
+      ->check(CLI::IsMember({"jobs", "slurm"}));
+  cmd->callback([o] { run_experiment(*o); });
+
+  struct RunOptions {
+    std::string spec, out;
+    bool quiet = false, force = false;
+  };
+  auto r = std::make_shared<RunOptions>();
+  CLI::App* run = app.add_subcommand("run", "Execute one run from a run-spec JSON (what experiment's jobs call)");
+  run->add_option("--spec", r->spec, "Run spec JSON")->required()->check(CLI::ExistingFile);
+  run->add_option("--out", r->out, "Run directory")->required();
+  run->add_flag("--quiet", r->quiet, "No progress lines");
+  run->add_flag("--force", r->force, "Run again even if complete");
+  run->callback([r] {
+    const RunSpec spec = run_spec_from_json(read_json(r->spec));
+    if (!execute_run(spec, r->out, r->force, r->quiet))
+      std::fprintf(stderr, "%s is complete; skipped\n", r->out.c_str());
+  });
+}
+
+}  // namespace ag::apps

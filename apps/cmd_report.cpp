@@ -1,0 +1,37 @@
+// aerograd report ROOT: the study report (report.md, report.json, figures/).
+#include "commands.hpp"
+#include "report.hpp"
+
+#include <cstdio>
+#include <memory>
+
+namespace ag::apps {
+
+void register_report(CLI::App& app) {
+  struct Options {
+    std::string root, out;
+    bool no_figures = false;
+    std::size_t resamples = 50000;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("report", "Write the study report (Markdown, JSON, gnuplot figures) of a study root");
+  cmd->add_option("root", o->root, "Root directory of the study's runs")->required();
+  cmd->add_option("--out", o->out, "Report directory (default ROOT/report)");
+  cmd->add_flag("--no-figures", o->no_figures, "Write the figures' data and scripts but do not run gnuplot");
+  cmd->add_option("--resamples", o->resamples, "Bootstrap resamples of the interval estimates")
+      ->capture_default_str()
+      ->check(CLI::Range(static_cast<std::size_t>(2), static_cast<std::size_t>(10'000'000)));
+  cmd->callback([o] {
+    ReportOptions options;
+    options.root = o->root;
+    options.out = o->out;
+    options.draw_figures = !o->no_figures;
+    options.bootstrap_resamples = o->resamples;
+    const ReportOutput r = write_report(options);
+    std::printf("%s\n", r.markdown.string().c_str());
+    std::printf("main comparison (mean ± sd over runs):\n%s", r.summary.c_str());
+    std::printf("%zu figures in %s\n", r.figures.size(), (r.markdown.parent_path() / "figures").string().c_str());
+  });
+}
+
+}  // namespace ag::apps

@@ -1,0 +1,159 @@
+// aerograd train / aerograd eval: one run directory.
+#include "algorithms.hpp"
+#include "commands.hpp"
+#include "run.hpp"
+#include "run_files.hpp"
+
+#include <cstdio>
+#include <memory>
+
+namespace ag::apps {
+namespace {
+
+struct EnvOptions {
+  int obstacles = 8;
+  std::string reward_mode = "full";
+  double noise = 0, wind = 0;
+  int max_steps = 400;
+};
+
+void add_env_options(CLI::App* cmd, EnvOptions& o) {
+  cmd->add_option("--obstacles", o.obstacles, "Number of obstacles")->capture_default_str()->check(CLI::Range(0, 64));
+  cmd->add_option("--reward-mode", o.reward_mode, "Reward mode")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"full", "no_energy", "no_bat_scale", "standard"}));
+  cmd->add_option("--noise", o.noise, "Sensor-noise sigma on the observation")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--wind", o.wind, "Wind sigma (m/s^2)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--max-steps", o.max_steps, "Episode step limit")->capture_default_str()->check(CLI::PositiveNumber);
+}
+
+env::EnvConfig env_config(const EnvOptions& o) {
+  env::EnvConfig c;
+  c.n_obstacles = o.obstacles;
+  c.reward_mode = env::parse_reward_mode(o.reward_mode);
+  c.sensor_noise = o.noise;
+  c.wind_sigma = o.wind;
+  c.max_steps = o.max_steps;
+  c.validate();
+  return c;
+}
+
+struct TrainOptions {
+  std::string algo, preset = "paper", out, config_file;
+  std::uint64_t seed = 42;
+  long steps = 200'000, eval_every = 10'000;
+  int eval_episodes = 40, curve_episodes = 10, trajectories = 4;
+  std::vector<std::string> overrides;
+  EnvOptions env;
+  bool force = false, quiet = false;
+};
+
+void run_train(const TrainOptions& o) {
+  RunSpec spec;
+  spec.algo = o.algo;
+  spec.preset = o.preset;
+  spec.seed = o.seed;
+  spec.steps = o.steps;
+  spec.eval_every = o.eval_every;
+  spec.eval_episodes = o.eval_episodes;
+  spec.curve_episodes = o.curve_episodes;
+  spec.trajectories = o.trajectories;
+  spec.train_env = spec.eval_env = env_config(o.env);
+  if (spec.algo == "astar" || spec.algo == "random") {
+    spec.steps = 0;
+  } else {
+    spec.algo_config = preset_config(o.algo, o.preset);
+    if (!o.config_file.empty()) {
+      const auto file = read_json(o.config_file);
+      if (!file.is_object()) throw std::invalid_argument(o.config_file + ": must hold a JSON object of hyperparameters");
+      for (const auto& [key, value] : file.items()) {
+        try {
+          apply_override(spec.algo_config, key + "=" + value.dump());
+        } catch (const std::invalid_argument& e) {
+          throw std::invalid_argument(o.config_file + ": " + e.what());
+        }
+      }
+    }
+    for (const auto& kv : o.overrides) apply_override(spec.algo_config, kv);
+  }
+  const std::string out =
+      o.out.empty() ? "runs/" + o.algo + "_" + o.preset + "_s" + std::to_string(o.seed) : o.out;
+  if (!execute_run(spec, out, o.force, o.quiet))
+    std::fprintf(stderr, "%s is complete; skipped (use --force to run it again)\n", out.c_str());
+  std::printf("%s\n", out.c_str());
+}
+
+}  // namespace
+
+void register_train(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  CLI::App* cmd = app.add_subcommand("train", "Train one agent and write its run directory");
+  cmd->add_option("--algo", o->algo, "Algorithm")
+      ->required()
+      ->check(CLI::IsMember({"sac", "td3", "ppo", "dqn", "astar", "random"}));
+  cmd->add_option("--preset", o->preset, "Hyperparameter preset")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"paper", "tuned"}));
+  cmd->add_option("--seed", o->seed, "Seed of the environment and the agent")->capture_default_str();
+  cmd->add_option("--steps", o->steps, "Training steps")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--set", o->overrides, "Override a hyperparameter: key=value (repeatable)");
+  cmd->add_option("--config", o->config_file, "JSON file of hyperparameter overrides")->check(CLI::ExistingFile);
+  cmd->add_option("--out", o->out, "Run directory (default runs/ALGO_PRESET_sSEED)");
+  cmd->add_option("--eval-every", o->eval_every, "Learning-curve evaluation period in steps (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--curve-episodes", o->curve_episodes, "Episodes per learning-curve point")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--eval-episodes", o->eval_episodes, "Final deterministic evaluation episodes")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--trajectories", o->trajectories, "Evaluation episodes whose trajectories are kept")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  add_env_options(cmd, o->env);
+  cmd->add_flag("--force", o->force, "Run again even if the run directory is complete");
+  cmd->add_flag("--quiet", o->quiet, "No progress lines");
+  cmd->callback([o] { run_train(*o); });
+}
+
+void register_eval(CLI::App& app) {
+  struct EvalOptions {
+    std::string run, out;
+    int episodes = 40, trajectories = 4;
+    EnvOptions env;
+    bool quiet = false;
+  };
+  auto o = std::make_shared<EvalOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Evaluate a trained run's weights (deterministic policy) under a given condition, without retraining");
+  cmd->add_option("--run", o->run, "A complete training run directory")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("--out", o->out, "Output run directory")->required();
+  cmd->add_option("--episodes", o->episodes, "Evaluation episodes")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--trajectories", o->trajectories, "Episodes whose trajectories are kept")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  add_env_options(cmd, o->env);
+  cmd->add_flag("--quiet", o->quiet, "No progress lines");
+  cmd->callback([o] {
+    if (!run_is_complete(o->run)) throw std::invalid_argument("--run " + o->run + ": not a complete run");
+    const RunSpec source = run_spec_from_json(read_json(std::filesystem::path(o->run) / "config.json"));
+    RunSpec spec;
+    spec.algo = source.algo;
+    spec.preset = source.preset;
+    spec.seed = source.seed;
+    spec.steps = 0;
+    spec.train_env = source.train_env;
+    spec.eval_env = env_config(o->env);
+    spec.eval_every = 0;
+    spec.eval_episodes = o->episodes;
+    spec.trajectories = std::min(o->trajectories, o->episodes);
+    spec.weights_from = o->run;
+    execute_run(spec, o->out, /*force=*/true, o->quiet);
+    std::printf("%s\n", o->out.c_str());
+  });
+}
+
+}  // namespace ag::apps

@@ -1,0 +1,141 @@
+#include "experiments.hpp"
+
+#include "algorithms.hpp"
+
+#include <algorithm>
+#include <set>
+#include <stdexcept>
+
+namespace ag::apps {
+namespace {
+
+RunSpec base_spec(const std::string& algo, std::uint64_t seed, const StudyOptions& o) {
+  RunSpec s;
+  s.algo = algo;
+  s.seed = seed;
+  s.eval_every = o.eval_every;
+  s.curve_episodes = o.curve_episodes;
+  s.eval_episodes = o.eval_episodes;
+  s.trajectories = std::min(s.trajectories, o.eval_episodes);
+  if (algo == "astar" || algo == "random") {
+    s.steps = 0;
+    s.preset = "none";
+  } else {
+    s.preset = o.preset;
+    s.steps = o.steps;
+    s.algo_config = preset_config(algo, o.preset);
+  }
+  return s;
+}
+
+std::string sid(std::uint64_t seed) { return "_s" + std::to_string(seed); }
+
+// A learned agent's main run also evaluates under every robustness condition.
+void add_robustness_evals(RunSpec& s) {
+  for (const auto& c : robustness_conditions()) {
+    env::EnvConfig e = s.eval_env;
+    e.sensor_noise = c.noise;
+    e.wind_sigma = c.wind;
+    s.extra_evals.emplace_back(c.name, e);
+  }
+}
+
+void plan_main(const StudyOptions& o, std::vector<PlannedRun>& out) {
+  for (const auto& algo : o.algos)
+    for (auto seed : o.seeds) {
+      RunSpec s = base_spec(algo, seed, o);
+      add_robustness_evals(s);
+      out.push_back({"main/" + algo + sid(seed), s});
+    }
+  for (auto seed : o.seeds) out.push_back({"main/astar" + sid(seed), base_spec("astar", seed, o)});
+}
+
+void plan_ablation(const StudyOptions& o, std::vector<PlannedRun>& out) {
+  for (const char* mode : {"no_energy", "no_bat_scale", "standard"})
+    for (auto seed : o.seeds) {
+      RunSpec s = base_spec("sac", seed, o);
+      s.train_env.reward_mode = s.eval_env.reward_mode = env::parse_reward_mode(mode);
+      out.push_back({std::string("ablation/sac_") + mode + sid(seed), s});
+    }
+}
+
+void plan_robustness(const StudyOptions& o, std::vector<PlannedRun>& out) {
+  const auto n = std::min<std::size_t>(o.seeds.size(), static_cast<std::size_t>(o.robustness_seeds));
+  for (const auto& c : robustness_conditions())
+    for (std::size_t i = 0; i < n; ++i) {
+      RunSpec s = base_spec("sac", o.seeds[i], o);
+      s.train_env.sensor_noise = s.eval_env.sensor_noise = c.noise;
+      s.train_env.wind_sigma = s.eval_env.wind_sigma = c.wind;
+      out.push_back({"robustness/sac_" + c.name + sid(o.seeds[i]), s});
+    }
+}
+
+void plan_density(const StudyOptions& o, std::vector<PlannedRun>& out) {
+  const auto n = std::min<std::size_t>(o.seeds.size(), static_cast<std::size_t>(o.density_seeds));
+  for (int k : density_levels()) {
+    if (k == 8) continue;  // the main runs
+    for (const char* algo : {"sac", "dqn", "astar"})
+      for (std::size_t i = 0; i < n; ++i) {
+        RunSpec s = base_spec(algo, o.seeds[i], o);
+        s.train_env.n_obstacles = s.eval_env.n_obstacles = k;
+        out.push_back({std::string("density/") + algo + "_o" + std::to_string(k) + sid(o.seeds[i]), s});
+      }
+  }
+}
+
+}  // namespace
+
+void StudyOptions::validate() const {
+  if (seeds.empty()) throw std::invalid_argument("seeds: need at least one seed");
+  std::set<std::uint64_t> seen;
+  for (auto seed : seeds)
+    if (!seen.insert(seed).second)
+      throw std::invalid_argument("seeds: seed " + std::to_string(seed) + " is listed twice");
+  if (steps < 1) throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be >= 1");
+  if (robustness_seeds < 1 || density_seeds < 1) throw std::invalid_argument("seed counts must be >= 1");
+  check_preset(preset);
+  for (const auto& a : algos) check_algorithm(a);
+}
+
+const std::vector<std::string>& experiment_names() {
+  static const std::vector<std::string> names = {"main", "ablation", "robustness", "efficiency", "density", "all"};
+  return names;
+}
+
+const std::vector<Condition>& robustness_conditions() {
+  static const std::vector<Condition> c = {
+      {"noise5", 0.05, 0.0}, {"noise10", 0.10, 0.0}, {"wind05", 0.0, 0.5}, {"noise5_wind03", 0.05, 0.3}};
+  return c;
+}
+
+const std::vector<int>& density_levels() {
+  static const std::vector<int> levels = {4, 8, 12, 16};
+  return levels;
+}
+
+std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOptions& o) {
+  o.validate();
+  const auto& names = experiment_names();
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string allowed;
+    for (const auto& n : names) allowed += (allowed.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("unknown experiment '" + name + "' (allowed: " + allowed + ")");
+  }
+  std::vector<PlannedRun> runs;
+  // Ablation's "full" mode, robustness's clean condition, efficiency's curves
+  // and density's k = 8 all come from the main runs.
+  plan_main(o, runs);
+  if (name == "main" || name == "efficiency") return runs;
+  if (name == "ablation" || name == "all") plan_ablation(o, runs);
+  if (name == "robustness" || name == "all") plan_robustness(o, runs);
+  if (name == "density" || name == "all") plan_density(o, runs);
+  if (name == "ablation" || name == "robustness") {
+    // only SAC's main runs are needed there
+    std::erase_if(runs, [](const PlannedRun& r) {
+      return r.id.rfind("main/", 0) == 0 && r.id.rfind("main/sac_", 0) != 0;
+    });
+  }
+  return runs;
+}
+
+}  // namespace ag::apps

@@ -1,0 +1,51 @@
+#pragma once
+// The paper's study as lists of runs (section 2.6 and sections 3.1-3.6).
+//
+// Every run has an id that is its directory under the study's root:
+//   main/<algo>_s<seed>            sac, td3, ppo, dqn trained; astar evaluated (Tables 5-7, 10)
+//   ablation/sac_<mode>_s<seed>    SAC under each reward mode (Table 8); "full" is main/sac_s<seed>
+//   robustness/sac_<cond>_s<seed>  SAC retrained under a condition (Table 9)
+//                                  (the clean-trained main runs also evaluate under every
+//                                  condition without retraining: eval_<cond>.json)
+//   density/<algo>_o<k>_s<seed>    SAC, DQN and A*+P with k obstacles (Figure 5b); k = 8 is main
+// Runs shared by two experiments (main/sac_s42 is also ablation's "full")
+// appear once.
+#include "run.hpp"
+
+#include <string>
+#include <vector>
+
+namespace ag::apps {
+
+struct StudyOptions {
+  std::vector<std::uint64_t> seeds = {42, 123, 456, 789, 1011};
+  int robustness_seeds = 3;   // the first this many seeds (paper: 3)
+  int density_seeds = 3;      // (paper: 3)
+  long steps = 200'000;
+  std::string preset = "paper";
+  long eval_every = 10'000;
+  int curve_episodes = 10;
+  int eval_episodes = 40;
+  std::vector<std::string> algos = {"sac", "td3", "ppo", "dqn"};  // main's learned agents
+  void validate() const;
+};
+
+struct PlannedRun {
+  std::string id;  // relative run directory
+  RunSpec spec;
+};
+
+const std::vector<std::string>& experiment_names();  // main ablation robustness efficiency density all
+
+// The robustness conditions of Table 9: name, sensor-noise sigma, wind sigma.
+struct Condition {
+  std::string name;
+  double noise, wind;
+};
+const std::vector<Condition>& robustness_conditions();
+const std::vector<int>& density_levels();
+
+// Throws std::invalid_argument for an unknown name (naming the allowed ones).
+std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOptions& options);
+
+}  // namespace ag::apps

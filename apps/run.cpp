@@ -1,0 +1,377 @@
+#include "run.hpp"
+
+#include "algorithms.hpp"
+#include "progress.hpp"
+#include "run_files.hpp"
+
+#include <nn/safetensors.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <deque>
+#include <stdexcept>
+
+namespace ag::apps {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string project_version() { return AEROGRAD_VERSION; }
+std::string project_commit() { return AEROGRAD_GIT_COMMIT; }
+
+namespace {
+
+const std::vector<std::string> kPolicies = {"sac", "td3", "ppo", "dqn", "astar", "random"};
+
+template <class T>
+T field(const json& j, const char* where, const char* key, const T& fallback) {
+  if (!j.contains(key)) return fallback;
+  try {
+    return j.at(key).get<T>();
+  } catch (const json::exception&) {
+    throw std::invalid_argument(std::string(where) + "." + key + " = " + j.at(key).dump() +
+                                ": wrong type");
+  }
+}
+
+void refuse_unknown(const json& j, const char* where, const std::vector<std::string>& known) {
+  if (!j.is_object()) throw std::invalid_argument(std::string(where) + " must be a JSON object");
+  for (const auto& [key, value] : j.items())
+    if (std::find(known.begin(), known.end(), key) == known.end())
+      throw std::invalid_argument(std::string(where) + ": unknown key '" + key + "'");
+}
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+json outcome_json(const env::EpisodeOutcome& o) {
+  return {{"return", o.episode_return}, {"length", o.length}, {"success", o.success},
+          {"crash", o.crash}, {"out_of_bounds", o.out_of_bounds}, {"depleted", o.depleted},
+          {"truncated", o.truncated}, {"battery_used", o.battery_used}};
+}
+
+json vec_json(const env::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+}  // namespace
+
+// ---------------------------------------------------------------- configuration
+
+json env_config_to_json(const env::EnvConfig& c) {
+  return {{"n_obstacles", c.n_obstacles},
+          {"obstacle_radius", c.obstacle_radius},
+          {"reward_mode", std::string(env::to_string(c.reward_mode))},
+          {"sensor_noise", c.sensor_noise},
+          {"wind_sigma", c.wind_sigma},
+          {"max_steps", c.max_steps},
+          {"domain_randomisation", c.domain_randomisation},
+          {"obstacle_speed", c.obstacle_speed}};
+}
+
+env::EnvConfig env_config_from_json(const json& j) {
+  refuse_unknown(j, "env", {"n_obstacles", "obstacle_radius", "reward_mode", "sensor_noise", "wind_sigma",
+                            "max_steps", "domain_randomisation", "obstacle_speed"});
+  env::EnvConfig c;
+  c.n_obstacles = field(j, "env", "n_obstacles", c.n_obstacles);
+  c.obstacle_radius = field(j, "env", "obstacle_radius", c.obstacle_radius);
+  c.reward_mode = env::parse_reward_mode(field(j, "env", "reward_mode", std::string(env::to_string(c.reward_mode))));
+  c.sensor_noise = field(j, "env", "sensor_noise", c.sensor_noise);
+  c.wind_sigma = field(j, "env", "wind_sigma", c.wind_sigma);
+  c.max_steps = field(j, "env", "max_steps", c.max_steps);
+  c.domain_randomisation = field(j, "env", "domain_randomisation", c.domain_randomisation);
+  c.obstacle_speed = field(j, "env", "obstacle_speed", c.obstacle_speed);
+  c.validate();
+  return c;
+}
+
+void RunSpec::validate() const {
+  if (std::find(kPolicies.begin(), kPolicies.end(), algo) == kPolicies.end())
+    throw std::invalid_argument("unknown algorithm '" + algo + "' (allowed: sac, td3, ppo, dqn, astar, random)");
+  if (trains() && steps < 1) throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be >= 1");
+  if (!trains() && steps != 0 && weights_from.empty())
+    throw std::invalid_argument("steps = " + std::to_string(steps) + ": " + algo + " does not train (use 0)");
+  if (eval_every < 0) throw std::invalid_argument("eval_every = " + std::to_string(eval_every) + ": must be >= 0");
+  if (curve_episodes < 1)
+    throw std::invalid_argument("curve_episodes = " + std::to_string(curve_episodes) + ": must be >= 1");
+  if (eval_episodes < 1)
+    throw std::invalid_argument("eval_episodes = " + std::to_string(eval_episodes) + ": must be >= 1");
+  if (trajectories < 0 || trajectories > eval_episodes)
+    throw std::invalid_argument("trajectories = " + std::to_string(trajectories) + ": must be in [0, eval_episodes]");
+  train_env.validate();
+  eval_env.validate();
+  for (const auto& [name, c] : extra_evals) {
+    if (name.empty() || name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
+      throw std::invalid_argument("extra_evals name '" + name + "': use lower-case letters, digits and _");
+    c.validate();
+  }
+}
+
+json to_json(const RunSpec& s) {
+  json extra = json::object();
+  for (const auto& [name, c] : s.extra_evals) extra[name] = env_config_to_json(c);
+  return {{"algo", s.algo},
+          {"preset", s.preset},
+          {"seed", s.seed},
+          {"steps", s.steps},
+          {"algo_config", s.algo_config},
+          {"train_env", env_config_to_json(s.train_env)},
+          {"eval_env", env_config_to_json(s.eval_env)},
+          {"eval_seed", s.eval_seed()},
+          {"eval_every", s.eval_every},
+          {"curve_episodes", s.curve_episodes},
+          {"eval_episodes", s.eval_episodes},
+          {"trajectories", s.trajectories},
+          {"weights_from", s.weights_from},
+          {"extra_evals", extra}};
+}
+
+RunSpec run_spec_from_json(const json& j) {
+  refuse_unknown(j, "run", {"algo", "preset", "seed", "steps", "algo_config", "train_env", "eval_env", "eval_seed",
+                            "eval_every", "curve_episodes", "eval_episodes", "trajectories", "weights_from",
+                            "extra_evals", "version", "commit", "provenance"});
+  RunSpec s;
+  s.algo = field(j, "run", "algo", s.algo);
+  s.preset = field(j, "run", "preset", s.preset);
+  s.seed = field(j, "run", "seed", s.seed);
+  s.steps = field(j, "run", "steps", s.steps);
+  s.algo_config = j.value("algo_config", json::object());
+  s.train_env = env_config_from_json(j.value("train_env", json::object()));
+  s.eval_env = env_config_from_json(j.value("eval_env", json::object()));
+  s.eval_every = field(j, "run", "eval_every", s.eval_every);
+  s.curve_episodes = field(j, "run", "curve_episodes", s.curve_episodes);
+  s.eval_episodes = field(j, "run", "eval_episodes", s.eval_episodes);
+  s.trajectories = field(j, "run", "trajectories", s.trajectories);
+  s.weights_from = field(j, "run", "weights_from", s.weights_from);
+  if (j.contains("extra_evals")) {
+    if (!j.at("extra_evals").is_object()) throw std::invalid_argument("run.extra_evals must be an object");
+    for (const auto& [name, c] : j.at("extra_evals").items()) s.extra_evals.emplace_back(name, env_config_from_json(c));
+  }
+  s.validate();
+  return s;
+}
+
+// ---------------------------------------------------------------- evaluation
+
+std::vector<EvalEpisode> evaluate_policy(const env::EnvPolicy& policy, const env::EnvConfig& config,
+                                         std::uint64_t seed, int episodes, int record_trajectories) {
+  env::DroneEnv env(config, seed);
+  std::vector<EvalEpisode> out(static_cast<std::size_t>(episodes));
+  for (int i = 0; i < episodes; ++i) {
+    env.reset();
+    EvalEpisode& e = out[static_cast<std::size_t>(i)];
+    if (i < record_trajectories) {
+      e.layout = env.initial_layout();
+      e.trajectory.push_back(env.position());
+      e.outcome = env::run_episode(env, [&](const env::DroneEnv& s) {
+        if (s.steps() > 0) e.trajectory.push_back(s.position());
+        return policy(s);
+      });
+      e.trajectory.push_back(env.position());
+    } else {
+      e.outcome = env::run_episode(env, policy);
+    }
+  }
+  return out;
+}
+
+EvalSummary summarize(const std::vector<EvalEpisode>& episodes) {
+  EvalSummary s;
+  s.episodes = static_cast<int>(episodes.size());
+  if (episodes.empty()) return s;
+  double ret2 = 0, bat_success = 0;
+  int successes = 0;
+  for (const auto& e : episodes) {
+    const auto& o = e.outcome;
+    s.success_rate += o.success;
+    s.crash_rate += o.crash;
+    s.out_of_bounds_rate += o.out_of_bounds;
+    s.depletion_rate += o.depleted;
+    s.truncation_rate += o.truncated;
+    s.battery_used += o.battery_used;
+    s.mean_return += o.episode_return;
+    ret2 += o.episode_return * o.episode_return;
+    s.mean_length += o.length;
+    if (o.success) {
+      ++successes;
+      bat_success += o.battery_used;
+    }
+  }
+  const double n = static_cast<double>(episodes.size());
+  s.success_rate /= n;
+  s.crash_rate /= n;
+  s.out_of_bounds_rate /= n;
+  s.depletion_rate /= n;
+  s.truncation_rate /= n;
+  s.battery_used /= n;
+  s.mean_return /= n;
+  s.mean_length /= n;
+  s.std_return = n > 1 ? std::sqrt(std::max(0.0, (ret2 - n * s.mean_return * s.mean_return) / (n - 1))) : 0.0;
+  s.battery_used_success = successes > 0 ? bat_success / successes : 0.0;
+  return s;
+}
+
+json to_json(const EvalSummary& s) {
+  return {{"episodes", s.episodes},
+          {"success_rate", s.success_rate},
+          {"crash_rate", s.crash_rate},
+          {"out_of_bounds_rate", s.out_of_bounds_rate},
+          {"depletion_rate", s.depletion_rate},
+          {"truncation_rate", s.truncation_rate},
+          {"battery_used", s.battery_used},
+          {"battery_used_success", s.battery_used_success},
+          {"mean_return", s.mean_return},
+          {"std_return", s.std_return},
+          {"mean_length", s.mean_length}};
+}
+
+// ---------------------------------------------------------------- one run
+
+namespace {
+
+void write_evaluation(const fs::path& dir, const std::string& file, const RunSpec& spec,
+                      const env::EnvConfig& eval_env, const std::vector<EvalEpisode>& episodes) {
+  json eps = json::array();
+  json layouts = json::array();
+  std::string traj = "episode,step,x,y,z\n";
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    eps.push_back(outcome_json(episodes[i].outcome));
+    if (episodes[i].trajectory.empty()) continue;
+    json obstacles = json::array();
+    for (const auto& c : episodes[i].layout.obstacles) obstacles.push_back(vec_json(c));
+    layouts.push_back({{"episode", i},
+                       {"obstacles", obstacles},
+                       {"obstacle_radius", eval_env.obstacle_radius},
+                       {"start", vec_json(episodes[i].layout.start)},
+                       {"goal", vec_json(episodes[i].layout.goal)},
+                       {"success", episodes[i].outcome.success}});
+    for (std::size_t k = 0; k < episodes[i].trajectory.size(); ++k) {
+      const auto& p = episodes[i].trajectory[k];
+      traj += std::to_string(i) + "," + std::to_string(k) + "," + fmt(p.x()) + "," + fmt(p.y()) + "," +
+              fmt(p.z()) + "\n";
+    }
+  }
+  write_json_atomic(dir / (file + ".json"), {{"eval_seed", spec.eval_seed()},
+                                             {"eval_env", env_config_to_json(eval_env)},
+                                             {"summary", to_json(summarize(episodes))},
+                                             {"episodes", eps},
+                                             {"layouts", layouts}});
+  if (!layouts.empty()) write_file_atomic(dir / ("trajectories" + file.substr(4) + ".csv"), traj);
+}
+
+std::string episode_row(const rl::EpisodeRecord& e) {
+  return std::to_string(e.episode) + "," + std::to_string(e.end_step) + "," + fmt(e.return_) + "," +
+         std::to_string(e.length) + "," + (e.success ? "1" : "0") + "," + (e.crash ? "1" : "0") + "," +
+         (e.out_of_bounds ? "1" : "0") + "," + (e.depleted ? "1" : "0") + "," + (e.truncated ? "1" : "0") + "," +
+         fmt(e.battery_used);
+}
+
+env::EnvPolicy agent_policy(rl::Agent& agent) {
+  return [&agent](const env::DroneEnv& e) { return agent.act_deterministic(e.observation()); };
+}
+
+}  // namespace
+
+bool execute_run(const RunSpec& spec, const fs::path& dir, bool force, bool quiet) {
+  spec.validate();
+  if (spec.trains()) validate_algo_config(spec.algo, spec.algo_config);
+  if (!spec.weights_from.empty() && !fs::exists(fs::path(spec.weights_from) / "weights.safetensors"))
+    throw std::invalid_argument("weights_from = " + spec.weights_from + ": no weights.safetensors there");
+  if (run_is_complete(dir) && !force) return false;
+  fs::create_directories(dir);
+  fs::remove(dir / kCompleteMarker);
+  const auto started = std::chrono::steady_clock::now();
+  json config = to_json(spec);
+  config["version"] = project_version();
+  config["commit"] = project_commit();
+  config["provenance"] = {{"started_at", utc_now()}};
+  write_json_atomic(dir / "config.json", config);
+  const std::string label = dir.filename().string();
+
+  std::unique_ptr<rl::Agent> agent;
+  if (!spec.weights_from.empty()) {
+    const fs::path src = spec.weights_from;
+    const RunSpec source = run_spec_from_json(read_json(src / "config.json"));
+    if (!source.trains())
+      throw std::invalid_argument(src.string() + ": run of '" + source.algo + "' has no weights");
+    agent = make_agent(source.algo, source.algo_config, source.seed);
+    nn::load_safetensors(src / "weights.safetensors", agent->parameters());
+  } else if (spec.trains()) {
+    agent = make_agent(spec.algo, spec.algo_config, spec.seed);
+    env::DroneEnv env(spec.train_env, spec.seed);
+    CsvLog episodes(dir / "episodes.csv",
+                    "episode,end_step,return,length,success,crash,out_of_bounds,depleted,truncated,battery_used");
+    CsvLog curve(dir / "curve.csv",
+                 "step,success_rate,battery_used,mean_return,crash_rate,mean_length");
+    Progress progress(label, spec.steps);
+    std::deque<bool> recent;  // the last 20 episodes' success, for progress
+    long n_episodes = 0;
+    rl::TrainCallbacks callbacks;
+    callbacks.on_episode = [&](const rl::EpisodeRecord& e) {
+      episodes.row(episode_row(e));
+      ++n_episodes;
+      recent.push_back(e.success);
+      if (recent.size() > 20) recent.pop_front();
+      if (!quiet) {
+        int s = 0;
+        for (bool b : recent) s += b;
+        progress.update(e.end_step, "episodes " + std::to_string(n_episodes) + " success(last " +
+                                        std::to_string(recent.size()) + ") " +
+                                        std::to_string(100 * s / static_cast<int>(recent.size())) + "%");
+      }
+    };
+    auto curve_point = [&](long step) {
+      const auto s = summarize(evaluate_policy(agent_policy(*agent), spec.eval_env, spec.eval_seed(),
+                                               spec.curve_episodes, 0));
+      curve.row(std::to_string(step) + "," + fmt(s.success_rate) + "," + fmt(s.battery_used) + "," +
+                fmt(s.mean_return) + "," + fmt(s.crash_rate) + "," + fmt(s.mean_length));
+    };
+    if (spec.eval_every > 0) curve_point(0);
+    while (agent->steps_done() < spec.steps) {
+      long chunk = spec.steps - agent->steps_done();
+      if (spec.eval_every > 0) chunk = std::min(chunk, spec.eval_every - agent->steps_done() % spec.eval_every);
+      agent->train(env, chunk, callbacks);
+      const long done = agent->steps_done();
+      if (spec.eval_every > 0 && (done % spec.eval_every == 0 || done == spec.steps)) curve_point(done);
+    }
+    if (!quiet) progress.finish("episodes " + std::to_string(n_episodes));
+    nn::save_safetensors(dir / "weights.safetensors", agent->parameters(),
+                         {{"algo", spec.algo}, {"seed", std::to_string(spec.seed)},
+                          {"steps", std::to_string(spec.steps)}, {"version", project_version()}});
+  }
+
+  env::EnvPolicy policy;
+  env::AStarPController controller;
+  Rng random_policy_rng = Rng::derive(spec.seed, 7);
+  if (agent) {
+    policy = agent_policy(*agent);
+  } else if (spec.algo == "astar") {
+    policy = [&controller](const env::DroneEnv& e) {
+      if (e.steps() == 0) controller.reset(e.initial_layout(), e.obstacle_radius());
+      return controller.act(e.position(), e.velocity());
+    };
+  } else {
+    policy = [&random_policy_rng](const env::DroneEnv&) { return env::uniform_random_action(random_policy_rng); };
+  }
+  const auto episodes = evaluate_policy(policy, spec.eval_env, spec.eval_seed(), spec.eval_episodes, spec.trajectories);
+  write_evaluation(dir, "eval", spec, spec.eval_env, episodes);
+  for (const auto& [name, condition] : spec.extra_evals)
+    write_evaluation(dir, "eval_" + name, spec, condition,
+                     evaluate_policy(policy, condition, spec.eval_seed(), spec.eval_episodes, 0));
+
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  config["provenance"]["finished_at"] = utc_now();
+  config["provenance"]["wall_seconds"] = wall;
+  write_json_atomic(dir / "config.json", config);
+  mark_run_complete(dir);
+  if (!quiet) {
+    const auto s = summarize(episodes);
+    std::fprintf(stderr, "%s: success %.1f%% battery %.1f%% return %.1f (%d episodes, %.1f s)\n", label.c_str(),
+                 100 * s.success_rate, s.battery_used, s.mean_return, s.episodes, wall);
+  }
+  return true;
+}
+
+}  // namespace ag::apps

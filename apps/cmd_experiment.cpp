@@ -136,6 +136,8 @@ void register_experiment(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"paper", "tuned"}));
   cmd->add_option("--algos", o->algos, "Comma-separated learned agents of the main comparison (default sac,td3,ppo,dqn)");
+  cmd->add_option("--set", o->study.overrides,
+                  "Override a hyperparameter of one algorithm: algo.key=value, e.g. sac.auto_alpha=true (repeatable)");
   cmd->add_option("--eval-every", o->study.eval_every, "Learning-curve period in steps")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);

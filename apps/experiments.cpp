@@ -24,6 +24,8 @@ RunSpec base_spec(const std::string& algo, std::uint64_t seed, const StudyOption
     s.preset = o.preset;
     s.steps = o.steps;
     s.algo_config = preset_config(algo, o.preset);
+    for (const auto& ov : o.overrides)
+      if (ov.rfind(algo + ".", 0) == 0) apply_override(s.algo_config, ov.substr(algo.size() + 1));
   }
   return s;
 }
@@ -95,6 +97,15 @@ void StudyOptions::validate() const {
   if (robustness_seeds < 1 || density_seeds < 1) throw std::invalid_argument("seed counts must be >= 1");
   check_preset(preset);
   for (const auto& a : algos) check_algorithm(a);
+  for (const auto& ov : overrides) {
+    const auto dot = ov.find('.');
+    if (dot == std::string::npos || dot == 0)
+      throw std::invalid_argument("--set '" + ov + "': expected algo.key=value, e.g. sac.auto_alpha=true");
+    const std::string algo = ov.substr(0, dot);
+    check_algorithm(algo);
+    nlohmann::json probe = preset_config(algo, preset);
+    apply_override(probe, ov.substr(dot + 1));  // refuses unknown keys and wrong kinds now
+  }
 }
 
 const std::vector<std::string>& experiment_names() {

@@ -27,6 +27,9 @@ struct StudyOptions {
   int curve_episodes = 10;
   int eval_episodes = 40;
   std::vector<std::string> algos = {"sac", "td3", "ppo", "dqn"};  // main's learned agents
+  // Hyperparameter overrides "algo.key=value" (e.g. "sac.auto_alpha=true"),
+  // applied on top of the preset to every run of that algorithm.
+  std::vector<std::string> overrides;
   void validate() const;
 };
 

@@ -1,0 +1,217 @@
+// One PPO minibatch update at the paper's sizes (actor 16-128-128-3 tanh,
+// critic 16-128-128-1, minibatch 64, float): gather, advantage normalisation,
+// actor and critic forward, clipped surrogate + value + entropy, backward,
+// global-norm clip, Adam.
+//
+//   BM_PpoMinibatch      PpoAgent::update_minibatch() on the tape
+//   BM_PpoFloor          the same 16 matrix products, gradients by hand and
+//                        Adam in plain Eigen with preallocated buffers
+//   BM_PpoTapeVsFloor    both alternated in one loop (thread CPU time),
+//                        counter tape_over_floor
+//
+//   bench_ppo --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <rl/ppo.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <ctime>
+#include <numeric>
+#include <vector>
+
+namespace {
+
+using ag::Mat;
+using ag::Rng;
+
+constexpr int kBatch = 64, kObs = 16, kHidden = 128, kAct = 3, kRollout = 2048;
+
+double thread_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// An agent holding a rollout of 2,047 real steps (one short of an update).
+struct TapeMinibatch {
+  ag::rl::PpoAgent agent;
+  ag::env::DroneEnv env;
+  std::vector<int> order;
+  Rng rng{3};
+  TapeMinibatch() : agent(ag::rl::PpoConfig::paper(), 1), env(ag::env::EnvConfig{}, 1), order(kRollout - 1) {
+    agent.train(env, kRollout - 1, {});
+    std::iota(order.begin(), order.end(), 0);
+  }
+  float run() {
+    const auto start = static_cast<std::size_t>(rng.uniform_int(kRollout - 1 - kBatch));
+    return agent.update_minibatch(std::span<const int>(order.data() + start, kBatch));
+  }
+};
+
+Mat<float> gaussian(Eigen::Index r, Eigen::Index c, Rng& rng, float sd) {
+  Mat<float> m(r, c);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = sd * static_cast<float>(rng.normal());
+  return m;
+}
+
+struct AdamSlot {
+  Mat<float> p, g, m, v;
+  explicit AdamSlot(Mat<float> init) : p(std::move(init)), g(p), m(Mat<float>::Zero(p.rows(), p.cols())), v(m) {}
+};
+
+// A 3-layer ReLU MLP with buffers for one forward and backward pass.
+struct HandMlp {
+  std::vector<AdamSlot> w;  // W1 b1 W2 b2 W3 b3
+  Mat<float> h1, h2, out, dh2, dh1;
+  HandMlp(int out_dim, Rng& rng) {
+    const int sizes[] = {kObs, kHidden, kHidden, out_dim};
+    for (int l = 0; l < 3; ++l) {
+      w.emplace_back(gaussian(sizes[l], sizes[l + 1], rng, std::sqrt(2.0f / static_cast<float>(sizes[l]))));
+      w.emplace_back(Mat<float>::Zero(1, sizes[l + 1]));
+    }
+    h1.resize(kBatch, kHidden);
+    h2.resize(kBatch, kHidden);
+    out.resize(kBatch, out_dim);
+    dh2.resize(kBatch, kHidden);
+    dh1.resize(kBatch, kHidden);
+  }
+  void forward(const Mat<float>& x) {  // 3 products
+    h1.noalias() = x * w[0].p;
+    h1 = (h1.rowwise() + w[1].p.row(0)).cwiseMax(0.0f);
+    h2.noalias() = h1 * w[2].p;
+    h2 = (h2.rowwise() + w[3].p.row(0)).cwiseMax(0.0f);
+    out.noalias() = h2 * w[4].p;
+    out.rowwise() += w[5].p.row(0);
+  }
+  void backward(const Mat<float>& x, const Mat<float>& g) {  // 5 products
+    w[4].g.noalias() = h2.transpose() * g;
+    w[5].g = g.colwise().sum();
+    dh2.noalias() = g * w[4].p.transpose();
+    dh2 = (h2.array() > 0.0f).select(dh2, 0.0f);
+    w[2].g.noalias() = h1.transpose() * dh2;
+    w[3].g = dh2.colwise().sum();
+    dh1.noalias() = dh2 * w[2].p.transpose();
+    dh1 = (h1.array() > 0.0f).select(dh1, 0.0f);
+    w[0].g.noalias() = x.transpose() * dh1;
+    w[1].g = dh1.colwise().sum();
+  }
+};
+
+struct FloorMinibatch {
+  Rng rng{4};
+  HandMlp actor{kAct, rng}, critic{1, rng};
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> store_obs, store_act;
+  Mat<float> store_lp, store_adv, store_ret;
+  Mat<float> x, a, lp_old, adv, ret, mean, g_actor, g_critic;
+  float log_std = -0.5f;
+  long t = 0;
+
+  FloorMinibatch() {
+    store_obs = gaussian(kRollout, kObs, rng, 0.5f);
+    store_act = gaussian(kRollout, kAct, rng, 0.6f);
+    store_lp = gaussian(kRollout, 1, rng, 1.0f).array() - 2.0f;
+    store_adv = gaussian(kRollout, 1, rng, 1.0f);
+    store_ret = gaussian(kRollout, 1, rng, 3.0f);
+    x.resize(kBatch, kObs);
+    a.resize(kBatch, kAct);
+    lp_old.resize(kBatch, 1);
+    adv.resize(kBatch, 1);
+    ret.resize(kBatch, 1);
+    g_actor.resize(kBatch, kAct);
+    g_critic.resize(kBatch, 1);
+  }
+
+  float run() {
+    const auto start = static_cast<Eigen::Index>(rng.uniform_int(kRollout - kBatch));
+    for (Eigen::Index i = 0; i < kBatch; ++i) {
+      x.row(i) = store_obs.row(start + i);
+      a.row(i) = store_act.row(start + i);
+      lp_old(i, 0) = store_lp(start + i, 0);
+      adv(i, 0) = store_adv(start + i, 0);
+      ret(i, 0) = store_ret(start + i, 0);
+    }
+    const float mu = adv.mean();
+    const float sd = std::sqrt((adv.array() - mu).square().sum() / (kBatch - 1));
+    adv = ((adv.array() - mu) / (sd + 1e-8f)).matrix();
+
+    actor.forward(x);
+    mean = actor.out.array().tanh().matrix();
+    critic.forward(x);
+    const float inv_var = std::exp(-2.0f * log_std);
+    const float c = -log_std - 0.5f * std::log(2.0f * 3.14159265f);
+    float loss = 0;
+    for (Eigen::Index i = 0; i < kBatch; ++i) {
+      float lp = 0;
+      for (int j = 0; j < kAct; ++j) {
+        const float d = a(i, j) - mean(i, j);
+        lp += -0.5f * d * d * inv_var + c;
+      }
+      const float rho = std::exp(lp - lp_old(i, 0));
+      const float A = adv(i, 0);
+      const float unclipped = rho * A, clipped = std::clamp(rho, 0.8f, 1.2f) * A;
+      loss -= std::min(unclipped, clipped) / kBatch;
+      // d(-min)/d lp = -A rho / n on the unclipped branch, 0 on the flat one.
+      const float dlp = unclipped <= clipped ? -A * rho / kBatch : 0.0f;
+      for (int j = 0; j < kAct; ++j)  // through d lp / d mean and tanh
+        g_actor(i, j) = dlp * (a(i, j) - mean(i, j)) * inv_var * (1.0f - mean(i, j) * mean(i, j));
+      const float e = critic.out(i, 0) - ret(i, 0);
+      loss += 0.5f * e * e / kBatch;
+      g_critic(i, 0) = 0.5f * 2.0f * e / kBatch;
+    }
+    actor.backward(x, g_actor);
+    critic.backward(x, g_critic);
+
+    // Global norm clip at 0.5, then Adam (PyTorch's formula).
+    float sq = 0;
+    for (HandMlp* net : {&actor, &critic})
+      for (const AdamSlot& s : net->w) sq += s.g.squaredNorm();
+    const float norm = std::sqrt(sq);
+    const float scale = norm > 0.5f ? 0.5f / norm : 1.0f;
+    ++t;
+    const float b1 = 0.9f, b2 = 0.999f, lr = 3e-4f, eps = 1e-8f;
+    const float c1 = 1.0f - std::pow(b1, static_cast<float>(t)), c2 = std::sqrt(1.0f - std::pow(b2, static_cast<float>(t)));
+    for (HandMlp* net : {&actor, &critic})
+      for (AdamSlot& s : net->w) {
+        s.m = b1 * s.m + ((1 - b1) * scale) * s.g;
+        s.v = b2 * s.v + ((1 - b2) * scale * scale) * s.g.cwiseProduct(s.g);
+        s.p.array() -= (lr / c1) * s.m.array() / (s.v.array().sqrt() / c2 + eps);
+      }
+    return loss;
+  }
+};
+
+void BM_PpoMinibatch(benchmark::State& state) {
+  TapeMinibatch u;
+  for (auto _ : state) benchmark::DoNotOptimize(u.run());
+}
+BENCHMARK(BM_PpoMinibatch)->Unit(benchmark::kMicrosecond);
+
+void BM_PpoFloor(benchmark::State& state) {
+  FloorMinibatch f;
+  for (auto _ : state) benchmark::DoNotOptimize(f.run());
+}
+BENCHMARK(BM_PpoFloor)->Unit(benchmark::kMicrosecond);
+
+void BM_PpoTapeVsFloor(benchmark::State& state) {
+  TapeMinibatch u;
+  FloorMinibatch f;
+  double tape = 0, floor = 0;
+  for (auto _ : state) {
+    const double t0 = thread_seconds();
+    benchmark::DoNotOptimize(u.run());
+    const double t1 = thread_seconds();
+    benchmark::DoNotOptimize(f.run());
+    const double t2 = thread_seconds();
+    tape += t1 - t0;
+    floor += t2 - t1;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["tape_us"] = 1e6 * tape / n;
+  state.counters["floor_us"] = 1e6 * floor / n;
+  state.counters["tape_over_floor"] = tape / floor;
+}
+BENCHMARK(BM_PpoTapeVsFloor)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

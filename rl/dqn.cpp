@@ -1,0 +1,225 @@
+// DQN, reading top to bottom like its pseudo-code:
+//
+//   Q, Q_target <- Q; replay D (capacity 40,000); epsilon <- 1
+//   for every environment step:
+//     a <- uniform over the 27 actions with probability epsilon, else argmax_a Q(s, a)
+//     s', r, terminated, truncated <- env.step(discrete_action(a))
+//     D.add(s, a, r, s', terminated, truncated)
+//     if |D| >= warm-up and step % update_every == 0:
+//       sample a minibatch of 64
+//       y <- r + gamma (1 - terminated) max_a' Q_target(s', a')      (no gradient)
+//       minimise mean (Q(s, a) - y)^2 (or Huber) with Adam
+//       epsilon <- max(0.05, 0.9997 epsilon)
+//     every 400 steps after warm-up: Q_target <- Q
+//     s <- s', or reset when the episode ended
+#include <rl/dqn.hpp>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace ag::rl {
+
+// ---------------------------------------------------------------- configuration
+
+DqnConfig DqnConfig::paper() { return DqnConfig{}; }
+
+DqnConfig DqnConfig::tuned() {
+  // To be set from the tuning study.
+  return paper();
+}
+
+namespace {
+[[noreturn]] void bad(const std::string& field, const std::string& value, const char* allowed) {
+  throw std::invalid_argument("DqnConfig." + field + " = " + value + ": " + allowed);
+}
+}  // namespace
+
+void DqnConfig::validate() const {
+  if (hidden.empty()) bad("hidden", "{}", "needs at least one hidden layer");
+  for (int h : hidden)
+    if (h <= 0) bad("hidden", std::to_string(h), "layer sizes must be > 0");
+  if (replay_capacity <= 0) bad("replay_capacity", std::to_string(replay_capacity), "must be > 0");
+  if (batch_size <= 0) bad("batch_size", std::to_string(batch_size), "must be > 0");
+  if (warmup_steps < 1) bad("warmup_steps", std::to_string(warmup_steps), "must be >= 1");
+  if (target_update_interval <= 0)
+    bad("target_update_interval", std::to_string(target_update_interval), "must be > 0");
+  if (update_every <= 0) bad("update_every", std::to_string(update_every), "must be > 0");
+  if (!(gamma >= 0 && gamma <= 1)) bad("gamma", std::to_string(gamma), "must be in [0, 1]");
+  if (!(lr > 0 && std::isfinite(lr))) bad("lr", std::to_string(lr), "must be > 0 and finite");
+  if (!(huber_delta > 0)) bad("huber_delta", std::to_string(huber_delta), "must be > 0");
+  if (!(max_grad_norm >= 0 && std::isfinite(max_grad_norm)))
+    bad("max_grad_norm", std::to_string(max_grad_norm), "must be >= 0 (0 = off) and finite");
+  if (!(reward_scale > 0 && std::isfinite(reward_scale)))
+    bad("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
+  if (!(epsilon_end >= 0 && epsilon_end <= epsilon_start && epsilon_start <= 1))
+    bad("epsilon_start/epsilon_end", std::to_string(epsilon_start) + "/" + std::to_string(epsilon_end),
+        "need 0 <= epsilon_end <= epsilon_start <= 1");
+  if (!(epsilon_decay > 0 && epsilon_decay <= 1))
+    bad("epsilon_decay", std::to_string(epsilon_decay), "must be in (0, 1]");
+  if (total_steps <= 0) bad("total_steps", std::to_string(total_steps), "must be > 0");
+  if (!(exploration_fraction > 0 && exploration_fraction <= 1))
+    bad("exploration_fraction", std::to_string(exploration_fraction), "must be in (0, 1]");
+}
+
+double dqn_epsilon(const DqnConfig& c, long steps, long updates) {
+  if (c.epsilon_schedule == EpsilonSchedule::multiplicative) {
+    const double e = c.epsilon_start * std::pow(c.epsilon_decay, static_cast<double>(updates));
+    return e > c.epsilon_end ? e : c.epsilon_end;
+  }
+  const double span = c.exploration_fraction * static_cast<double>(c.total_steps);
+  const double progress = static_cast<double>(steps) / span;
+  if (progress >= 1) return c.epsilon_end;
+  return c.epsilon_start + (c.epsilon_end - c.epsilon_start) * progress;
+}
+
+// ---------------------------------------------------------------- the TD loss
+
+template <class T>
+Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const Mat<T>& obs,
+                   std::span<const int> actions, const Mat<T>& reward, const Mat<T>& next_obs,
+                   const Mat<T>& terminated, const TdLossOptions<T>& options) {
+  const Eigen::Index n = obs.rows();
+  if (next_obs.rows() != n || reward.rows() != n || reward.cols() != 1 || terminated.rows() != n ||
+      terminated.cols() != 1 || static_cast<Eigen::Index>(actions.size()) != n)
+    throw std::invalid_argument("dqn_td_loss: batch of " + std::to_string(n) + " observations but next_obs has " +
+                                std::to_string(next_obs.rows()) + " rows, reward is " +
+                                std::to_string(reward.rows()) + "x" + std::to_string(reward.cols()) +
+                                ", terminated is " + std::to_string(terminated.rows()) + "x" +
+                                std::to_string(terminated.cols()) + ", actions has " +
+                                std::to_string(actions.size()) + "; need n, (n,1), (n,1), n");
+
+  // The target y is a constant of this loss: a node written in place, so a
+  // reused tape allocates nothing for it after the first update.
+  Var<T> y{};
+  {
+    NoGradGuard<T> no_grad(tape);
+    const Var<T> s2 = tape.constant(next_obs);
+    const Mat<T>& q_next = target.forward(tape, s2).value();
+    const Mat<T>* q_select = &q_next;
+    if (options.double_dqn) q_select = &online.forward(tape, s2).value();
+    const int id = tape.push(false);
+    Mat<T>& yv = tape.node(id).value;
+    yv.resize(n, 1);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Eigen::Index best = 0;
+      q_select->row(i).maxCoeff(&best);
+      yv(i, 0) = reward(i, 0) + options.gamma * (T(1) - terminated(i, 0)) * q_next(i, best);
+    }
+    y = Var<T>{&tape, id};
+  }
+
+  const Var<T> q_sa = gather_rows(online.forward(tape, tape.constant(obs)), actions);
+  return options.loss == TdLossKind::huber ? huber_loss(q_sa, y, options.huber_delta) : mse_loss(q_sa, y);
+}
+
+template Var<float> dqn_td_loss(Tape<float>&, nn::MLP<float>&, nn::MLP<float>&, const Mat<float>&,
+                                std::span<const int>, const Mat<float>&, const Mat<float>&, const Mat<float>&,
+                                const TdLossOptions<float>&);
+template Var<double> dqn_td_loss(Tape<double>&, nn::MLP<double>&, nn::MLP<double>&, const Mat<double>&,
+                                 std::span<const int>, const Mat<double>&, const Mat<double>&, const Mat<double>&,
+                                 const TdLossOptions<double>&);
+
+// ---------------------------------------------------------------- the agent
+
+namespace {
+std::vector<int> q_sizes(const DqnConfig& c) {
+  c.validate();
+  std::vector<int> sizes{env::kObsDim};
+  sizes.insert(sizes.end(), c.hidden.begin(), c.hidden.end());
+  sizes.push_back(env::kNumDiscreteActions);
+  return sizes;
+}
+}  // namespace
+
+DqnAgent::DqnAgent(DqnConfig config, std::uint64_t seed)
+    : config_(std::move(config)),
+      init_rng_(Rng::derive(seed, 0)),
+      explore_rng_(Rng::derive(seed, 1)),
+      replay_rng_(Rng::derive(seed, 2)),
+      q_(q_sizes(config_), nn::Activation::relu, nn::Activation::none, "q", init_rng_),
+      q_target_(q_sizes(config_), nn::Activation::relu, nn::Activation::none, "q_target", init_rng_),
+      adam_(q_.parameters(), nn::AdamConfig{config_.lr, 0.9, 0.999, 1e-8, 0}),
+      replay_(config_.replay_capacity, env::kObsDim, 1),
+      batch_(replay_.make_batch(config_.batch_size)),
+      obs_row_(1, env::kObsDim),
+      q_row_(1, env::kNumDiscreteActions),
+      epsilon_(config_.epsilon_start) {
+  nn::hard_update(q_target_.parameters(), q_.parameters());
+  loss_options_.gamma = static_cast<float>(config_.gamma);
+  loss_options_.loss = config_.loss;
+  loss_options_.huber_delta = static_cast<float>(config_.huber_delta);
+  loss_options_.double_dqn = config_.double_dqn;
+}
+
+std::vector<Parameter<float>*> DqnAgent::parameters() {
+  std::vector<Parameter<float>*> all = q_.parameters();
+  for (Parameter<float>* p : q_target_.parameters()) all.push_back(p);
+  return all;
+}
+
+int DqnAgent::greedy_action(const env::Observation& obs) {
+  obs_row_ = to_row(obs);
+  q_.infer(obs_row_, q_row_);
+  Eigen::Index best = 0;
+  q_row_.row(0).maxCoeff(&best);
+  return static_cast<int>(best);
+}
+
+env::Vec3 DqnAgent::act_deterministic(const env::Observation& obs) {
+  return env::discrete_action(greedy_action(obs));
+}
+
+float DqnAgent::update() {
+  replay_.sample(config_.batch_size, replay_rng_, batch_);
+  tape_.clear();
+  const Var<float> loss = dqn_td_loss(tape_, q_, q_target_, batch_.obs, batch_.action_index, batch_.reward,
+                                      batch_.next_obs, batch_.terminated, loss_options_);
+  adam_.zero_grad();
+  tape_.backward(loss);
+  if (config_.max_grad_norm > 0) nn::clip_grad_norm(adam_.parameters(), static_cast<float>(config_.max_grad_norm));
+  adam_.step();
+  ++updates_;
+  return loss.item();
+}
+
+void DqnAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) {
+  if (steps < 0) throw std::invalid_argument("DqnAgent::train: steps = " + std::to_string(steps) + " must be >= 0");
+  for (long k = 0; k < steps; ++k) {
+    if (env.episode_over()) {
+      obs_ = env.reset().obs;
+      episode_ = EpisodeRecord{};
+    }
+
+    epsilon_ = dqn_epsilon(config_, steps_, updates_);
+    const int action = explore_rng_.uniform() < epsilon_
+                           ? static_cast<int>(explore_rng_.uniform_int(env::kNumDiscreteActions))
+                           : greedy_action(obs_);
+    const env::StepResult r = env.step(env::discrete_action(action));
+    replay_.add(obs_, action, config_.reward_scale * r.reward, r.obs, r.terminated, r.truncated);
+    ++steps_;
+
+    if (steps_ >= config_.warmup_steps) {
+      if (steps_ % config_.update_every == 0) update();
+      if (steps_ % config_.target_update_interval == 0) nn::hard_update(q_target_.parameters(), q_.parameters());
+    }
+
+    episode_.return_ += r.reward;
+    ++episode_.length;
+    obs_ = r.obs;
+    if (r.terminated || r.truncated) {
+      episode_.episode = ++episodes_;
+      episode_.end_step = steps_;
+      episode_.success = r.info.success;
+      episode_.crash = r.info.crash;
+      episode_.out_of_bounds = r.info.out_of_bounds;
+      episode_.depleted = r.info.depleted;
+      episode_.truncated = r.truncated;
+      episode_.battery_used = r.info.battery_used;
+      if (callbacks.on_episode) callbacks.on_episode(episode_);
+    }
+  }
+  epsilon_ = dqn_epsilon(config_, steps_, updates_);
+}
+
+}  // namespace ag::rl

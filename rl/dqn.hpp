@@ -1,0 +1,128 @@
+#pragma once
+// Deep Q-Network (paper 2.4.1, Table 4) on the tape.
+//
+// The TD loss is a free template over the scalar type so that it can be
+// gradient-checked in double; the agent trains in float. Targets bootstrap
+// through a time-limit truncation and stop only at a true terminal:
+//     y = r + gamma (1 - terminated) max_a' Q_target(s', a')
+// (the paper's code uses done = terminated or truncated; this does not).
+// docs/algorithms_dqn_ppo.md gives the pseudo-code and where each number
+// comes from.
+#include <autograd/ops.hpp>
+#include <autograd/tape.hpp>
+#include <env/drone_env.hpp>
+#include <nn/mlp.hpp>
+#include <nn/optim.hpp>
+#include <random/rng.hpp>
+#include <rl/agent.hpp>
+#include <rl/replay_buffer.hpp>
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace ag::rl {
+
+enum class TdLossKind { mse, huber };
+enum class EpsilonSchedule {
+  multiplicative,  // epsilon <- max(end, epsilon * decay) after every update (the paper's code)
+  linear,          // start -> end linearly over exploration_fraction * total_steps environment steps
+};
+
+struct DqnConfig {
+  std::vector<int> hidden = {128, 128};  // Q network 16 -> hidden... -> 27, ReLU
+  long replay_capacity = 40'000;
+  int batch_size = 64;
+  long warmup_steps = 1'000;            // environment steps before the first update
+  long target_update_interval = 400;    // environment steps between hard target updates
+  int update_every = 1;                 // environment steps per gradient update
+  double gamma = 0.99;
+  double lr = 3e-4;
+  TdLossKind loss = TdLossKind::mse;
+  double huber_delta = 1.0;
+  bool double_dqn = false;
+  double max_grad_norm = 0;  // 0: no clipping
+  // Multiplies every reward as it enters the replay (1: the paper's scale).
+  double reward_scale = 1.0;
+
+  EpsilonSchedule epsilon_schedule = EpsilonSchedule::multiplicative;
+  double epsilon_start = 1.0, epsilon_end = 0.05;
+  double epsilon_decay = 0.9997;     // multiplicative: per update
+  long total_steps = 200'000;        // linear: the training length the schedule spans
+  double exploration_fraction = 0.1; // linear: fraction of total_steps spent decaying
+
+  // Table 4 and the paper's code (multiplicative epsilon decay, MSE, no clip).
+  static DqnConfig paper();
+  // To be set from the tuning study; until then the paper's values.
+  static DqnConfig tuned();
+
+  // Throws std::invalid_argument naming the field and the allowed range.
+  void validate() const;
+};
+
+// Epsilon after `updates` gradient updates and `steps` environment steps.
+double dqn_epsilon(const DqnConfig& config, long steps, long updates);
+
+template <class T>
+struct TdLossOptions {
+  T gamma = T(0.99);
+  TdLossKind loss = TdLossKind::mse;
+  T huber_delta = T(1);
+  bool double_dqn = false;
+};
+
+// Mean TD loss over a batch of n transitions: Q_online(obs) gathered at
+// `actions` against the target y computed without gradient from `target`
+// (Double DQN: argmax from `online`, value from `target`). obs, next_obs are
+// (n, obs_dim); reward and terminated are (n, 1), terminated 1 for a true
+// terminal. Only `online` receives gradients.
+template <class T>
+Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const Mat<T>& obs,
+                   std::span<const int> actions, const Mat<T>& reward, const Mat<T>& next_obs,
+                   const Mat<T>& terminated, const TdLossOptions<T>& options);
+
+class DqnAgent final : public Agent {
+ public:
+  DqnAgent(DqnConfig config, std::uint64_t seed);
+  DqnAgent(const DqnAgent&) = delete;  // the optimiser points into the networks
+  DqnAgent& operator=(const DqnAgent&) = delete;
+
+  std::string name() const override { return "dqn"; }
+  env::Vec3 act_deterministic(const env::Observation& obs) override;
+  void train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) override;
+  long steps_done() const override { return steps_; }
+  std::vector<Parameter<float>*> parameters() override;
+
+  // The index of the greedy action (argmax_a Q(obs, a)), tape-free.
+  int greedy_action(const env::Observation& obs);
+  // One gradient update on a sampled minibatch; returns the TD loss.
+  float update();
+
+  double epsilon() const { return epsilon_; }
+  long updates_done() const { return updates_; }
+  const DqnConfig& config() const { return config_; }
+  nn::MLP<float>& q_network() { return q_; }
+  nn::MLP<float>& target_network() { return q_target_; }
+  const ReplayBuffer& replay() const { return replay_; }
+
+ private:
+  DqnConfig config_;
+  Rng init_rng_, explore_rng_, replay_rng_;
+  nn::MLP<float> q_, q_target_;
+  nn::Adam<float> adam_;
+  ReplayBuffer replay_;
+  Batch batch_;
+  Tape<float> tape_;
+  TdLossOptions<float> loss_options_;
+  Mat<float> obs_row_, q_row_;  // act-time workspaces
+
+  long steps_ = 0, updates_ = 0;
+  double epsilon_;
+  // The episode in progress.
+  env::Observation obs_ = env::Observation::Zero();
+  EpisodeRecord episode_;
+  long episodes_ = 0;
+};
+
+}  // namespace ag::rl

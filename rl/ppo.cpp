@@ -1,0 +1,354 @@
+// PPO with GAE, reading top to bottom like its pseudo-code:
+//
+//   actor mu(s) = tanh(MLP(s)), critic V(s), log sigma (fixed -0.5 or learned)
+//   loop:
+//     collect n_steps = 2048 steps:
+//       z <- mu(s) + sigma eps, eps ~ N(0, I);  env.step(clip(z, -1, 1))
+//       store s, z, log N(z; mu(s), sigma), r, V(s), V(s') (0 at a terminal;
+//       at a truncation V of the final observation), terminated, done
+//     A <- GAE(gamma 0.99, lambda 0.95);  R <- A + V
+//     for 10 epochs, for each shuffled minibatch of 64:
+//       A_mb <- (A_mb - mean) / (std + 1e-8)
+//       rho <- exp(log pi(z | s) - log pi_old(z | s))
+//       L <- -mean min(rho A, clip(rho, 0.8, 1.2) A) + 0.5 mean (V(s) - R)^2 - 0.01 H
+//       Adam step on L after clipping the global gradient norm to 0.5
+#include <rl/ppo.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace ag::rl {
+
+// ---------------------------------------------------------------- configuration
+
+PpoConfig PpoConfig::paper() { return PpoConfig{}; }
+
+PpoConfig PpoConfig::tuned() {
+  // To be set from the tuning study.
+  return paper();
+}
+
+namespace {
+[[noreturn]] void bad(const std::string& field, const std::string& value, const char* allowed) {
+  throw std::invalid_argument("PpoConfig." + field + " = " + value + ": " + allowed);
+}
+}  // namespace
+
+void PpoConfig::validate() const {
+  if (hidden.empty()) bad("hidden", "{}", "needs at least one hidden layer");
+  for (int h : hidden)
+    if (h <= 0) bad("hidden", std::to_string(h), "layer sizes must be > 0");
+  if (n_steps <= 0) bad("n_steps", std::to_string(n_steps), "must be > 0");
+  if (epochs <= 0) bad("epochs", std::to_string(epochs), "must be > 0");
+  if (minibatch_size <= 1 || minibatch_size > n_steps)
+    bad("minibatch_size", std::to_string(minibatch_size), "must be in [2, n_steps]");
+  if (!(gamma >= 0 && gamma <= 1)) bad("gamma", std::to_string(gamma), "must be in [0, 1]");
+  if (!(gae_lambda >= 0 && gae_lambda <= 1)) bad("gae_lambda", std::to_string(gae_lambda), "must be in [0, 1]");
+  if (!(clip_range > 0 && clip_range < 1)) bad("clip_range", std::to_string(clip_range), "must be in (0, 1)");
+  if (!(entropy_coef >= 0 && std::isfinite(entropy_coef)))
+    bad("entropy_coef", std::to_string(entropy_coef), "must be >= 0 and finite");
+  if (!(value_coef >= 0 && std::isfinite(value_coef)))
+    bad("value_coef", std::to_string(value_coef), "must be >= 0 and finite");
+  if (!(max_grad_norm >= 0 && std::isfinite(max_grad_norm)))
+    bad("max_grad_norm", std::to_string(max_grad_norm), "must be >= 0 (0 = off) and finite");
+  if (!(lr > 0 && std::isfinite(lr))) bad("lr", std::to_string(lr), "must be > 0 and finite");
+  if (!(reward_scale > 0 && std::isfinite(reward_scale)))
+    bad("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
+  if (!(log_std_init >= -20 && log_std_init <= 2))
+    bad("log_std_init", std::to_string(log_std_init), "must be in [-20, 2]");
+}
+
+// ---------------------------------------------------------------- GAE
+
+void compute_gae(std::span<const float> reward, std::span<const float> value, std::span<const float> next_value,
+                 std::span<const std::uint8_t> terminated, std::span<const std::uint8_t> done, double gamma,
+                 double lambda, std::span<float> advantage, std::span<float> returns) {
+  const std::size_t n = reward.size();
+  if (value.size() != n || next_value.size() != n || terminated.size() != n || done.size() != n ||
+      advantage.size() != n || returns.size() != n)
+    throw std::invalid_argument("compute_gae: " + std::to_string(n) + " rewards but " + std::to_string(value.size()) +
+                                " values, " + std::to_string(next_value.size()) + " next values, " +
+                                std::to_string(terminated.size()) + " terminated, " + std::to_string(done.size()) +
+                                " done, " + std::to_string(advantage.size()) + "/" + std::to_string(returns.size()) +
+                                " outputs; all must be equal");
+  // Accumulated in double: 2,048 terms with gamma lambda ~ 0.94 lose bits in float.
+  double gae = 0;
+  for (std::size_t k = n; k-- > 0;) {
+    const double bootstrap = terminated[k] ? 0.0 : gamma * next_value[k];
+    const double delta = reward[k] + bootstrap - value[k];
+    gae = delta + (done[k] ? 0.0 : gamma * lambda * gae);
+    advantage[k] = static_cast<float>(gae);
+    returns[k] = static_cast<float>(gae + value[k]);
+  }
+}
+
+// ---------------------------------------------------------------- the loss
+
+template <class T>
+PpoLoss<T> ppo_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& critic, Var<T> log_std, const Mat<T>& obs,
+                    const Mat<T>& actions, const Mat<T>& old_log_prob, const Mat<T>& advantages,
+                    const Mat<T>& returns, const PpoLossOptions<T>& options) {
+  const Eigen::Index n = obs.rows();
+  if (actions.rows() != n || old_log_prob.rows() != n || old_log_prob.cols() != 1 || advantages.rows() != n ||
+      advantages.cols() != 1 || returns.rows() != n || returns.cols() != 1 || log_std.rows() != 1 ||
+      log_std.cols() != actions.cols())
+    throw std::invalid_argument("ppo_loss: " + std::to_string(n) + " observations need actions (n, m), " +
+                                "old_log_prob, advantages, returns (n, 1) and log_std (1, m); got actions " +
+                                std::to_string(actions.rows()) + "x" + std::to_string(actions.cols()) +
+                                ", log_std " + std::to_string(log_std.rows()) + "x" +
+                                std::to_string(log_std.cols()));
+  const Var<T> s = tape.constant(obs);
+  const Var<T> adv = tape.constant(advantages);
+
+  const Var<T> log_prob = gaussian_log_prob(tape.constant(actions), actor.forward(tape, s), log_std);
+  const Var<T> ratio = exp(log_prob - tape.constant(old_log_prob));
+  const Var<T> unclipped = mul(ratio, adv);
+  const Var<T> clipped = mul(clamp(ratio, T(1) - options.clip_range, T(1) + options.clip_range), adv);
+  const Var<T> policy = -mean(minimum(unclipped, clipped));
+
+  const Var<T> value = mse_loss(critic.forward(tape, s), tape.constant(returns));
+
+  // H = sum_j (log sigma_j + 1/2 log(2 pi e)) for a diagonal Gaussian.
+  const T half_log_2pi_e = T(0.5) * std::log(T(2) * std::numbers::pi_v<T> * std::numbers::e_v<T>);
+  const Var<T> entropy = sum(log_std) + T(log_std.cols()) * half_log_2pi_e;
+
+  const Var<T> total = policy + options.value_coef * value - options.entropy_coef * entropy;
+  return {total, policy, value, entropy, ratio};
+}
+
+template PpoLoss<float> ppo_loss(Tape<float>&, nn::MLP<float>&, nn::MLP<float>&, Var<float>, const Mat<float>&,
+                                 const Mat<float>&, const Mat<float>&, const Mat<float>&, const Mat<float>&,
+                                 const PpoLossOptions<float>&);
+template PpoLoss<double> ppo_loss(Tape<double>&, nn::MLP<double>&, nn::MLP<double>&, Var<double>,
+                                  const Mat<double>&, const Mat<double>&, const Mat<double>&, const Mat<double>&,
+                                  const Mat<double>&, const PpoLossOptions<double>&);
+
+// ---------------------------------------------------------------- the agent
+
+namespace {
+std::vector<int> net_sizes(const PpoConfig& c, int out) {
+  c.validate();
+  std::vector<int> sizes{env::kObsDim};
+  sizes.insert(sizes.end(), c.hidden.begin(), c.hidden.end());
+  sizes.push_back(out);
+  return sizes;
+}
+
+std::vector<Parameter<float>*> trainable(nn::MLP<float>& actor, nn::MLP<float>& critic, Parameter<float>& log_std,
+                                         bool learn_log_std) {
+  std::vector<Parameter<float>*> all = actor.parameters();
+  for (Parameter<float>* p : critic.parameters()) all.push_back(p);
+  if (learn_log_std) all.push_back(&log_std);
+  return all;
+}
+}  // namespace
+
+PpoAgent::PpoAgent(PpoConfig config, std::uint64_t seed)
+    : config_(std::move(config)),
+      init_rng_(Rng::derive(seed, 0)),
+      sample_rng_(Rng::derive(seed, 1)),
+      shuffle_rng_(Rng::derive(seed, 2)),
+      actor_(net_sizes(config_, env::kActDim), nn::Activation::relu, nn::Activation::tanh, "actor", init_rng_,
+             config_.init),
+      critic_(net_sizes(config_, 1), nn::Activation::relu, nn::Activation::none, "critic", init_rng_, config_.init),
+      log_std_("actor.log_std", Mat<float>::Constant(1, env::kActDim, static_cast<float>(config_.log_std_init))),
+      adam_(trainable(actor_, critic_, log_std_, config_.learn_log_std),
+            nn::AdamConfig{config_.lr, 0.9, 0.999, 1e-8, 0}),
+      obs_(config_.n_steps, env::kObsDim),
+      actions_(config_.n_steps, env::kActDim),
+      log_prob_(config_.n_steps, 1),
+      reward_(static_cast<std::size_t>(config_.n_steps)),
+      value_(reward_.size()),
+      next_value_(reward_.size()),
+      advantage_(reward_.size()),
+      return_(reward_.size()),
+      terminated_(reward_.size()),
+      done_(reward_.size()),
+      order_(reward_.size()),
+      mb_obs_(config_.minibatch_size, env::kObsDim),
+      mb_actions_(config_.minibatch_size, env::kActDim),
+      mb_log_prob_(config_.minibatch_size, 1),
+      mb_adv_(config_.minibatch_size, 1),
+      mb_ret_(config_.minibatch_size, 1),
+      obs_row_(1, env::kObsDim),
+      mean_row_(1, env::kActDim),
+      value_row_(1, 1) {
+  if (config_.init == nn::Init::orthogonal) {
+    // A near-zero policy head starts every action near the mean 0 with the
+    // same spread (SB3/CleanRL); the MLP already gave the value head gain 1.
+    nn::init_orthogonal(actor_.layer(actor_.num_layers() - 1).weight, init_rng_, 0.01f);
+  }
+  trained_ = adam_.parameters();
+  loss_options_.clip_range = static_cast<float>(config_.clip_range);
+  loss_options_.value_coef = static_cast<float>(config_.value_coef);
+  loss_options_.entropy_coef = static_cast<float>(config_.entropy_coef);
+}
+
+std::vector<Parameter<float>*> PpoAgent::parameters() {
+  std::vector<Parameter<float>*> all = actor_.parameters();
+  all.push_back(&log_std_);
+  for (Parameter<float>* p : critic_.parameters()) all.push_back(p);
+  return all;
+}
+
+env::Vec3 PpoAgent::act_deterministic(const env::Observation& obs) {
+  obs_row_ = to_row(obs);
+  actor_.infer(obs_row_, mean_row_);
+  env::Vec3 u;
+  for (int j = 0; j < env::kActDim; ++j) u(j) = std::clamp(static_cast<double>(mean_row_(0, j)), -1.0, 1.0);
+  return u;
+}
+
+void PpoAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) {
+  if (steps < 0) throw std::invalid_argument("PpoAgent::train: steps = " + std::to_string(steps) + " must be >= 0");
+  const float half_log_2pi = 0.5f * std::log(2.0f * std::numbers::pi_v<float>);
+  for (long k = 0; k < steps; ++k) {
+    if (env.episode_over()) {
+      current_obs_ = env.reset().obs;
+      have_value_ = false;
+      episode_ = EpisodeRecord{};
+    }
+    obs_row_ = to_row(current_obs_);
+    if (!have_value_) {
+      critic_.infer(obs_row_, value_row_);
+      current_value_ = value_row_(0, 0);
+    }
+
+    // z = mean + sigma eps; log N(z; mean, sigma) in the form gaussian_log_prob
+    // uses, so the first epoch's ratio is 1 up to rounding.
+    actor_.infer(obs_row_, mean_row_);
+    const int t = filled_;
+    float log_prob = 0;
+    env::Vec3 u;
+    for (int j = 0; j < env::kActDim; ++j) {
+      const float log_sigma = log_std_.value(0, j);
+      const float z = mean_row_(0, j) + std::exp(log_sigma) * static_cast<float>(sample_rng_.normal());
+      actions_(t, j) = z;
+      const float standardised = (z - mean_row_(0, j)) * std::exp(-log_sigma);
+      log_prob += -0.5f * standardised * standardised - log_sigma - half_log_2pi;
+      u(j) = std::clamp(static_cast<double>(z), -1.0, 1.0);
+    }
+    const env::StepResult r = env.step(u);
+    ++steps_;
+
+    obs_.row(t) = obs_row_;
+    log_prob_(t, 0) = log_prob;
+    reward_[static_cast<std::size_t>(t)] = static_cast<float>(config_.reward_scale * r.reward);
+    value_[static_cast<std::size_t>(t)] = current_value_;
+    terminated_[static_cast<std::size_t>(t)] = r.terminated ? 1 : 0;
+    done_[static_cast<std::size_t>(t)] = (r.terminated || r.truncated) ? 1 : 0;
+    // V(s') of the observation this step produced; at a truncation it is the
+    // final observation, read here before the next reset replaces it.
+    float next_value = 0;
+    if (!r.terminated) {
+      obs_row_ = to_row(r.obs);
+      critic_.infer(obs_row_, value_row_);
+      next_value = value_row_(0, 0);
+    }
+    next_value_[static_cast<std::size_t>(t)] = next_value;
+    ++filled_;
+
+    episode_.return_ += r.reward;
+    ++episode_.length;
+    current_obs_ = r.obs;
+    current_value_ = next_value;
+    have_value_ = !(r.terminated || r.truncated);
+    if (r.terminated || r.truncated) {
+      episode_.episode = ++episodes_;
+      episode_.end_step = steps_;
+      episode_.success = r.info.success;
+      episode_.crash = r.info.crash;
+      episode_.out_of_bounds = r.info.out_of_bounds;
+      episode_.depleted = r.info.depleted;
+      episode_.truncated = r.truncated;
+      episode_.battery_used = r.info.battery_used;
+      if (callbacks.on_episode) callbacks.on_episode(episode_);
+    }
+
+    if (filled_ == config_.n_steps) {
+      update();
+      have_value_ = false;  // the critic changed
+    }
+  }
+}
+
+void PpoAgent::compute_advantages() {
+  const auto n = static_cast<std::size_t>(filled_);
+  compute_gae(std::span<const float>(reward_.data(), n), std::span<const float>(value_.data(), n),
+              std::span<const float>(next_value_.data(), n), std::span<const std::uint8_t>(terminated_.data(), n),
+              std::span<const std::uint8_t>(done_.data(), n), config_.gamma, config_.gae_lambda,
+              std::span<float>(advantage_.data(), n), std::span<float>(return_.data(), n));
+}
+
+void PpoAgent::update() {
+  if (filled_ < 2) {
+    filled_ = 0;
+    return;
+  }
+  compute_advantages();
+  const int n = filled_;
+  for (int i = 0; i < n; ++i) order_[static_cast<std::size_t>(i)] = i;
+  for (int epoch = 0; epoch < config_.epochs; ++epoch) {
+    // Fisher-Yates with the project's generator.
+    for (int i = n - 1; i > 0; --i) {
+      const auto j = static_cast<int>(shuffle_rng_.uniform_int(static_cast<std::uint64_t>(i) + 1));
+      std::swap(order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(j)]);
+    }
+    for (int start = 0; start < n; start += config_.minibatch_size) {
+      const int count = std::min(config_.minibatch_size, n - start);
+      if (count < 2) continue;  // a lone row has no advantage spread to normalise by
+      update_minibatch(std::span<const int>(order_.data() + start, static_cast<std::size_t>(count)));
+    }
+  }
+  ++updates_;
+  filled_ = 0;
+}
+
+float PpoAgent::update_minibatch(std::span<const int> rows) {
+  const auto m = static_cast<Eigen::Index>(rows.size());
+  mb_obs_.resize(m, env::kObsDim);
+  mb_actions_.resize(m, env::kActDim);
+  mb_log_prob_.resize(m, 1);
+  mb_adv_.resize(m, 1);
+  mb_ret_.resize(m, 1);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const int r = rows[static_cast<std::size_t>(i)];
+    if (r < 0 || r >= filled_)
+      throw std::invalid_argument("PpoAgent::update_minibatch: row " + std::to_string(r) + " outside [0, " +
+                                  std::to_string(filled_) + ")");
+    mb_obs_.row(i) = obs_.row(r);
+    mb_actions_.row(i) = actions_.row(r);
+    mb_log_prob_(i, 0) = log_prob_(r, 0);
+    mb_adv_(i, 0) = advantage_[static_cast<std::size_t>(r)];
+    mb_ret_(i, 0) = return_[static_cast<std::size_t>(r)];
+  }
+  if (config_.normalize_advantages && m > 1) {
+    const float mu = mb_adv_.mean();
+    // Sample standard deviation (n - 1), as torch.std in SB3.
+    const float sd = std::sqrt((mb_adv_.array() - mu).square().sum() / static_cast<float>(m - 1));
+    mb_adv_ = ((mb_adv_.array() - mu) / (sd + 1e-8f)).matrix();
+  }
+
+  tape_.clear();
+  const Var<float> log_std = config_.learn_log_std ? tape_.param(log_std_) : tape_.frozen(log_std_);
+  const PpoLoss<float> loss = ppo_loss(tape_, actor_, critic_, log_std, mb_obs_, mb_actions_, mb_log_prob_, mb_adv_,
+                                       mb_ret_, loss_options_);
+  adam_.zero_grad();
+  tape_.backward(loss.total);
+  if (config_.max_grad_norm > 0) nn::clip_grad_norm(trained_, static_cast<float>(config_.max_grad_norm));
+  adam_.step();
+
+  const Mat<float>& rho = loss.ratio.value();
+  const float lo = 1.0f - loss_options_.clip_range, hi = 1.0f + loss_options_.clip_range;
+  stats_.policy_loss = loss.policy.item();
+  stats_.value_loss = loss.value.item();
+  stats_.entropy = loss.entropy.item();
+  stats_.clip_fraction =
+      static_cast<float>(((rho.array() < lo) || (rho.array() > hi)).count()) / static_cast<float>(m);
+  return loss.total.item();
+}
+
+}  // namespace ag::rl

@@ -1,0 +1,309 @@
+// Soft Actor-Critic. Reads top to bottom like the pseudo-code of
+// docs/algorithms.md: config, the policy sample, the TD target, the three
+// losses, then the agent's act / update / train loop.
+#include <rl/sac.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace ag::rl {
+
+// ------------------------------------------------------------------ config
+
+SacConfig SacConfig::paper() { return SacConfig{}; }
+
+SacConfig SacConfig::tuned() {
+  // To be set from the tuning study.
+  return paper();
+}
+
+namespace {
+[[noreturn]] void bad_field(const std::string& field, const std::string& value, const char* allowed) {
+  throw std::invalid_argument("SacConfig." + field + " = " + value + ": " + allowed);
+}
+}  // namespace
+
+void SacConfig::validate() const {
+  if (hidden.empty()) bad_field("hidden", "{}", "needs at least one hidden layer");
+  for (std::size_t i = 0; i < hidden.size(); ++i)
+    if (hidden[i] <= 0) bad_field("hidden[" + std::to_string(i) + "]", std::to_string(hidden[i]), "must be > 0");
+  if (buffer_capacity <= 0) bad_field("buffer_capacity", std::to_string(buffer_capacity), "must be > 0");
+  if (batch_size <= 0) bad_field("batch_size", std::to_string(batch_size), "must be > 0");
+  if (warmup < 0) bad_field("warmup", std::to_string(warmup), "must be >= 0");
+  if (!(gamma >= 0 && gamma <= 1)) bad_field("gamma", std::to_string(gamma), "must lie in [0, 1]");
+  if (!(tau >= 0 && tau <= 1)) bad_field("tau", std::to_string(tau), "must lie in [0, 1]");
+  if (!(actor_lr > 0)) bad_field("actor_lr", std::to_string(actor_lr), "must be > 0");
+  if (!(critic_lr > 0)) bad_field("critic_lr", std::to_string(critic_lr), "must be > 0");
+  if (!(alpha_lr > 0)) bad_field("alpha_lr", std::to_string(alpha_lr), "must be > 0");
+  if (auto_alpha ? !(alpha > 0 && std::isfinite(alpha)) : !(alpha >= 0 && std::isfinite(alpha)))
+    bad_field("alpha", std::to_string(alpha), auto_alpha ? "must be > 0 (its log is learned)" : "must be >= 0");
+  if (!std::isfinite(target_entropy)) bad_field("target_entropy", std::to_string(target_entropy), "must be finite");
+  if (!(log_std_min < log_std_max) || !std::isfinite(log_std_min) || !std::isfinite(log_std_max))
+    bad_field("log_std_min", std::to_string(log_std_min), "must be finite and below log_std_max");
+  if (updates_per_step < 0) bad_field("updates_per_step", std::to_string(updates_per_step), "must be >= 0");
+  if (!(actor_head_scale > 0 && std::isfinite(actor_head_scale)))
+    bad_field("actor_head_scale", std::to_string(actor_head_scale), "must be > 0 and finite");
+  if (!(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm)))
+    bad_field("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
+}
+
+// ------------------------------------------------------------------ losses
+
+// u = mean + sigma * eps; a = tanh(u);
+// log pi(a|s) = log N(u; mean, sigma) - sum_j log(1 - tanh(u_j)^2).
+template <class T>
+PolicySample<T> sac_policy_sample(Tape<T>& tape, nn::MLP<T>& actor, Var<T> obs, const Mat<T>& noise,
+                                  T log_std_min, T log_std_max) {
+  const Var<T> out = actor.forward(tape, obs);
+  const Eigen::Index act_dim = out.cols() / 2;
+  if (out.cols() != 2 * act_dim || noise.rows() != out.rows() || noise.cols() != act_dim)
+    throw std::invalid_argument("sac_policy_sample: noise is " + std::to_string(noise.rows()) + "x" +
+                                std::to_string(noise.cols()) + ", the actor gives " + std::to_string(out.rows()) +
+                                " rows of " + std::to_string(out.cols()) + " = (mean, log sigma) columns");
+  const Var<T> mean = slice_cols(out, 0, act_dim);
+  const Var<T> log_std = clamp(slice_cols(out, act_dim, act_dim), log_std_min, log_std_max);
+  const Var<T> u = mean + mul(exp(log_std), tape.constant(noise));
+  return {tanh(u), gaussian_log_prob(u, mean, log_std) - tanh_log_det_jacobian(u)};
+}
+
+// y = r + gamma (1 - terminated) (min_i Q_i'(s', a') - alpha log pi(a'|s')), a' ~ pi(.|s').
+template <class T>
+Var<T> sac_td_target(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1_target, nn::MLP<T>& q2_target,
+                     const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
+                     const Mat<T>& next_noise, T gamma, T alpha, T log_std_min, T log_std_max) {
+  NoGradGuard<T> no_grad(tape);
+  const Var<T> s2 = tape.constant(next_obs);
+  const PolicySample<T> next = sac_policy_sample(tape, actor, s2, next_noise, log_std_min, log_std_max);
+  const Var<T> s2a2 = concat_cols(s2, next.action);
+  const Var<T> q_next = minimum(q1_target.forward(tape, s2a2), q2_target.forward(tape, s2a2));
+  const Var<T> not_terminal = tape.constant((T(1) - terminated.array()).matrix());
+  return tape.constant(reward) + gamma * mul(not_terminal, q_next - alpha * next.log_pi);
+}
+
+// L_Q = mse(Q1(s, a), y) + mse(Q2(s, a), y).
+template <class T>
+Var<T> sac_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor, nn::MLP<T>& q1_target,
+                       nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action, const Mat<T>& reward,
+                       const Mat<T>& next_obs, const Mat<T>& terminated, const Mat<T>& next_noise, T gamma, T alpha,
+                       T log_std_min, T log_std_max) {
+  const Var<T> y = sac_td_target(tape, actor, q1_target, q2_target, reward, next_obs, terminated, next_noise, gamma,
+                                 alpha, log_std_min, log_std_max);
+  const Var<T> sa = concat_cols(tape.constant(obs), tape.constant(action));
+  return mse_loss(q1.forward(tape, sa), y) + mse_loss(q2.forward(tape, sa), y);
+}
+
+// L_pi = mean(alpha log pi(a|s) - min_i Q_i(s, a)), a = tanh(mean + sigma eps), critics frozen.
+template <class T>
+Var<T> sac_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, nn::MLP<T>& q2, const Mat<T>& obs,
+                      const Mat<T>& noise, T alpha, T log_std_min, T log_std_max, Mat<T>* log_pi_out) {
+  const Var<T> s = tape.constant(obs);
+  const PolicySample<T> pi = sac_policy_sample(tape, actor, s, noise, log_std_min, log_std_max);
+  const Var<T> sa = concat_cols(s, pi.action);
+  const Var<T> q = minimum(q1.forward_frozen(tape, sa), q2.forward_frozen(tape, sa));
+  if (log_pi_out) *log_pi_out = pi.log_pi.value();
+  return mean(alpha * pi.log_pi - q);
+}
+
+// L_alpha = -mean(log alpha * (log pi + target entropy)).
+template <class T>
+Var<T> sac_alpha_loss(Tape<T>& tape, Parameter<T>& log_alpha, const Mat<T>& log_pi, T target_entropy) {
+  if (log_alpha.rows() != 1 || log_alpha.cols() != 1)
+    throw std::invalid_argument("sac_alpha_loss: log_alpha is " + std::to_string(log_alpha.rows()) + "x" +
+                                std::to_string(log_alpha.cols()) + ", expected 1x1");
+  const Var<T> entropy_gap = tape.constant((log_pi.array() + target_entropy).matrix());
+  return -mean(mul(tape.param(log_alpha), entropy_gap));
+}
+
+#define AG_SAC_INSTANTIATE(T)                                                                                    \
+  template PolicySample<T> sac_policy_sample(Tape<T>&, nn::MLP<T>&, Var<T>, const Mat<T>&, T, T);                \
+  template Var<T> sac_td_target(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&, const Mat<T>&,   \
+                                const Mat<T>&, const Mat<T>&, T, T, T, T);                                       \
+  template Var<T> sac_critic_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&,     \
+                                  const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&,     \
+                                  const Mat<T>&, T, T, T, T);                                                    \
+  template Var<T> sac_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&, const Mat<T>&, \
+                                 T, T, T, Mat<T>*);                                                              \
+  template Var<T> sac_alpha_loss(Tape<T>&, Parameter<T>&, const Mat<T>&, T);
+AG_SAC_INSTANTIATE(float)
+AG_SAC_INSTANTIATE(double)
+#undef AG_SAC_INSTANTIATE
+
+// ------------------------------------------------------------------ agent
+
+namespace {
+std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
+  std::vector<int> sizes{in};
+  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
+  sizes.push_back(out);
+  return sizes;
+}
+
+const SacConfig& validated(const SacConfig& c) {
+  c.validate();
+  return c;
+}
+
+std::vector<Parameter<float>*> concat(std::vector<Parameter<float>*> a, const std::vector<Parameter<float>*>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+}  // namespace
+
+SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
+    : config_(validated(config)),
+      rng_(Rng::derive(seed, kRngStream)),
+      actor_(layer_sizes(env::kObsDim, config_.hidden, 2 * env::kActDim), nn::Activation::relu,
+             nn::Activation::none, "actor", rng_),
+      q1_(layer_sizes(env::kObsDim + env::kActDim, config_.hidden, 1), nn::Activation::relu, nn::Activation::none,
+          "q1", rng_),
+      q2_(layer_sizes(env::kObsDim + env::kActDim, config_.hidden, 1), nn::Activation::relu, nn::Activation::none,
+          "q2", rng_),
+      q1_target_(layer_sizes(env::kObsDim + env::kActDim, config_.hidden, 1), nn::Activation::relu,
+                 nn::Activation::none, "q1_target", rng_),
+      q2_target_(layer_sizes(env::kObsDim + env::kActDim, config_.hidden, 1), nn::Activation::relu,
+                 nn::Activation::none, "q2_target", rng_),
+      log_alpha_("log_alpha", Mat<float>::Constant(1, 1, static_cast<float>(std::log(config_.alpha)))),
+      alpha_(static_cast<float>(config_.alpha)),
+      buffer_(config_.buffer_capacity, env::kObsDim, env::kActDim),
+      batch_(buffer_.make_batch(config_.batch_size)),
+      noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
+      next_noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
+      log_pi_(Mat<float>::Zero(config_.batch_size, 1)),
+      obs_row_(Mat<float>::Zero(1, env::kObsDim)),
+      actor_out_(Mat<float>::Zero(1, 2 * env::kActDim)),
+      unit_seed_(Mat<float>::Ones(1, 1)) {
+  if (config_.actor_head_scale != 1.0) {
+    Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;
+    head.value *= static_cast<float>(config_.actor_head_scale);
+    ++head.version;
+  }
+  nn::hard_update(q1_target_.parameters(), q1_.parameters());
+  nn::hard_update(q2_target_.parameters(), q2_.parameters());
+  critic_params_ = concat(q1_.parameters(), q2_.parameters());
+  critic_target_params_ = concat(q1_target_.parameters(), q2_target_.parameters());
+  const auto adam = [](double lr) { return nn::AdamConfig{lr, 0.9, 0.999, 1e-8, 0}; };
+  actor_opt_ = std::make_unique<nn::Adam<float>>(actor_.parameters(), adam(config_.actor_lr));
+  critic_opt_ = std::make_unique<nn::Adam<float>>(critic_params_, adam(config_.critic_lr));
+  alpha_opt_ = std::make_unique<nn::Adam<float>>(std::vector<Parameter<float>*>{&log_alpha_}, adam(config_.alpha_lr));
+}
+
+std::vector<Parameter<float>*> SacAgent::parameters() {
+  auto all = concat(actor_.parameters(), critic_params_);
+  all = concat(std::move(all), critic_target_params_);
+  all.push_back(&log_alpha_);
+  return all;
+}
+
+void SacAgent::fill_normal(Mat<float>& m) {
+  for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = static_cast<float>(rng_.normal());
+}
+
+env::Vec3 SacAgent::act_deterministic(const env::Observation& obs) {
+  obs_row_ = obs.cast<float>().transpose();
+  actor_.infer(obs_row_, actor_out_);
+  return {std::tanh(static_cast<double>(actor_out_(0, 0))), std::tanh(static_cast<double>(actor_out_(0, 1))),
+          std::tanh(static_cast<double>(actor_out_(0, 2)))};
+}
+
+env::Vec3 SacAgent::act(const env::Observation& obs) {
+  obs_row_ = obs.cast<float>().transpose();
+  actor_.infer(obs_row_, actor_out_);
+  const float lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
+  env::Vec3 a;
+  for (int j = 0; j < env::kActDim; ++j) {
+    const float sigma = std::exp(std::clamp(actor_out_(0, env::kActDim + j), lo, hi));
+    a(j) = std::tanh(static_cast<double>(actor_out_(0, j) + sigma * static_cast<float>(rng_.normal())));
+  }
+  return a;
+}
+
+// One update: critics on the TD target, then the actor against the freshly
+// stepped critics (recorded anew, so no graph reads a stale parameter), then
+// the temperature, then the targets.
+void SacAgent::update() {
+  if (buffer_.empty()) throw std::logic_error("SacAgent::update: the replay buffer is empty");
+  const auto gamma = static_cast<float>(config_.gamma);
+  const auto lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
+  const auto clip = static_cast<float>(config_.grad_clip_norm);
+  buffer_.sample(config_.batch_size, rng_, batch_);
+
+  fill_normal(next_noise_);
+  critic_tape_.clear();
+  const Var<float> critic_loss =
+      sac_critic_loss(critic_tape_, q1_, q2_, actor_, q1_target_, q2_target_, batch_.obs, batch_.action,
+                      batch_.reward, batch_.next_obs, batch_.terminated, next_noise_, gamma, alpha_, lo, hi);
+  critic_opt_->zero_grad();
+  critic_tape_.backward(critic_loss, unit_seed_);
+  if (clip > 0) nn::clip_grad_norm(critic_params_, clip);
+  critic_opt_->step();
+  last_critic_loss_ = critic_loss.item();
+
+  fill_normal(noise_);
+  actor_tape_.clear();
+  const Var<float> actor_loss = sac_actor_loss(actor_tape_, actor_, q1_, q2_, batch_.obs, noise_, alpha_, lo, hi, &log_pi_);
+  actor_opt_->zero_grad();
+  actor_tape_.backward(actor_loss, unit_seed_);
+  if (clip > 0) nn::clip_grad_norm(actor_opt_->parameters(), clip);
+  actor_opt_->step();
+  last_actor_loss_ = actor_loss.item();
+
+  if (config_.auto_alpha) {
+    alpha_tape_.clear();
+    const Var<float> alpha_loss =
+        sac_alpha_loss(alpha_tape_, log_alpha_, log_pi_, static_cast<float>(config_.target_entropy));
+    alpha_opt_->zero_grad();
+    alpha_tape_.backward(alpha_loss, unit_seed_);
+    alpha_opt_->step();
+    alpha_ = std::exp(log_alpha_.value(0, 0));
+  }
+
+  nn::polyak_update(critic_target_params_, critic_params_, static_cast<float>(config_.tau));
+  ++updates_done_;
+}
+
+// for each step: act, step the environment, store (s, a, r, s', terminated,
+// truncated), reset at either end, update once the buffer is warm.
+void SacAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) {
+  if (steps < 0) throw std::invalid_argument("SacAgent::train: steps = " + std::to_string(steps) + ": must be >= 0");
+  for (long k = 0; k < steps; ++k) {
+    if (env.episode_over()) {
+      env.reset();
+      episode_return_ = 0;
+    }
+    const env::Observation obs = env.observation();
+    const bool warming_up = buffer_.size() < config_.warmup;
+    env::Vec3 action;
+    if (config_.random_warmup_actions && warming_up) {
+      for (int j = 0; j < env::kActDim; ++j) action(j) = rng_.uniform(-1.0, 1.0);
+    } else {
+      action = act(obs);
+    }
+    const env::StepResult r = env.step(action);
+    buffer_.add(obs, action, r.reward, r.obs, r.terminated, r.truncated);
+    episode_return_ += r.reward;
+    ++steps_done_;
+    if (r.terminated || r.truncated) {
+      ++episodes_done_;
+      if (callbacks.on_episode) {
+        EpisodeRecord rec;
+        rec.episode = episodes_done_;
+        rec.end_step = steps_done_;
+        rec.return_ = episode_return_;
+        rec.length = r.info.step;
+        rec.success = r.info.success;
+        rec.crash = r.info.crash;
+        rec.out_of_bounds = r.info.out_of_bounds;
+        rec.depleted = r.info.depleted;
+        rec.truncated = r.truncated;
+        rec.battery_used = r.info.battery_used;
+        callbacks.on_episode(rec);
+      }
+    }
+    if (buffer_.size() >= std::max<long>(config_.warmup, 1))
+      for (int u = 0; u < config_.updates_per_step; ++u) update();
+  }
+}
+
+}  // namespace ag::rl

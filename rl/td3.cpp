@@ -1,0 +1,253 @@
+// TD3. Reads like the pseudo-code of docs/algorithms.md: config, the TD
+// target with target policy smoothing, the two losses, then the agent.
+#include <rl/td3.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace ag::rl {
+
+// ------------------------------------------------------------------ config
+
+Td3Config Td3Config::paper() { return Td3Config{}; }
+
+Td3Config Td3Config::tuned() {
+  // To be set from the tuning study.
+  return paper();
+}
+
+namespace {
+[[noreturn]] void bad_field(const std::string& field, const std::string& value, const char* allowed) {
+  throw std::invalid_argument("Td3Config." + field + " = " + value + ": " + allowed);
+}
+}  // namespace
+
+void Td3Config::validate() const {
+  if (hidden.empty()) bad_field("hidden", "{}", "needs at least one hidden layer");
+  for (std::size_t i = 0; i < hidden.size(); ++i)
+    if (hidden[i] <= 0) bad_field("hidden[" + std::to_string(i) + "]", std::to_string(hidden[i]), "must be > 0");
+  if (buffer_capacity <= 0) bad_field("buffer_capacity", std::to_string(buffer_capacity), "must be > 0");
+  if (batch_size <= 0) bad_field("batch_size", std::to_string(batch_size), "must be > 0");
+  if (warmup < 0) bad_field("warmup", std::to_string(warmup), "must be >= 0");
+  if (!(gamma >= 0 && gamma <= 1)) bad_field("gamma", std::to_string(gamma), "must lie in [0, 1]");
+  if (!(tau >= 0 && tau <= 1)) bad_field("tau", std::to_string(tau), "must lie in [0, 1]");
+  if (!(actor_lr > 0)) bad_field("actor_lr", std::to_string(actor_lr), "must be > 0");
+  if (!(critic_lr > 0)) bad_field("critic_lr", std::to_string(critic_lr), "must be > 0");
+  if (!(exploration_sigma >= 0 && std::isfinite(exploration_sigma)))
+    bad_field("exploration_sigma", std::to_string(exploration_sigma), "must be >= 0 and finite");
+  if (!(target_noise_sigma >= 0 && std::isfinite(target_noise_sigma)))
+    bad_field("target_noise_sigma", std::to_string(target_noise_sigma), "must be >= 0 and finite");
+  if (!(target_noise_clip >= 0 && std::isfinite(target_noise_clip)))
+    bad_field("target_noise_clip", std::to_string(target_noise_clip), "must be >= 0 and finite");
+  if (policy_delay < 1) bad_field("policy_delay", std::to_string(policy_delay), "must be >= 1");
+  if (updates_per_step < 0) bad_field("updates_per_step", std::to_string(updates_per_step), "must be >= 0");
+  if (!(actor_head_scale > 0 && std::isfinite(actor_head_scale)))
+    bad_field("actor_head_scale", std::to_string(actor_head_scale), "must be > 0 and finite");
+  if (!(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm)))
+    bad_field("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
+}
+
+// ------------------------------------------------------------------ losses
+
+// a' = clip(mu'(s') + eps, -1, 1), eps = clip(N(0, sigma^2), -c, c);
+// y = r + gamma (1 - terminated) min_i Q_i'(s', a').
+template <class T>
+Var<T> td3_td_target(Tape<T>& tape, nn::MLP<T>& actor_target, nn::MLP<T>& q1_target, nn::MLP<T>& q2_target,
+                     const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
+                     const Mat<T>& smoothing_noise, T gamma) {
+  NoGradGuard<T> no_grad(tape);
+  const Var<T> s2 = tape.constant(next_obs);
+  const Var<T> a2 = clamp(actor_target.forward(tape, s2) + tape.constant(smoothing_noise), T(-1), T(1));
+  const Var<T> s2a2 = concat_cols(s2, a2);
+  const Var<T> q_next = minimum(q1_target.forward(tape, s2a2), q2_target.forward(tape, s2a2));
+  const Var<T> not_terminal = tape.constant((T(1) - terminated.array()).matrix());
+  return tape.constant(reward) + gamma * mul(not_terminal, q_next);
+}
+
+// L_Q = mse(Q1(s, a), y) + mse(Q2(s, a), y).
+template <class T>
+Var<T> td3_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor_target,
+                       nn::MLP<T>& q1_target, nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action,
+                       const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
+                       const Mat<T>& smoothing_noise, T gamma) {
+  const Var<T> y =
+      td3_td_target(tape, actor_target, q1_target, q2_target, reward, next_obs, terminated, smoothing_noise, gamma);
+  const Var<T> sa = concat_cols(tape.constant(obs), tape.constant(action));
+  return mse_loss(q1.forward(tape, sa), y) + mse_loss(q2.forward(tape, sa), y);
+}
+
+// L_mu = -mean(Q1(s, mu(s))), Q1 frozen.
+template <class T>
+Var<T> td3_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, const Mat<T>& obs) {
+  const Var<T> s = tape.constant(obs);
+  return -mean(q1.forward_frozen(tape, concat_cols(s, actor.forward(tape, s))));
+}
+
+#define AG_TD3_INSTANTIATE(T)                                                                                    \
+  template Var<T> td3_td_target(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&, const Mat<T>&,   \
+                                const Mat<T>&, const Mat<T>&, T);                                                \
+  template Var<T> td3_critic_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&,     \
+                                  const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&,     \
+                                  const Mat<T>&, T);                                                             \
+  template Var<T> td3_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&);
+AG_TD3_INSTANTIATE(float)
+AG_TD3_INSTANTIATE(double)
+#undef AG_TD3_INSTANTIATE
+
+// ------------------------------------------------------------------ agent
+
+namespace {
+std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
+  std::vector<int> sizes{in};
+  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
+  sizes.push_back(out);
+  return sizes;
+}
+
+const Td3Config& validated(const Td3Config& c) {
+  c.validate();
+  return c;
+}
+
+std::vector<Parameter<float>*> concat(std::vector<Parameter<float>*> a, const std::vector<Parameter<float>*>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+nn::MLP<float> make_critic(const std::vector<int>& hidden, const char* name, Rng& rng) {
+  return nn::MLP<float>(layer_sizes(env::kObsDim + env::kActDim, hidden, 1), nn::Activation::relu,
+                        nn::Activation::none, name, rng);
+}
+
+nn::MLP<float> make_actor(const std::vector<int>& hidden, const char* name, Rng& rng) {
+  return nn::MLP<float>(layer_sizes(env::kObsDim, hidden, env::kActDim), nn::Activation::relu,
+                        nn::Activation::tanh, name, rng);
+}
+}  // namespace
+
+Td3Agent::Td3Agent(const Td3Config& config, std::uint64_t seed)
+    : config_(validated(config)),
+      rng_(Rng::derive(seed, kRngStream)),
+      actor_(make_actor(config_.hidden, "actor", rng_)),
+      actor_target_(make_actor(config_.hidden, "actor_target", rng_)),
+      q1_(make_critic(config_.hidden, "q1", rng_)),
+      q2_(make_critic(config_.hidden, "q2", rng_)),
+      q1_target_(make_critic(config_.hidden, "q1_target", rng_)),
+      q2_target_(make_critic(config_.hidden, "q2_target", rng_)),
+      buffer_(config_.buffer_capacity, env::kObsDim, env::kActDim),
+      batch_(buffer_.make_batch(config_.batch_size)),
+      smoothing_noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
+      obs_row_(Mat<float>::Zero(1, env::kObsDim)),
+      actor_out_(Mat<float>::Zero(1, env::kActDim)),
+      unit_seed_(Mat<float>::Ones(1, 1)) {
+  if (config_.actor_head_scale != 1.0) {
+    Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;
+    head.value *= static_cast<float>(config_.actor_head_scale);
+    ++head.version;
+  }
+  actor_params_ = actor_.parameters();
+  actor_target_params_ = actor_target_.parameters();
+  nn::hard_update(actor_target_params_, actor_params_);
+  nn::hard_update(q1_target_.parameters(), q1_.parameters());
+  nn::hard_update(q2_target_.parameters(), q2_.parameters());
+  critic_params_ = concat(q1_.parameters(), q2_.parameters());
+  critic_target_params_ = concat(q1_target_.parameters(), q2_target_.parameters());
+  actor_opt_ = std::make_unique<nn::Adam<float>>(actor_params_, nn::AdamConfig{config_.actor_lr, 0.9, 0.999, 1e-8, 0});
+  critic_opt_ = std::make_unique<nn::Adam<float>>(critic_params_, nn::AdamConfig{config_.critic_lr, 0.9, 0.999, 1e-8, 0});
+}
+
+std::vector<Parameter<float>*> Td3Agent::parameters() {
+  auto all = concat(actor_params_, actor_target_params_);
+  all = concat(std::move(all), critic_params_);
+  return concat(std::move(all), critic_target_params_);
+}
+
+env::Vec3 Td3Agent::act_deterministic(const env::Observation& obs) {
+  obs_row_ = obs.cast<float>().transpose();
+  actor_.infer(obs_row_, actor_out_);
+  return {static_cast<double>(actor_out_(0, 0)), static_cast<double>(actor_out_(0, 1)),
+          static_cast<double>(actor_out_(0, 2))};
+}
+
+env::Vec3 Td3Agent::act(const env::Observation& obs) {
+  env::Vec3 a = act_deterministic(obs);
+  for (int j = 0; j < env::kActDim; ++j) a(j) = std::clamp(a(j) + config_.exploration_sigma * rng_.normal(), -1.0, 1.0);
+  return a;
+}
+
+// Critics every update; actor and all three targets every policy_delay-th,
+// the actor recorded after the critic step so it reads the new critic.
+void Td3Agent::update() {
+  if (buffer_.empty()) throw std::logic_error("Td3Agent::update: the replay buffer is empty");
+  const auto clip = static_cast<float>(config_.grad_clip_norm);
+  buffer_.sample(config_.batch_size, rng_, batch_);
+
+  const double c = config_.target_noise_clip;
+  for (Eigen::Index i = 0; i < smoothing_noise_.size(); ++i)
+    smoothing_noise_(i) = static_cast<float>(std::clamp(config_.target_noise_sigma * rng_.normal(), -c, c));
+  critic_tape_.clear();
+  const Var<float> critic_loss =
+      td3_critic_loss(critic_tape_, q1_, q2_, actor_target_, q1_target_, q2_target_, batch_.obs, batch_.action,
+                      batch_.reward, batch_.next_obs, batch_.terminated, smoothing_noise_,
+                      static_cast<float>(config_.gamma));
+  critic_opt_->zero_grad();
+  critic_tape_.backward(critic_loss, unit_seed_);
+  if (clip > 0) nn::clip_grad_norm(critic_params_, clip);
+  critic_opt_->step();
+  ++updates_done_;
+
+  if (updates_done_ % config_.policy_delay == 0) {
+    actor_tape_.clear();
+    const Var<float> actor_loss = td3_actor_loss(actor_tape_, actor_, q1_, batch_.obs);
+    actor_opt_->zero_grad();
+    actor_tape_.backward(actor_loss, unit_seed_);
+    if (clip > 0) nn::clip_grad_norm(actor_params_, clip);
+    actor_opt_->step();
+    const auto tau = static_cast<float>(config_.tau);
+    nn::polyak_update(actor_target_params_, actor_params_, tau);
+    nn::polyak_update(critic_target_params_, critic_params_, tau);
+  }
+}
+
+void Td3Agent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) {
+  if (steps < 0) throw std::invalid_argument("Td3Agent::train: steps = " + std::to_string(steps) + ": must be >= 0");
+  for (long k = 0; k < steps; ++k) {
+    if (env.episode_over()) {
+      env.reset();
+      episode_return_ = 0;
+    }
+    const env::Observation obs = env.observation();
+    env::Vec3 action;
+    if (config_.random_warmup_actions && buffer_.size() < config_.warmup) {
+      for (int j = 0; j < env::kActDim; ++j) action(j) = rng_.uniform(-1.0, 1.0);
+    } else {
+      action = act(obs);
+    }
+    const env::StepResult r = env.step(action);
+    buffer_.add(obs, action, r.reward, r.obs, r.terminated, r.truncated);
+    episode_return_ += r.reward;
+    ++steps_done_;
+    if ((r.terminated || r.truncated) && callbacks.on_episode) {
+      EpisodeRecord rec;
+      rec.episode = ++episodes_done_;
+      rec.end_step = steps_done_;
+      rec.return_ = episode_return_;
+      rec.length = r.info.step;
+      rec.success = r.info.success;
+      rec.crash = r.info.crash;
+      rec.out_of_bounds = r.info.out_of_bounds;
+      rec.depleted = r.info.depleted;
+      rec.truncated = r.truncated;
+      rec.battery_used = r.info.battery_used;
+      callbacks.on_episode(rec);
+    } else if (r.terminated || r.truncated) {
+      ++episodes_done_;
+    }
+    if (buffer_.size() >= std::max<long>(config_.warmup, 1))
+      for (int u = 0; u < config_.updates_per_step; ++u) update();
+  }
+}
+
+}  // namespace ag::rl

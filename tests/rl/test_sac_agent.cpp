@@ -1,0 +1,268 @@
+// The float SAC agent: training-loop bookkeeping, terminated/truncated
+// storage, Polyak targets, determinism and allocation-free steady state.
+#include <rl/evaluate.hpp>
+#include <rl/sac.hpp>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <stdexcept>
+
+#if defined(__SANITIZE_ADDRESS__)
+#define AG_COUNT_MALLOC 0
+#else
+#define AG_COUNT_MALLOC 1
+// Counting malloc: Eigen's aligned allocations and operator new both end here.
+namespace {
+std::atomic<long> g_mallocs{0};
+}
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t m) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, m);
+}
+void* realloc(void* p, std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+}
+#endif
+
+namespace {
+using ag::Mat;
+using ag::rl::SacAgent;
+using ag::rl::SacConfig;
+
+SacConfig small_config() {
+  SacConfig c = SacConfig::paper();
+  c.hidden = {32, 32};
+  c.warmup = 100;
+  c.buffer_capacity = 1000;
+  return c;
+}
+
+ag::env::EnvConfig open_arena() {
+  ag::env::EnvConfig e;
+  e.n_obstacles = 0;
+  return e;
+}
+
+void fill_buffer(SacAgent& agent, int n) {
+  ag::Rng rng(99);
+  for (int k = 0; k < n; ++k) {
+    Eigen::Matrix<double, 16, 1> s, s2;
+    for (int i = 0; i < 16; ++i) {
+      s(i) = rng.uniform(-1, 1);
+      s2(i) = rng.uniform(-1, 1);
+    }
+    const Eigen::Vector3d a(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    agent.buffer().add(s, a, rng.normal(), s2, k % 13 == 0, k % 17 == 0);
+  }
+}
+
+std::vector<Mat<float>> snapshot(const std::vector<ag::Parameter<float>*>& ps) {
+  std::vector<Mat<float>> out;
+  for (const auto* p : ps) out.push_back(p->value);
+  return out;
+}
+
+TEST(SacAgent, TrainingLoopCountsStepsUpdatesAndEpisodes) {
+  SacAgent agent(small_config(), 1);
+  ag::env::EnvConfig e = open_arena();
+  e.max_steps = 50;  // short episodes so several end inside 300 steps
+  ag::env::DroneEnv env(e, 1);
+  long episodes = 0, last_end = 0, last_episode = 0;
+  ag::rl::TrainCallbacks cb;
+  cb.on_episode = [&](const ag::rl::EpisodeRecord& r) {
+    ++episodes;
+    EXPECT_EQ(r.episode, last_episode + 1);
+    EXPECT_GT(r.end_step, last_end);
+    EXPECT_EQ(r.length, static_cast<int>(r.end_step - last_end));
+    last_end = r.end_step;
+    last_episode = r.episode;
+  };
+  agent.train(env, 120, cb);
+  agent.train(env, 180, cb);  // continues the episode in progress
+  EXPECT_EQ(agent.steps_done(), 300);
+  EXPECT_EQ(agent.buffer().size(), 300);
+  // Updates start once the buffer holds 100 transitions: steps 100..300 each update once.
+  EXPECT_EQ(agent.updates_done(), 201);
+  EXPECT_GE(episodes, 300 / 50 - 0);  // at most 50 steps each, so at least 6 ended
+}
+
+TEST(SacAgent, StoresTruncationApartFromTermination) {
+  SacAgent agent(small_config(), 2);
+  ag::env::EnvConfig e = open_arena();
+  e.max_steps = 5;  // 5 steps move the drone < 0.1 m: no goal, no wall, only the time limit
+  ag::env::DroneEnv env(e, 2);
+  agent.train(env, 10, {});
+  const auto& rb = agent.buffer();
+  for (int slot = 0; slot < 10; ++slot) {
+    EXPECT_FLOAT_EQ(rb.terminated()(slot), 0.0f) << slot;
+    EXPECT_FLOAT_EQ(rb.truncated()(slot), (slot % 5 == 4) ? 1.0f : 0.0f) << slot;
+  }
+}
+
+TEST(SacAgent, TargetCriticsArePolyakAveragedAfterTheCriticStep) {
+  SacConfig c = small_config();
+  c.tau = 0.25;  // large enough that a wrong order or coefficient shows in float
+  SacAgent agent(c, 3);
+  fill_buffer(agent, 200);
+  agent.update();  // targets now differ from the critics
+  const auto targets_before = snapshot(agent.q1_target().parameters());
+  agent.update();
+  const auto critics_after = snapshot(agent.q1().parameters());
+  const auto targets_after = snapshot(agent.q1_target().parameters());
+  for (std::size_t i = 0; i < targets_after.size(); ++i) {
+    const Mat<float> expected = 0.25f * critics_after[i] + 0.75f * targets_before[i];
+    EXPECT_LT((targets_after[i] - expected).cwiseAbs().maxCoeff(), 1e-6f) << i;
+    EXPECT_GT((targets_after[i] - targets_before[i]).cwiseAbs().maxCoeff(), 0.0f) << i;
+  }
+}
+
+TEST(SacAgent, SameSeedGivesBitwiseIdenticalTraining) {
+  auto run = [](std::uint64_t seed) {
+    SacAgent agent(small_config(), seed);
+    ag::env::DroneEnv env(open_arena(), 7);
+    agent.train(env, 250, {});
+    return snapshot(agent.parameters());
+  };
+  const auto a = run(5), b = run(5), c = run(6);
+  ASSERT_EQ(a.size(), b.size());
+  bool any_diff = false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i], b[i]) << i;
+    any_diff = any_diff || a[i] != c[i];
+  }
+  EXPECT_TRUE(any_diff);
+}
+
+TEST(SacAgent, ActionsInRangeAndDeterministicActLeavesTheRngAlone) {
+  SacAgent agent(small_config(), 4);
+  ag::env::DroneEnv env(open_arena(), 4);
+  const auto obs = env.reset().obs;
+  const auto state = agent.rng().state();
+  const ag::env::Vec3 d1 = agent.act_deterministic(obs), d2 = agent.act_deterministic(obs);
+  EXPECT_EQ(d1, d2);
+  EXPECT_EQ(agent.rng().state(), state);
+  // tanh(mean) recomputed from the network on a one-row batch.
+  Mat<float> row = obs.cast<float>().transpose(), out;
+  agent.actor().infer(row, out);
+  for (int j = 0; j < 3; ++j) EXPECT_FLOAT_EQ(static_cast<float>(d1(j)), std::tanh(out(0, j)));
+  for (int k = 0; k < 200; ++k) {
+    const ag::env::Vec3 a = agent.act(obs);
+    EXPECT_LE(a.cwiseAbs().maxCoeff(), 1.0);
+  }
+}
+
+TEST(SacAgent, SteadyStateUpdateAndInferenceAllocateNothing) {
+#if AG_COUNT_MALLOC
+  SacConfig c = SacConfig::paper();
+  c.auto_alpha = true;  // exercise the temperature step too
+  c.grad_clip_norm = 1.0;
+  SacAgent agent(c, 8);
+  fill_buffer(agent, 300);
+  for (int k = 0; k < 3; ++k) agent.update();
+  ag::env::DroneEnv env(open_arena(), 8);
+  const auto obs = env.reset().obs;
+  agent.act_deterministic(obs);
+  agent.act(obs);
+  const long before = g_mallocs.load();
+  for (int k = 0; k < 20; ++k) agent.update();
+  for (int k = 0; k < 100; ++k) {
+    agent.act_deterministic(obs);
+    agent.act(obs);
+  }
+  EXPECT_EQ(g_mallocs.load() - before, 0);
+  EXPECT_NE(agent.alpha(), 0.2f);  // the temperature did move
+#else
+  GTEST_SKIP() << "malloc is interposed by the sanitizer";
+#endif
+}
+
+TEST(SacAgent, BadConfigThrows) {
+  auto with = [](auto edit) {
+    SacConfig c = SacConfig::paper();
+    edit(c);
+    return c;
+  };
+  EXPECT_THROW(SacAgent(with([](SacConfig& c) { c.gamma = 1.5; }), 0), std::invalid_argument);
+  EXPECT_THROW(SacAgent(with([](SacConfig& c) { c.batch_size = 0; }), 0), std::invalid_argument);
+  EXPECT_THROW(SacAgent(with([](SacConfig& c) { c.hidden = {}; }), 0), std::invalid_argument);
+  EXPECT_THROW(SacAgent(with([](SacConfig& c) { c.log_std_min = 3; }), 0), std::invalid_argument);
+  EXPECT_THROW(SacAgent(with([](SacConfig& c) {
+                 c.auto_alpha = true;
+                 c.alpha = 0;
+               }),
+                        0),
+               std::invalid_argument);
+  SacAgent agent(SacConfig::paper(), 0);
+  EXPECT_THROW(agent.update(), std::logic_error);  // empty buffer
+}
+
+TEST(SacAgent, ActorHeadScaleMultipliesOnlyTheOutputLayer) {
+  SacConfig scaled = small_config();
+  scaled.actor_head_scale = 0.5;
+  SacAgent a(small_config(), 9), b(scaled, 9);
+  const int last = a.actor().num_layers() - 1;
+  EXPECT_EQ(b.actor().layer(last).weight.value, (0.5f * a.actor().layer(last).weight.value).eval());
+  EXPECT_EQ(b.actor().layer(last).bias.value, a.actor().layer(last).bias.value);
+  EXPECT_EQ(b.actor().layer(0).weight.value, a.actor().layer(0).weight.value);
+  EXPECT_EQ(b.q1().layer(0).weight.value, a.q1().layer(0).weight.value);
+}
+
+TEST(Evaluate, SameSeedSameEpisodesAndSummaryFromThem) {
+  SacAgent agent(small_config(), 10);
+  ag::env::EnvConfig e = open_arena();
+  e.max_steps = 60;
+  const auto a = ag::rl::evaluate(agent, e, 123, 4, /*record_trajectories=*/true);
+  const auto b = ag::rl::evaluate(agent, e, 123, 4);
+  ASSERT_EQ(a.size(), 4u);
+  double successes = 0, battery = 0, ret = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].return_, b[i].return_);
+    EXPECT_EQ(a[i].length, b[i].length);
+    EXPECT_EQ(a[i].trajectory.size(), static_cast<std::size_t>(a[i].length) + 1);  // start + every step
+    EXPECT_TRUE(b[i].trajectory.empty());
+    successes += a[i].success ? 1 : 0;
+    battery += a[i].battery_used;
+    ret += a[i].return_;
+  }
+  // Episodes are consecutive resets of DroneEnv(e, 123): episode 0 starts where its first reset puts it.
+  ag::env::DroneEnv env(e, 123);
+  env.reset();
+  EXPECT_EQ(a[0].trajectory.front(), env.position());
+  const auto s = ag::rl::summarize(a);
+  EXPECT_EQ(s.episodes, 4);
+  EXPECT_DOUBLE_EQ(s.success_rate, successes / 4);
+  EXPECT_DOUBLE_EQ(s.mean_battery_used, battery / 4);
+  EXPECT_DOUBLE_EQ(s.mean_return, ret / 4);
+  EXPECT_THROW(ag::rl::evaluate(agent, e, 123, 0), std::invalid_argument);
+  EXPECT_THROW(ag::rl::summarize({}), std::invalid_argument);
+}
+
+TEST(SacConfigPresets, PaperTable4) {
+  const SacConfig p = SacConfig::paper();
+  EXPECT_EQ(p.hidden, (std::vector<int>{128, 128}));
+  EXPECT_EQ(p.buffer_capacity, 40'000);
+  EXPECT_EQ(p.batch_size, 64);
+  EXPECT_EQ(p.warmup, 1'500);
+  EXPECT_DOUBLE_EQ(p.gamma, 0.99);
+  EXPECT_DOUBLE_EQ(p.tau, 0.005);
+  EXPECT_DOUBLE_EQ(p.alpha, 0.2);
+  EXPECT_FALSE(p.auto_alpha);
+  EXPECT_DOUBLE_EQ(p.actor_lr, 3e-4);
+  EXPECT_DOUBLE_EQ(p.log_std_min, -4);
+  EXPECT_DOUBLE_EQ(p.log_std_max, 2);
+  EXPECT_FALSE(p.random_warmup_actions);
+  EXPECT_DOUBLE_EQ(p.actor_head_scale, 1.0);
+}
+}  // namespace

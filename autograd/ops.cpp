@@ -307,10 +307,6 @@ Var<T> neg(Var<T> x) {
 
 // Derivatives of the unary ops, as functions of the input x and output y.
 namespace {
-struct ReluDerivative {
-  template <class X, class Y>
-  auto operator()(const X& x, const Y&) const { return (x > 0).template cast<typename X::Scalar>(); }
-};
 struct TanhDerivative {
   template <class X, class Y>
   auto operator()(const X&, const Y& y) const { return 1 - y.square(); }
@@ -343,7 +339,19 @@ struct SqrtDerivative {
 
 template <class T>
 Var<T> relu(Var<T> x) {
-  return unary("relu", x, [](const auto& v) { return v.max(T(0)); }, ReluDerivative{});
+  Tape<T>& t = tape_of("relu", x);
+  const int o = t.push(t.any_requires_grad(x));
+  Node<T>& out = t.node(o);
+  out.value.noalias() = t.value(x.id).cwiseMax(T(0));
+  if (out.requires_grad)
+    out.backward.set([x = x.id, o](Tape<T>& t) {
+      // The mask is y > 0 (exactly where x > 0), written as a loop: the hidden
+      // layers' ReLU backward is the largest elementwise pass of an update.
+      const T* y = t.value(o).data();
+      const T* g = t.grad(o).data();
+      t.accumulate_each(x, [y, g](Eigen::Index i) { return y[i] > T(0) ? g[i] : T(0); });
+    });
+  return {&t, o};
 }
 template <class T>
 Var<T> tanh(Var<T> x) {

@@ -185,6 +185,28 @@ class Tape {
     }
   }
 
+  // Like accumulate, for a gradient given element by element: f(i) is the
+  // contribution to element i (column-major). A plain loop, for masks that
+  // Eigen's comparison-and-cast expressions would evaluate one scalar at a
+  // time but the compiler vectorises.
+  template <class F>
+  void accumulate_each(int id, F f) {
+    Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    Mat<T>* dst = n.param ? &n.param->grad : &n.grad;
+    const bool assign = !n.param && !n.has_grad;
+    if (assign) {
+      const Mat<T>& v = n.value;
+      n.grad.resize(v.rows(), v.cols());
+      n.has_grad = true;
+    }
+    T* d = dst->data();
+    const Eigen::Index size = dst->size();
+    if (assign)
+      for (Eigen::Index i = 0; i < size; ++i) d[i] = f(i);
+    else
+      for (Eigen::Index i = 0; i < size; ++i) d[i] += f(i);
+  }
+
   // Node id's gradient buffer for ops that scatter into part of it (slices,
   // gathers): zeroed on the first contribution of a pass.
   Mat<T>& grad_buffer(int id) {

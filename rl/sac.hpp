@@ -39,6 +39,9 @@ struct SacConfig {
   // the paper's He init, a small value starts the policy near tanh(0) = 0,
   // away from tanh saturation (DDPG's small final layer, CleanRL's 0.01 gain).
   double actor_head_scale = 1.0;
+  // Rewards are multiplied by this before they are stored: the critics'
+  // targets then span about +-3 instead of +-300 (1 = the paper).
+  double reward_scale = 1.0;
   double grad_clip_norm = 0;    // > 0: clip each network's gradient norm to this
 
   // Table 4 of the paper (and its section 2.4.3; log sigma range from its code).

@@ -45,6 +45,8 @@ void Td3Config::validate() const {
   if (updates_per_step < 0) bad_field("updates_per_step", std::to_string(updates_per_step), "must be >= 0");
   if (!(actor_head_scale > 0 && std::isfinite(actor_head_scale)))
     bad_field("actor_head_scale", std::to_string(actor_head_scale), "must be > 0 and finite");
+  if (!(reward_scale > 0 && std::isfinite(reward_scale)))
+    bad_field("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
   if (!(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm)))
     bad_field("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
 }
@@ -226,7 +228,7 @@ void Td3Agent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
       action = act(obs);
     }
     const env::StepResult r = env.step(action);
-    buffer_.add(obs, action, r.reward, r.obs, r.terminated, r.truncated);
+    buffer_.add(obs, action, config_.reward_scale * r.reward, r.obs, r.terminated, r.truncated);
     episode_return_ += r.reward;
     ++steps_done_;
     if ((r.terminated || r.truncated) && callbacks.on_episode) {

@@ -36,6 +36,9 @@ struct Td3Config {
   // the paper's He init, a small value starts the policy near tanh(0) = 0,
   // away from tanh saturation (DDPG's small final layer, CleanRL's 0.01 gain).
   double actor_head_scale = 1.0;
+  // Rewards are multiplied by this before they are stored: the critics'
+  // targets then span about +-3 instead of +-300 (1 = the paper).
+  double reward_scale = 1.0;
   double grad_clip_norm = 0;       // > 0: clip each network's gradient norm
 
   // Fujimoto et al.'s TD3 constants with SAC's paper preset for the rest.

@@ -43,13 +43,14 @@ if(AEROGRAD_NATIVE)
   target_compile_options(aerograd_flags INTERFACE -march=native)
 endif()
 
-# Version and commit, compiled into the tools and written into every run.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-  OUTPUT_VARIABLE AEROGRAD_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT AEROGRAD_GIT_COMMIT)
-  set(AEROGRAD_GIT_COMMIT "unknown")
-endif()
+# Version and commit, compiled into the tools and written into every run:
+# regenerated at every build, so a binary never reports a stale commit.
+set(AEROGRAD_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_target(aerograd_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUT=${AEROGRAD_GENERATED_DIR}/aerograd_version.hpp -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/WriteVersion.cmake
+  BYPRODUCTS ${AEROGRAD_GENERATED_DIR}/aerograd_version.hpp
+  COMMENT "Stamping the git commit")
 
 include(GNUInstallDirs)
 include(cmake/AerogradLibrary.cmake)

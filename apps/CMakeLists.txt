@@ -4,17 +4,14 @@ find_package(CLI11 2.1 REQUIRED)
 # can drive the commands and the run-directory code directly.
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_library(aerograd_cli STATIC ${cli_sources} algorithms.cpp experiments.cpp run.cpp run_files.cpp report.cpp)
-target_include_directories(aerograd_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(aerograd_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${AEROGRAD_GENERATED_DIR})
+add_dependencies(aerograd_cli aerograd_version)
 target_link_libraries(aerograd_cli PUBLIC aerograd::rl aerograd::env aerograd::stats CLI11::CLI11
   nlohmann_json::nlohmann_json)
-target_compile_definitions(aerograd_cli PRIVATE
-  AEROGRAD_VERSION="${PROJECT_VERSION}" AEROGRAD_GIT_COMMIT="${AEROGRAD_GIT_COMMIT}")
 
 # The one command-line tool; each subcommand is a cmd_*.cpp registered in commands.hpp.
 add_executable(aerograd aerograd.cpp)
 target_link_libraries(aerograd PRIVATE aerograd_cli)
-target_compile_definitions(aerograd PRIVATE
-  AEROGRAD_VERSION="${PROJECT_VERSION}" AEROGRAD_GIT_COMMIT="${AEROGRAD_GIT_COMMIT}")
 install(TARGETS aerograd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # A short tape + Adam regression demo (the quick start runs it until the agents exist).

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "aerograd_version.hpp"
 #include "commands.hpp"
 
 namespace {

@@ -16,6 +16,7 @@
 #include <env/drone_env.hpp>
 #include <random/rng.hpp>
 
+#include "aerograd_version.hpp"
 #include "commands.hpp"
 
 namespace ag::apps {

@@ -1,5 +1,6 @@
 #include "run.hpp"
 
+#include "aerograd_version.hpp"
 #include "algorithms.hpp"
 #include "progress.hpp"
 #include "run_files.hpp"

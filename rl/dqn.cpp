@@ -25,8 +25,16 @@ namespace ag::rl {
 DqnConfig DqnConfig::paper() { return DqnConfig{}; }
 
 DqnConfig DqnConfig::tuned() {
-  // To be set from the tuning study.
-  return paper();
+  // What made DQN learn the open arena (tests/rl/test_learn_dqn.cpp) where the
+  // paper preset stayed under 10%: Huber TD loss, gradient-norm clip 10 and a
+  // linear epsilon over the first 30% of training. docs/tuning.md has the
+  // comparison with the paper preset on the 8-obstacle arena.
+  DqnConfig c = paper();
+  c.loss = TdLossKind::huber;
+  c.max_grad_norm = 10;
+  c.epsilon_schedule = EpsilonSchedule::linear;
+  c.exploration_fraction = 0.3;
+  return c;
 }
 
 namespace {

@@ -27,8 +27,16 @@ namespace ag::rl {
 PpoConfig PpoConfig::paper() { return PpoConfig{}; }
 
 PpoConfig PpoConfig::tuned() {
-  // To be set from the tuning study.
-  return paper();
+  // What made PPO learn the open arena (tests/rl/test_learn_ppo.cpp) where the
+  // paper preset stayed under 10%: rewards scaled by 0.01 (value errors of
+  // order 1e4 otherwise swamp the shared 0.5 norm clip), a learnable log sigma
+  // and orthogonal initialisation. docs/tuning.md has the comparison with the
+  // paper preset on the 8-obstacle arena.
+  PpoConfig c = paper();
+  c.reward_scale = 0.01;
+  c.learn_log_std = true;
+  c.init = nn::Init::orthogonal;
+  return c;
 }
 
 namespace {

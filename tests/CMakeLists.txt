@@ -7,6 +7,7 @@ function(aerograd_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR})  # <support/...>
   target_compile_definitions(${name} PRIVATE
     AEROGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" AEROGRAD_BINARY_DIR="${PROJECT_BINARY_DIR}")
   set(labels ${ARG_LABELS})

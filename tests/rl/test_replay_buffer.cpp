@@ -7,34 +7,7 @@
 #include <set>
 #include <stdexcept>
 
-// Counting malloc: Eigen's aligned allocations and operator new both end in
-// malloc, so counting it here sees every heap allocation the buffer makes.
-// Sanitizers interpose malloc themselves, so the count is off under them.
-#if defined(__SANITIZE_ADDRESS__)
-#define AG_COUNT_MALLOC 0
-#else
-#define AG_COUNT_MALLOC 1
-namespace {
-std::atomic<long> g_mallocs{0};
-}
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* malloc(std::size_t n) {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t m) {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, std::size_t n) {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, n);
-}
-}
-#endif
+#include <support/malloc_counter.hpp>
 
 namespace {
 using ag::rl::Batch;
@@ -145,16 +118,16 @@ TEST(ReplayBuffer, SampleAllocatesNothingAfterConstruction) {
   const Eigen::Matrix<double, 16, 1> obs = Eigen::Matrix<double, 16, 1>::Constant(0.25);
   const Eigen::Vector3d act(0.1, -0.2, 0.3);
   Batch b = rb.make_batch(64);
-  const long before = g_mallocs.load();
+  const long before = ag::test::mallocs();
   for (int k = 0; k < 1500; ++k) {
     rb.add(obs, act, 1.0, obs, k % 7 == 0, k % 11 == 0);
     rb.sample(64, rng, b);
   }
-  EXPECT_EQ(g_mallocs.load() - before, 0);
+  EXPECT_EQ(ag::test::mallocs() - before, 0);
   // Sanity: the counter does see an allocation.
-  const long probe = g_mallocs.load();
+  const long probe = ag::test::mallocs();
   Batch fresh = rb.make_batch(64);
-  EXPECT_GT(g_mallocs.load(), probe);
+  EXPECT_GT(ag::test::mallocs(), probe);
 #else
   GTEST_SKIP() << "malloc is interposed by the sanitizer";
 #endif

@@ -9,32 +9,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
-#if defined(__SANITIZE_ADDRESS__)
-#define AG_COUNT_MALLOC 0
-#else
-#define AG_COUNT_MALLOC 1
-// Counting malloc: Eigen's aligned allocations and operator new both end here.
-namespace {
-std::atomic<long> g_mallocs{0};
-}
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* malloc(std::size_t n) {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t m) {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, std::size_t n) {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, n);
-}
-}
-#endif
+#include <support/malloc_counter.hpp>
 
 namespace {
 using ag::Mat;
@@ -175,13 +150,13 @@ TEST(SacAgent, SteadyStateUpdateAndInferenceAllocateNothing) {
   const auto obs = env.reset().obs;
   agent.act_deterministic(obs);
   agent.act(obs);
-  const long before = g_mallocs.load();
+  const long before = ag::test::mallocs();
   for (int k = 0; k < 20; ++k) agent.update();
   for (int k = 0; k < 100; ++k) {
     agent.act_deterministic(obs);
     agent.act(obs);
   }
-  EXPECT_EQ(g_mallocs.load() - before, 0);
+  EXPECT_EQ(ag::test::mallocs() - before, 0);
   EXPECT_NE(agent.alpha(), 0.2f);  // the temperature did move
 #else
   GTEST_SKIP() << "malloc is interposed by the sanitizer";

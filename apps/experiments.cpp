@@ -98,7 +98,7 @@ void StudyOptions::validate() const {
   check_preset(preset);
   for (const auto& a : algos) check_algorithm(a);
   for (const auto& ov : overrides) {
-    const auto dot = ov.find('.');
+    const auto dot = ov.substr(0, ov.find('=')).find('.');  // the dot of the key, not of the value
     if (dot == std::string::npos || dot == 0)
       throw std::invalid_argument("--set '" + ov + "': expected algo.key=value, e.g. sac.auto_alpha=true");
     const std::string algo = ov.substr(0, dot);

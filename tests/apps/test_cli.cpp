@@ -176,6 +176,16 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"experiment_duplicate_seed",
                  {"experiment", "main", "--seeds", "42,7,42", "--emit", "jobs", "--out", "{OUT}"},
                  {"seeds", "42"}},
+        BadInput{"experiment_override_unknown_key",
+                 {"experiment", "main", "--set", "sac.nosuchkey=1", "--emit", "jobs", "--out", "{OUT}"},
+                 {"nosuchkey", "gamma"}},
+        BadInput{"experiment_override_unknown_algorithm",
+                 {"experiment", "main", "--set", "sax.gamma=0.9", "--emit", "jobs", "--out", "{OUT}"},
+                 {"sax", "sac"}},
+        BadInput{"experiment_override_without_algorithm",
+                 {"experiment", "main", "--set", "gamma=0.9", "--emit", "jobs", "--out", "{OUT}"},
+                 {"gamma=0.9", "algo.key=value"}},
+        BadInput{"unknown_command", {"trian", "--algo", "dqn"}, {"trian", "train"}},
         BadInput{"experiment_unknown_name", {"experiment", "mainn", "--emit", "jobs", "--out", "{OUT}"},
                  {"mainn", "main"}},
         BadInput{"experiment_unknown_algorithm",
@@ -347,6 +357,18 @@ TEST(Cli, SameSeedTwiceGivesByteIdenticalResults) {
 }
 
 // ---------------------------------------------------------------- emitting a study
+
+TEST(Cli, ExperimentOverridesReachOnlyTheNamedAlgorithmsPlans) {
+  const Scratch s(current_test_name());
+  const CliResult r = s.run({"experiment", "main", "--steps", "300", "--seeds", "1", "--algos", "dqn,ppo", "--set",
+                             "dqn.gamma=0.9", "--set", "dqn.loss=huber", "--emit", "jobs", "--out", "study"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json dqn = json::parse(read_file(s.work() / "study" / "plan" / "main.dqn_s1.json"));
+  const json ppo = json::parse(read_file(s.work() / "study" / "plan" / "main.ppo_s1.json"));
+  EXPECT_EQ(dqn.at("algo_config").at("gamma"), 0.9);
+  EXPECT_EQ(dqn.at("algo_config").at("loss"), "huber");
+  EXPECT_EQ(ppo.at("algo_config").at("gamma"), 0.99);  // the paper's, untouched
+}
 
 TEST(Cli, ExperimentEmitsOneJobPerRunAndAMatchingSlurmArray) {
   const Scratch s(current_test_name());

@@ -25,16 +25,12 @@ namespace ag::rl {
 DqnConfig DqnConfig::paper() { return DqnConfig{}; }
 
 DqnConfig DqnConfig::tuned() {
-  // What made DQN learn the open arena (tests/rl/test_learn_dqn.cpp) where the
-  // paper preset stayed under 10%: Huber TD loss, gradient-norm clip 10 and a
-  // linear epsilon over the first 30% of training. docs/tuning.md has the
-  // comparison with the paper preset on the 8-obstacle arena.
-  DqnConfig c = paper();
-  c.loss = TdLossKind::huber;
-  c.max_grad_norm = 10;
-  c.epsilon_schedule = EpsilonSchedule::linear;
-  c.exploration_fraction = 0.3;
-  return c;
+  // No better setting found yet, so the paper's. The one that learns the open
+  // arena (Huber loss, norm clip 10, linear epsilon over 30%; the learning
+  // test) flew out of bounds or into an obstacle in 95-100% of the evaluation
+  // episodes on the 8-obstacle arena: 0% success on seeds 1-3 against the
+  // paper preset's 2.5% (docs/tuning.md).
+  return paper();
 }
 
 namespace {

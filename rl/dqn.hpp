@@ -54,7 +54,7 @@ struct DqnConfig {
 
   // Table 4 and the paper's code (multiplicative epsilon decay, MSE, no clip).
   static DqnConfig paper();
-  // The settings that learn this task (rl/dqn.cpp says which and why; docs/tuning.md).
+  // The best setting found for this task (rl/dqn.cpp says which and why; docs/tuning.md).
   static DqnConfig tuned();
 
   // Throws std::invalid_argument naming the field and the allowed range.

@@ -51,7 +51,7 @@ struct PpoConfig {
 
   // Table 4 where it speaks, SB3/CleanRL where it is silent.
   static PpoConfig paper();
-  // The settings that learn this task (rl/ppo.cpp says which and why; docs/tuning.md).
+  // The best setting found for this task (rl/ppo.cpp says which and why; docs/tuning.md).
   static PpoConfig tuned();
 
   // Throws std::invalid_argument naming the field and the allowed range.

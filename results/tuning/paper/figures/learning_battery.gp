@@ -1,0 +1,13 @@
+if (strstrt(GPVAL_TERMINALS, "pngcairo") > 0) {
+  set terminal pngcairo size 900,560 noenhanced font "Sans,11"
+} else {
+  set terminal png size 900,560 noenhanced
+}
+set output "learning_battery.png"
+set title "Battery used during training"
+set xlabel "training steps (thousands)"
+set ylabel "battery used (%)"
+set grid
+set key top right
+set yrange [0:*]
+plot "learning_battery_ppo.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#2ca02c" notitle, "learning_battery_dqn.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#d62728" notitle, "learning_battery_ppo.dat" using ($1/1000):2 with lines lw 2 lc rgb "#2ca02c" title "PPO (3 seeds)", "learning_battery_dqn.dat" using ($1/1000):2 with lines lw 2 lc rgb "#d62728" title "DQN (3 seeds)"

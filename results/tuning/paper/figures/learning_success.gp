@@ -1,0 +1,13 @@
+if (strstrt(GPVAL_TERMINALS, "pngcairo") > 0) {
+  set terminal pngcairo size 900,560 noenhanced font "Sans,11"
+} else {
+  set terminal png size 900,560 noenhanced
+}
+set output "learning_success.png"
+set title "Learning curves"
+set xlabel "training steps (thousands)"
+set ylabel "success rate (%)"
+set grid
+set key top left
+set yrange [-3:103]
+plot "learning_success_ppo.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#2ca02c" notitle, "learning_success_dqn.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#d62728" notitle, "learning_success_ppo.dat" using ($1/1000):2 with lines lw 2 lc rgb "#2ca02c" title "PPO (3 seeds)", "learning_success_dqn.dat" using ($1/1000):2 with lines lw 2 lc rgb "#d62728" title "DQN (3 seeds)"

@@ -2,6 +2,7 @@
 // docs/algorithms.md: config, the policy sample, the TD target, the three
 // losses, then the agent's act / update / train loop.
 #include <rl/sac.hpp>
+#include <rl/network_util.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -135,21 +136,9 @@ AG_SAC_INSTANTIATE(double)
 // ------------------------------------------------------------------ agent
 
 namespace {
-std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
-  std::vector<int> sizes{in};
-  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
-  sizes.push_back(out);
-  return sizes;
-}
-
 const SacConfig& validated(const SacConfig& c) {
   c.validate();
   return c;
-}
-
-std::vector<Parameter<float>*> concat(std::vector<Parameter<float>*> a, const std::vector<Parameter<float>*>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
 }
 }  // namespace
 
@@ -183,8 +172,8 @@ SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
   }
   nn::hard_update(q1_target_.parameters(), q1_.parameters());
   nn::hard_update(q2_target_.parameters(), q2_.parameters());
-  critic_params_ = concat(q1_.parameters(), q2_.parameters());
-  critic_target_params_ = concat(q1_target_.parameters(), q2_target_.parameters());
+  critic_params_ = concat_params(q1_.parameters(), q2_.parameters());
+  critic_target_params_ = concat_params(q1_target_.parameters(), q2_target_.parameters());
   const auto adam = [](double lr) { return nn::AdamConfig{lr, 0.9, 0.999, 1e-8, 0}; };
   actor_opt_ = std::make_unique<nn::Adam<float>>(actor_.parameters(), adam(config_.actor_lr));
   critic_opt_ = std::make_unique<nn::Adam<float>>(critic_params_, adam(config_.critic_lr));
@@ -192,8 +181,8 @@ SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
 }
 
 std::vector<Parameter<float>*> SacAgent::parameters() {
-  auto all = concat(actor_.parameters(), critic_params_);
-  all = concat(std::move(all), critic_target_params_);
+  auto all = concat_params(actor_.parameters(), critic_params_);
+  all = concat_params(std::move(all), critic_target_params_);
   all.push_back(&log_alpha_);
   return all;
 }

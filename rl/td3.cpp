@@ -1,6 +1,7 @@
 // TD3. Reads like the pseudo-code of docs/algorithms.md: config, the TD
 // target with target policy smoothing, the two losses, then the agent.
 #include <rl/td3.hpp>
+#include <rl/network_util.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -101,22 +102,11 @@ AG_TD3_INSTANTIATE(double)
 // ------------------------------------------------------------------ agent
 
 namespace {
-std::vector<int> layer_sizes(int in, const std::vector<int>& hidden, int out) {
-  std::vector<int> sizes{in};
-  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
-  sizes.push_back(out);
-  return sizes;
-}
-
 const Td3Config& validated(const Td3Config& c) {
   c.validate();
   return c;
 }
 
-std::vector<Parameter<float>*> concat(std::vector<Parameter<float>*> a, const std::vector<Parameter<float>*>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
 
 nn::MLP<float> make_critic(const std::vector<int>& hidden, const char* name, Rng& rng) {
   return nn::MLP<float>(layer_sizes(env::kObsDim + env::kActDim, hidden, 1), nn::Activation::relu,
@@ -154,16 +144,16 @@ Td3Agent::Td3Agent(const Td3Config& config, std::uint64_t seed)
   nn::hard_update(actor_target_params_, actor_params_);
   nn::hard_update(q1_target_.parameters(), q1_.parameters());
   nn::hard_update(q2_target_.parameters(), q2_.parameters());
-  critic_params_ = concat(q1_.parameters(), q2_.parameters());
-  critic_target_params_ = concat(q1_target_.parameters(), q2_target_.parameters());
+  critic_params_ = concat_params(q1_.parameters(), q2_.parameters());
+  critic_target_params_ = concat_params(q1_target_.parameters(), q2_target_.parameters());
   actor_opt_ = std::make_unique<nn::Adam<float>>(actor_params_, nn::AdamConfig{config_.actor_lr, 0.9, 0.999, 1e-8, 0});
   critic_opt_ = std::make_unique<nn::Adam<float>>(critic_params_, nn::AdamConfig{config_.critic_lr, 0.9, 0.999, 1e-8, 0});
 }
 
 std::vector<Parameter<float>*> Td3Agent::parameters() {
-  auto all = concat(actor_params_, actor_target_params_);
-  all = concat(std::move(all), critic_params_);
-  return concat(std::move(all), critic_target_params_);
+  auto all = concat_params(actor_params_, actor_target_params_);
+  all = concat_params(std::move(all), critic_params_);
+  return concat_params(std::move(all), critic_target_params_);
 }
 
 env::Vec3 Td3Agent::act_deterministic(const env::Observation& obs) {

@@ -214,4 +214,10 @@ BENCHMARK(BM_PpoTapeVsFloor)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
+// States in the output whether this binary was built with -march=native.
+const bool kNativeContext = [] {
+  benchmark::AddCustomContext("aerograd_native", AEROGRAD_NATIVE_BUILD ? "yes" : "no");
+  return true;
+}();
+
 BENCHMARK_MAIN();

@@ -14,6 +14,6 @@ add_executable(aerograd aerograd.cpp)
 target_link_libraries(aerograd PRIVATE aerograd_cli)
 install(TARGETS aerograd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# A short tape + Adam regression demo (the quick start runs it until the agents exist).
+# A few seconds of tape + Adam on a small regression, printing the loss as it falls.
 add_executable(aerograd_demo demo_mlp.cpp)
 target_link_libraries(aerograd_demo PRIVATE aerograd::nn)

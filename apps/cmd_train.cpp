@@ -4,6 +4,7 @@
 #include "run.hpp"
 #include "run_files.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 
@@ -48,6 +49,7 @@ struct TrainOptions {
   std::vector<std::string> overrides;
   EnvOptions env;
   bool force = false, quiet = false;
+  bool trajectories_given = false;
 };
 
 void run_train(const TrainOptions& o) {
@@ -59,7 +61,8 @@ void run_train(const TrainOptions& o) {
   spec.eval_every = o.eval_every;
   spec.eval_episodes = o.eval_episodes;
   spec.curve_episodes = o.curve_episodes;
-  spec.trajectories = o.trajectories;
+  // The default keeps 4 trajectories, or every episode of a shorter evaluation.
+  spec.trajectories = o.trajectories_given ? o.trajectories : std::min(o.trajectories, o.eval_episodes);
   spec.train_env = spec.eval_env = env_config(o.env);
   if (spec.algo == "astar" || spec.algo == "random") {
     spec.steps = 0;
@@ -116,7 +119,10 @@ void register_train(CLI::App& app) {
   add_env_options(cmd, o->env);
   cmd->add_flag("--force", o->force, "Run again even if the run directory is complete");
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
-  cmd->callback([o] { run_train(*o); });
+  cmd->callback([o, cmd] {
+    o->trajectories_given = cmd->count("--trajectories") > 0;
+    run_train(*o);
+  });
 }
 
 void register_eval(CLI::App& app) {

@@ -113,6 +113,37 @@ Var<T> linear(Var<T> x, Var<T> w, Var<T> b) {
   return {&t, o};
 }
 
+// A hidden layer as one node: the activation is applied in place and the
+// backward masks the gradient once into `saved`, instead of a separate ReLU
+// node with its own value and gradient buffers (the extra memory traffic is
+// most of what a small network's update spends outside the products).
+template <class T>
+Var<T> linear_relu(Var<T> x, Var<T> w, Var<T> b) {
+  Tape<T>& t = tape_of("linear_relu", x, w);
+  tape_of("linear_relu", x, b);
+  if (x.cols() != w.rows()) shape_error("linear_relu", x, w, "input columns must equal weight rows");
+  if (b.rows() != 1 || b.cols() != w.cols()) shape_error("linear_relu", w, b, "bias must be (1 x weight columns)");
+  const int o = t.push(t.any_requires_grad(x, w, b));
+  Node<T>& out = t.node(o);
+  out.value.noalias() = t.value(x.id) * t.value(w.id);
+  out.value.rowwise() += t.value(b.id).row(0);
+  out.value = out.value.cwiseMax(T(0));
+  if (out.requires_grad)
+    out.backward.set([x = x.id, w = w.id, b = b.id, o](Tape<T>& t) {
+      Node<T>& n = t.node(o);
+      const Mat<T>& g = t.grad(o);
+      n.saved.resize(g.rows(), g.cols());
+      const T* y = n.value.data();
+      const T* gp = g.data();
+      T* gm = n.saved.data();
+      for (Eigen::Index i = 0; i < g.size(); ++i) gm[i] = y[i] > T(0) ? gp[i] : T(0);
+      if (t.requires_grad(x)) t.accumulate(x, n.saved * t.value(w).transpose());
+      if (t.requires_grad(w)) t.accumulate(w, t.value(x).transpose() * n.saved);
+      if (t.requires_grad(b)) t.accumulate(b, n.saved.colwise().sum());
+    });
+  return {&t, o};
+}
+
 template <class T>
 Var<T> add_rowwise(Var<T> x, Var<T> row) {
   Tape<T>& t = tape_of("add_rowwise", x, row);
@@ -678,6 +709,7 @@ Var<T> tanh_log_det_jacobian(Var<T> u) {
 #define AG_INSTANTIATE(T)                                                        \
   template Var<T> matmul(Var<T>, Var<T>);                                        \
   template Var<T> linear(Var<T>, Var<T>, Var<T>);                                \
+  template Var<T> linear_relu(Var<T>, Var<T>, Var<T>);                           \
   template Var<T> add_rowwise(Var<T>, Var<T>);                                   \
   template Var<T> add(Var<T>, Var<T>);                                           \
   template Var<T> sub(Var<T>, Var<T>);                                           \

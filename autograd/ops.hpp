@@ -13,6 +13,7 @@ namespace ag {
 // ---- linear algebra
 template <class T> Var<T> matmul(Var<T> a, Var<T> b);                  // (n,k)(k,m) -> (n,m)
 template <class T> Var<T> linear(Var<T> x, Var<T> w, Var<T> b);        // x w + b, b is (1,m): one fused node
+template <class T> Var<T> linear_relu(Var<T> x, Var<T> w, Var<T> b);   // relu(x w + b): one node, in place
 template <class T> Var<T> add_rowwise(Var<T> x, Var<T> row);           // x + row broadcast over rows (bias)
 
 // ---- elementwise; add/sub/mul also broadcast a 1x1 operand

@@ -108,8 +108,14 @@ Var<T> MLP<T>::record(Tape<T>& t, Var<T> x) {
   const int n = num_layers();
   for (int i = 0; i < n; ++i) {
     const Linear<T>& l = layers_[static_cast<std::size_t>(i)];
+    const Activation a = i + 1 < n ? hidden_ : output_;
+    if (a == Activation::relu) {  // the common hidden layer: one fused node
+      h = Frozen ? ag::linear_relu(h, t.frozen(l.weight), t.frozen(l.bias))
+                 : ag::linear_relu(h, t.param(l.weight), t.param(l.bias));
+      continue;
+    }
     h = Frozen ? l.frozen(t, h) : l(t, h);
-    h = activate(i + 1 < n ? hidden_ : output_, h);
+    h = activate(a, h);
   }
   return h;
 }

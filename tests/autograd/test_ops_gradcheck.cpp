@@ -47,6 +47,23 @@ TEST(OpsGradcheck, Linear) {
       gradcheck_passes([&](Tape<double>& t) { return ag::linear(t.param(x), t.param(w), t.param(b)); }, {&x, &w, &b}));
 }
 
+TEST(OpsGradcheck, LinearRelu) {
+  ag::Rng rng(112);
+  P x("x", normal_matrix(rng, 5, 4)), w("w", normal_matrix(rng, 4, 6)), b("b", normal_matrix(rng, 1, 6));
+  // Away from the kink, and with both sides of it present.
+  const Mat<double> pre = (x.value * w.value).rowwise() + b.value.row(0);
+  ASSERT_GT(pre.cwiseAbs().minCoeff(), 1e-3);
+  ASSERT_GT(pre.maxCoeff(), 0.0);
+  ASSERT_LT(pre.minCoeff(), 0.0);
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& t) { return ag::linear_relu(t.param(x), t.param(w), t.param(b)); }, {&x, &w, &b}));
+  // The same value as the two separate nodes, to the bit.
+  Tape<double> t;
+  const Mat<double> fused = ag::linear_relu(t.param(x), t.param(w), t.param(b)).value();
+  const Mat<double> separate = ag::relu(ag::linear(t.param(x), t.param(w), t.param(b))).value();
+  EXPECT_EQ(fused, separate);
+}
+
 TEST(OpsGradcheck, AddRowwise) {
   ag::Rng rng(103);
   P x("x", normal_matrix(rng, 3, 5)), row("row", normal_matrix(rng, 1, 5));

@@ -7,6 +7,8 @@
 #include "aerograd_version.hpp"
 #include "commands.hpp"
 
+#include <rl/agent.hpp>
+
 namespace {
 
 // CLI11 only says "A subcommand is required" for a misspelt command; name it
@@ -50,6 +52,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);  // prints CLI11's message naming the option
     return 2;
+  } catch (const ag::rl::NonFiniteError& e) {
+    // Not bad input: training diverged. The last good checkpoint is kept.
+    std::fprintf(stderr, "aerograd: training diverged: %s\n", e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "aerograd: error: %s\n", e.what());
     return 2;

@@ -56,6 +56,7 @@ struct ExperimentOptions {
   std::string name, out = "runs/study", seeds, algos, emit;
   StudyOptions study;
   int jobs = 1;
+  long checkpoint_every = 10'000;
 };
 
 void run_experiment(ExperimentOptions& o) {
@@ -74,7 +75,7 @@ void run_experiment(ExperimentOptions& o) {
     const fs::path spec_file = root / "plan" / (flat + ".json");
     write_json_atomic(spec_file, to_json(r.spec));
     jobs += shell_quote(self_exe()) + " run --spec " + shell_quote(spec_file.string()) + " --out " +
-            shell_quote((root / r.id).string()) + "\n";
+            shell_quote((root / r.id).string()) + " --checkpoint-every " + std::to_string(o.checkpoint_every) + "\n";
   }
   const fs::path jobs_file = root / "jobs.txt";
   write_file_atomic(jobs_file, jobs);
@@ -105,7 +106,10 @@ void run_experiment(ExperimentOptions& o) {
                o.jobs);
   if (o.jobs == 1) {
     for (std::size_t i = 0; i < runs.size(); ++i) {
-      const bool ran = execute_run(runs[i].spec, root / runs[i].id, false, false);
+      RunOptions options;
+      options.resume = true;  // an interrupted study continues each run where it stopped
+      options.checkpoint_every = o.checkpoint_every;
+      const bool ran = execute_run(runs[i].spec, root / runs[i].id, options);
       std::fprintf(stderr, "[%zu/%zu] %s %s\n", i + 1, runs.size(), runs[i].id.c_str(),
                    ran ? "done" : "already complete, skipped");
     }
@@ -156,23 +160,37 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("--jobs", o->jobs, "Runs at a time, as separate processes through GNU parallel")
       ->capture_default_str()
       ->check(CLI::Range(1, 1024));
+  cmd->add_option("--checkpoint-every", o->checkpoint_every,
+                  "Training steps between checkpoints; started again, the study resumes each incomplete run (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--emit", o->emit, "Write the runs out instead: 'jobs' (one command per line) or 'slurm' (a job array)")
       ->check(CLI::IsMember({"jobs", "slurm"}));
   cmd->callback([o] { run_experiment(*o); });
 
-  struct RunOptions {
+  struct RunCommandOptions {
     std::string spec, out;
     bool quiet = false, force = false;
+    long checkpoint_every = 10'000;
   };
-  auto r = std::make_shared<RunOptions>();
+  auto r = std::make_shared<RunCommandOptions>();
   CLI::App* run = app.add_subcommand("run", "Execute one run from a run-spec JSON (what experiment's jobs call)");
   run->add_option("--spec", r->spec, "Run spec JSON")->required()->check(CLI::ExistingFile);
   run->add_option("--out", r->out, "Run directory")->required();
   run->add_flag("--quiet", r->quiet, "No progress lines");
-  run->add_flag("--force", r->force, "Run again even if complete");
+  run->add_flag("--force", r->force, "Run again from the start even if complete");
+  run->add_option("--checkpoint-every", r->checkpoint_every,
+                  "Training steps between checkpoints; an incomplete run resumes from its checkpoint (0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   run->callback([r] {
     const RunSpec spec = run_spec_from_json(read_json(r->spec));
-    if (!execute_run(spec, r->out, r->force, r->quiet))
+    RunOptions options;
+    options.force = r->force;
+    options.quiet = r->quiet;
+    options.resume = true;
+    options.checkpoint_every = r->checkpoint_every;
+    if (!execute_run(spec, r->out, options))
       std::fprintf(stderr, "%s is complete; skipped\n", r->out.c_str());
   });
 }

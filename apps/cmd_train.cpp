@@ -48,7 +48,8 @@ struct TrainOptions {
   int eval_episodes = 40, curve_episodes = 10, trajectories = 4;
   std::vector<std::string> overrides;
   EnvOptions env;
-  bool force = false, quiet = false;
+  bool force = false, quiet = false, resume = false;
+  long checkpoint_every = 10'000;
   bool trajectories_given = false;
 };
 
@@ -83,7 +84,12 @@ void run_train(const TrainOptions& o) {
   }
   const std::string out =
       o.out.empty() ? "runs/" + o.algo + "_" + o.preset + "_s" + std::to_string(o.seed) : o.out;
-  if (!execute_run(spec, out, o.force, o.quiet))
+  RunOptions options;
+  options.force = o.force;
+  options.quiet = o.quiet;
+  options.resume = o.resume;
+  options.checkpoint_every = o.checkpoint_every;
+  if (!execute_run(spec, out, options))
     std::fprintf(stderr, "%s is complete; skipped (use --force to run it again)\n", out.c_str());
   std::printf("%s\n", out.c_str());
 }
@@ -117,7 +123,13 @@ void register_train(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   add_env_options(cmd, o->env);
-  cmd->add_flag("--force", o->force, "Run again even if the run directory is complete");
+  cmd->add_option("--checkpoint-every", o->checkpoint_every,
+                  "Training steps between checkpoints (OUT/checkpoint.agck, removed when the run completes; 0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  CLI::Option* resume = cmd->add_flag(
+      "--resume", o->resume, "Continue an interrupted run from its checkpoint (bit-exact); without one, start afresh");
+  cmd->add_flag("--force", o->force, "Run again from the start even if the run directory is complete")->excludes(resume);
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
   cmd->callback([o, cmd] {
     o->trajectories_given = cmd->count("--trajectories") > 0;
@@ -157,7 +169,10 @@ void register_eval(CLI::App& app) {
     spec.eval_episodes = o->episodes;
     spec.trajectories = std::min(o->trajectories, o->episodes);
     spec.weights_from = o->run;
-    execute_run(spec, o->out, /*force=*/true, o->quiet);
+    RunOptions options;
+    options.force = true;
+    options.quiet = o->quiet;
+    execute_run(spec, o->out, options);
     std::printf("%s\n", o->out.c_str());
   });
 }

@@ -5,12 +5,15 @@
 #include "progress.hpp"
 #include "run_files.hpp"
 
+#include <nn/checkpoint.hpp>
 #include <nn/safetensors.hpp>
+#include <rl/agent_state.hpp>
 
 #include <chrono>
 #include <cmath>
 #include <ctime>
 #include <deque>
+#include <optional>
 #include <stdexcept>
 
 namespace ag::apps {
@@ -275,25 +278,96 @@ env::EnvPolicy agent_policy(rl::Agent& agent) {
 
 }  // namespace
 
-bool execute_run(const RunSpec& spec, const fs::path& dir, bool force, bool quiet) {
+namespace {
+
+constexpr const char* kCheckpointFile = "checkpoint.agck";
+constexpr const char* kEpisodesHeader =
+    "episode,end_step,return,length,success,crash,out_of_bounds,depleted,truncated,battery_used";
+constexpr const char* kCurveHeader = "step,success_rate,battery_used,mean_return,crash_rate,mean_length";
+
+// The state of a training run between two chunks: the agent, its training
+// environment and how far the two logs had been written.
+struct TrainingState {
+  long episodes_csv_bytes = 0, curve_csv_bytes = 0;
+};
+
+void visit_training_state(rl::StateVisitor& v, rl::Agent& agent, env::DroneEnv& env, TrainingState& logs) {
+  agent.visit_state(v);
+  v.environment("env", env);
+  v.value("log.episodes_csv_bytes", logs.episodes_csv_bytes);
+  v.value("log.curve_csv_bytes", logs.curve_csv_bytes);
+}
+
+void write_checkpoint(const fs::path& file, const RunSpec& spec, rl::Agent& agent, env::DroneEnv& env,
+                      TrainingState logs) {
+  nn::StateDict dict(file.string());
+  dict.put_string("algo", spec.algo);
+  dict.put_string("run", to_json(spec).dump());
+  dict.put_string("version", project_version());
+  dict.put_string("commit", project_commit());
+  rl::StateVisitor saver(dict, /*restoring=*/false);
+  visit_training_state(saver, agent, env, logs);
+  nn::save_checkpoint(file, dict);
+}
+
+// Restores agent and env from `file`; everything is checked before the
+// caller touches the run directory.
+TrainingState read_checkpoint(const fs::path& file, const RunSpec& spec, rl::Agent& agent, env::DroneEnv& env) {
+  nn::StateDict dict = nn::load_checkpoint(file);
+  const std::string& algo = dict.get_string("algo");
+  if (algo != spec.algo)
+    throw std::runtime_error(file.string() + ": entry 'algo': checkpoint of a " + algo + " run, this run is " +
+                             spec.algo);
+  const json saved = json::parse(dict.get_string("run"), nullptr, /*allow_exceptions=*/false);
+  const json wanted = to_json(spec);
+  if (saved != wanted) {
+    std::string field = "run";
+    if (saved.is_object())
+      for (const auto& [key, value] : wanted.items())
+        if (!saved.contains(key) || saved.at(key) != value) {
+          field = key;
+          break;
+        }
+    throw std::runtime_error(file.string() + ": entry 'run': written for another run configuration ('" + field +
+                             "' differs); start the run afresh without --resume, or with --force");
+  }
+  TrainingState logs;
+  rl::StateVisitor loader(dict, /*restoring=*/true);
+  visit_training_state(loader, agent, env, logs);
+  return logs;
+}
+
+// A log must hold at least what the checkpoint saw written; what a killed run
+// appended after the checkpoint is cut off (the resumed run writes it again).
+void check_log_length(const fs::path& file, long bytes, const fs::path& checkpoint) {
+  std::error_code ec;
+  const auto size = fs::file_size(file, ec);
+  if (ec || static_cast<long>(size) < bytes)
+    throw std::runtime_error(checkpoint.string() + ": entry 'log': " + file.string() + " should hold at least " +
+                             std::to_string(bytes) + " bytes, it has " + (ec ? std::string("none") : std::to_string(size)));
+}
+
+}  // namespace
+
+bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& options) {
   spec.validate();
   if (spec.trains()) validate_algo_config(spec.algo, spec.algo_config);
-  if (!spec.weights_from.empty() && !fs::exists(fs::path(spec.weights_from) / "weights.safetensors"))
-    throw std::invalid_argument("weights_from = " + spec.weights_from + ": no weights.safetensors there");
-  if (run_is_complete(dir) && !force) return false;
-  fs::create_directories(dir);
-  fs::remove(dir / kCompleteMarker);
-  const auto started = std::chrono::steady_clock::now();
-  json config = to_json(spec);
-  config["version"] = project_version();
-  config["commit"] = project_commit();
-  config["provenance"] = {{"started_at", utc_now()}};
-  write_json_atomic(dir / "config.json", config);
+  if (options.checkpoint_every < 0)
+    throw std::invalid_argument("checkpoint_every = " + std::to_string(options.checkpoint_every) + ": must be >= 0");
+  if (run_is_complete(dir) && !options.force) return false;
+  const bool quiet = options.quiet;
   const std::string label = dir.filename().string();
+  const fs::path checkpoint = dir / kCheckpointFile;
 
+  // Everything that can be refused is read and checked before the run
+  // directory is created or changed.
   std::unique_ptr<rl::Agent> agent;
+  std::unique_ptr<env::DroneEnv> train_env;
+  std::optional<TrainingState> resumed;
   if (!spec.weights_from.empty()) {
     const fs::path src = spec.weights_from;
+    if (!fs::exists(src / "weights.safetensors"))
+      throw std::invalid_argument("weights_from = " + spec.weights_from + ": no weights.safetensors there");
     const RunSpec source = run_spec_from_json(read_json(src / "config.json"));
     if (!source.trains())
       throw std::invalid_argument(src.string() + ": run of '" + source.algo + "' has no weights");
@@ -301,18 +375,52 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, bool force, bool quie
     nn::load_safetensors(src / "weights.safetensors", agent->parameters());
   } else if (spec.trains()) {
     agent = make_agent(spec.algo, spec.algo_config, spec.seed);
-    env::DroneEnv env(spec.train_env, spec.seed);
-    CsvLog episodes(dir / "episodes.csv",
-                    "episode,end_step,return,length,success,crash,out_of_bounds,depleted,truncated,battery_used");
-    CsvLog curve(dir / "curve.csv",
-                 "step,success_rate,battery_used,mean_return,crash_rate,mean_length");
+    train_env = std::make_unique<env::DroneEnv>(spec.train_env, spec.seed);
+    if (options.resume && !options.force && fs::exists(checkpoint)) {
+      resumed = read_checkpoint(checkpoint, spec, *agent, *train_env);
+      check_log_length(dir / "episodes.csv", resumed->episodes_csv_bytes, checkpoint);
+      check_log_length(dir / "curve.csv", resumed->curve_csv_bytes, checkpoint);
+    }
+  }
+
+  fs::create_directories(dir);
+  fs::remove(dir / kCompleteMarker);
+  const auto started = std::chrono::steady_clock::now();
+  json config = to_json(spec);
+  config["version"] = project_version();
+  config["commit"] = project_commit();
+  // Timestamps live under "provenance" only: the rest of the directory is a
+  // function of the spec and the build.
+  json provenance = {{"started_at", utc_now()}};
+  if (resumed) {
+    try {
+      const json previous = read_json(dir / "config.json");
+      if (previous.contains("provenance") && previous["provenance"].is_object()) provenance = previous["provenance"];
+    } catch (const std::exception&) {
+      // A missing or torn config.json is rewritten below; only timestamps are lost.
+    }
+    provenance["resumed_at"].push_back({{"at", utc_now()}, {"step", agent->steps_done()}});
+  }
+  config["provenance"] = provenance;
+  write_json_atomic(dir / "config.json", config);
+
+  if (spec.trains()) {
+    env::DroneEnv& env = *train_env;
+    if (resumed) {
+      fs::resize_file(dir / "episodes.csv", static_cast<std::uintmax_t>(resumed->episodes_csv_bytes));
+      fs::resize_file(dir / "curve.csv", static_cast<std::uintmax_t>(resumed->curve_csv_bytes));
+    } else {
+      fs::remove(checkpoint);
+    }
+    CsvLog episodes(dir / "episodes.csv", kEpisodesHeader, /*append=*/resumed.has_value());
+    CsvLog curve(dir / "curve.csv", kCurveHeader, /*append=*/resumed.has_value());
     Progress progress(label, spec.steps);
     std::deque<bool> recent;  // the last 20 episodes' success, for progress
     long n_episodes = 0;
     rl::TrainCallbacks callbacks;
     callbacks.on_episode = [&](const rl::EpisodeRecord& e) {
       episodes.row(episode_row(e));
-      ++n_episodes;
+      n_episodes = e.episode;
       recent.push_back(e.success);
       if (recent.size() > 20) recent.pop_front();
       if (!quiet) {
@@ -329,13 +437,20 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, bool force, bool quie
       curve.row(std::to_string(step) + "," + fmt(s.success_rate) + "," + fmt(s.battery_used) + "," +
                 fmt(s.mean_return) + "," + fmt(s.crash_rate) + "," + fmt(s.mean_length));
     };
-    if (spec.eval_every > 0) curve_point(0);
+    // A boundary of `period` at `done` (period 0: never).
+    auto at = [](long done, long period) { return period > 0 && done % period == 0; };
+    if (spec.eval_every > 0 && !resumed) curve_point(0);
     while (agent->steps_done() < spec.steps) {
-      long chunk = spec.steps - agent->steps_done();
-      if (spec.eval_every > 0) chunk = std::min(chunk, spec.eval_every - agent->steps_done() % spec.eval_every);
+      const long done_before = agent->steps_done();
+      long chunk = spec.steps - done_before;
+      for (long period : {spec.eval_every, options.checkpoint_every})
+        if (period > 0) chunk = std::min(chunk, period - done_before % period);
       agent->train(env, chunk, callbacks);
       const long done = agent->steps_done();
-      if (spec.eval_every > 0 && (done % spec.eval_every == 0 || done == spec.steps)) curve_point(done);
+      rl::require_finite_parameters(agent->parameters(), done);
+      if (spec.eval_every > 0 && (at(done, spec.eval_every) || done == spec.steps)) curve_point(done);
+      if (at(done, options.checkpoint_every) && done < spec.steps)
+        write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
     }
     if (!quiet) progress.finish("episodes " + std::to_string(n_episodes));
     nn::save_safetensors(dir / "weights.safetensors", agent->parameters(),
@@ -367,6 +482,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, bool force, bool quie
   config["provenance"]["wall_seconds"] = wall;
   write_json_atomic(dir / "config.json", config);
   mark_run_complete(dir);
+  fs::remove(checkpoint);  // the weights are the run's product; the checkpoint was only for getting there
   if (!quiet) {
     const auto s = summarize(episodes);
     std::fprintf(stderr, "%s: success %.1f%% battery %.1f%% return %.1f (%d episodes, %.1f s)\n", label.c_str(),

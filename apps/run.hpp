@@ -64,9 +64,26 @@ nlohmann::json to_json(const EvalSummary& s);
 std::vector<EvalEpisode> evaluate_policy(const env::EnvPolicy& policy, const env::EnvConfig& config,
                                          std::uint64_t seed, int episodes, int record_trajectories);
 
+struct RunOptions {
+  bool force = false;             // run again even if the directory is complete
+  bool quiet = false;             // no progress lines
+  bool resume = false;            // continue from dir/checkpoint.agck when there is one
+  long checkpoint_every = 10'000;  // training steps between checkpoints; 0: none
+};
+
 // Runs (or finishes) the run in `dir`. Returns false when it was already
-// complete and `force` is off. `quiet`: no progress lines.
-bool execute_run(const RunSpec& spec, const std::filesystem::path& dir, bool force, bool quiet);
+// complete and `force` is off.
+//
+// Training writes dir/checkpoint.agck every checkpoint_every steps (and
+// removes it once the run is complete). With `resume`, a run that has one
+// continues from it: agent, environment, random streams and the logs'
+// positions restored, so the finished directory is byte-identical to an
+// uninterrupted run's (config.json's "provenance" aside). A checkpoint that
+// is broken or belongs to another run configuration is refused
+// (std::runtime_error naming the file and the entry) before anything in
+// `dir` changes. A NaN or infinity in training throws rl::NonFiniteError,
+// leaving the last good checkpoint in place.
+bool execute_run(const RunSpec& spec, const std::filesystem::path& dir, const RunOptions& options);
 
 // The git commit and version compiled into the tool.
 std::string project_version();

@@ -1,28 +1,17 @@
 #include "run_files.hpp"
 
+#include <nn/file_io.hpp>
+
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace ag::apps {
 namespace fs = std::filesystem;
 
-void write_file_atomic(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error(tmp.string() + ": cannot open for writing: " + std::strerror(errno));
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size() && std::fflush(f) == 0 &&
-                  ::fsync(fileno(f)) == 0;
-  std::fclose(f);
-  if (!ok) {
-    fs::remove(tmp);
-    throw std::runtime_error(tmp.string() + ": write failed");
-  }
-  fs::rename(tmp, file);
-}
+void write_file_atomic(const fs::path& file, const std::string& text) { nn::write_file_atomic(file, text); }
 
 void write_json_atomic(const fs::path& file, const nlohmann::json& j) { write_file_atomic(file, j.dump(2) + "\n"); }
 

@@ -154,6 +154,61 @@ void DroneEnv::sample_layout() {
   }
 }
 
+DroneEnv::State DroneEnv::state() const {
+  State s;
+  s.layout = layout_;
+  s.initial_layout = initial_layout_;
+  s.position = pos_;
+  s.velocity = vel_;
+  s.battery = battery_;
+  s.steps = steps_;
+  s.over = over_;
+  s.obstacle_radius = radius_;
+  s.drag = drag_;
+  s.mass_scale = mass_scale_;
+  s.observation = obs_;
+  s.layout_rng = layout_rng_.state();
+  s.step_rng = step_rng_.state();
+  return s;
+}
+
+void DroneEnv::set_state(const State& s) {
+  auto refuse = [](const std::string& field, const std::string& what) {
+    throw std::invalid_argument("DroneEnv::set_state: " + field + " " + what);
+  };
+  for (const Layout* l : {&s.layout, &s.initial_layout}) {
+    for (const auto& c : l->obstacles)
+      if (!c.allFinite()) refuse("obstacle centre", "is not finite");
+    for (const auto& v : l->obstacle_velocities)
+      if (!v.allFinite()) refuse("obstacle velocity", "is not finite");
+    if (!l->obstacle_velocities.empty() && l->obstacle_velocities.size() != l->obstacles.size())
+      refuse("obstacle velocities", "must be none or one per obstacle (" + std::to_string(l->obstacles.size()) + ")");
+    if (!l->start.allFinite() || !l->goal.allFinite()) refuse("start/goal", "is not finite");
+  }
+  if (!s.position.allFinite() || !s.velocity.allFinite() || !s.observation.allFinite())
+    refuse("position/velocity/observation", "is not finite");
+  if (!(s.battery >= 0 && s.battery <= kBatteryFull))
+    refuse("battery = " + std::to_string(s.battery), "is outside [0, 100]");
+  if (s.steps < 0 || s.steps > config_.max_steps)
+    refuse("steps = " + std::to_string(s.steps), "is outside [0, max_steps = " + std::to_string(config_.max_steps) + "]");
+  if (!(s.obstacle_radius > 0) || !std::isfinite(s.obstacle_radius) || !std::isfinite(s.drag) ||
+      !(s.mass_scale > 0) || !std::isfinite(s.mass_scale))
+    refuse("obstacle_radius/drag/mass_scale", "must be finite (radius and mass scale > 0)");
+  layout_ = s.layout;
+  initial_layout_ = s.initial_layout;
+  pos_ = s.position;
+  vel_ = s.velocity;
+  battery_ = s.battery;
+  steps_ = s.steps;
+  over_ = s.over;
+  radius_ = s.obstacle_radius;
+  drag_ = s.drag;
+  mass_scale_ = s.mass_scale;
+  obs_ = s.observation;
+  layout_rng_.set_state(s.layout_rng);
+  step_rng_.set_state(s.step_rng);
+}
+
 ResetResult DroneEnv::reset(std::optional<std::uint64_t> seed) {
   if (seed) {
     seed_ = *seed;

@@ -165,6 +165,26 @@ class DroneEnv {
   double drag() const { return drag_; }
   double mass_scale() const { return mass_scale_; }
 
+  // Everything the environment is between two steps, for checkpoints:
+  // set_state(state()) on an environment of the same config continues the
+  // episode and both streams exactly where they were.
+  struct State {
+    Layout layout, initial_layout;
+    Vec3 position = Vec3::Zero(), velocity = Vec3::Zero();
+    double battery = kBatteryFull;
+    int steps = 0;
+    bool over = true;
+    double obstacle_radius = 0, drag = kDrag, mass_scale = 1.0;
+    Observation observation = Observation::Zero();
+    ag::Rng::State layout_rng{}, step_rng{};
+  };
+  State state() const;
+  // Throws std::invalid_argument naming the field when the state cannot be
+  // one of this environment's (non-finite values, battery outside [0, 100],
+  // steps outside [0, max_steps], obstacle velocities neither none nor one
+  // per obstacle); the environment is unchanged then.
+  void set_state(const State& state);
+
   // The two streams, so a checkpoint can save and restore them exactly.
   const ag::Rng& layout_rng() const { return layout_rng_; }
   const ag::Rng& step_rng() const { return step_rng_; }

@@ -1,2 +1,2 @@
-aerograd_library(nn SOURCES init.cpp mlp.cpp optim.cpp safetensors.cpp
+aerograd_library(nn SOURCES checkpoint.cpp file_io.cpp init.cpp mlp.cpp optim.cpp safetensors.cpp
   DEPS aerograd::autograd aerograd::random nlohmann_json::nlohmann_json)

@@ -9,12 +9,16 @@
 #include <autograd/tape.hpp>
 #include <env/drone_env.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace ag::rl {
+
+class StateVisitor;  // rl/agent_state.hpp
 
 // One finished training episode, as the episode log records it.
 struct EpisodeRecord {
@@ -35,6 +39,27 @@ inline Eigen::Matrix<float, 1, env::kObsDim> to_row(const env::Observation& obs)
   return obs.cast<float>().transpose();
 }
 
+// Training produced a NaN or an infinity; the message names the step and the
+// tensor (a loss, a gradient or a parameter). Tools exit with code 3 on it.
+struct NonFiniteError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The guards the agents run every update (the loss: one number, free) and
+// the training loop runs between chunks (every parameter and gradient).
+inline void require_finite_loss(float loss, const char* what, long step) {
+  if (!std::isfinite(loss))
+    throw NonFiniteError("step " + std::to_string(step) + ": " + what + " is " + std::to_string(loss));
+}
+inline void require_finite_parameters(const std::vector<Parameter<float>*>& params, long step) {
+  for (const Parameter<float>* p : params) {
+    if (!p->value.allFinite())
+      throw NonFiniteError("step " + std::to_string(step) + ": parameter " + p->name + " holds NaN or infinity");
+    if (!p->grad.allFinite())
+      throw NonFiniteError("step " + std::to_string(step) + ": gradient of " + p->name + " holds NaN or infinity");
+  }
+}
+
 class Agent {
  public:
   virtual ~Agent() = default;
@@ -49,6 +74,10 @@ class Agent {
   virtual long steps_done() const = 0;
   // Every trainable and target tensor, with unique names ("actor.0.weight", ...).
   virtual std::vector<Parameter<float>*> parameters() = 0;
+  // Walks everything training changes, for checkpoints (rl/agent_state.hpp):
+  // restoring a saved state into an agent built from the same config and
+  // seed continues training bit for bit as if it had never stopped.
+  virtual void visit_state(StateVisitor& v) = 0;
 };
 
 }  // namespace ag::rl

@@ -93,6 +93,7 @@ class DqnAgent final : public Agent {
   void train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) override;
   long steps_done() const override { return steps_; }
   std::vector<Parameter<float>*> parameters() override;
+  void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
 
   // The index of the greedy action (argmax_a Q(obs, a)), tape-free.
   int greedy_action(const env::Observation& obs);

@@ -344,6 +344,7 @@ float PpoAgent::update_minibatch(std::span<const int> rows) {
   const Var<float> log_std = config_.learn_log_std ? tape_.param(log_std_) : tape_.frozen(log_std_);
   const PpoLoss<float> loss = ppo_loss(tape_, actor_, critic_, log_std, mb_obs_, mb_actions_, mb_log_prob_, mb_adv_,
                                        mb_ret_, loss_options_);
+  require_finite_loss(loss.total.item(), "PPO loss", steps_);
   adam_.zero_grad();
   tape_.backward(loss.total);
   if (config_.max_grad_norm > 0) nn::clip_grad_norm(trained_, static_cast<float>(config_.max_grad_norm));

@@ -108,6 +108,7 @@ class PpoAgent final : public Agent {
   void train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) override;
   long steps_done() const override { return steps_; }
   std::vector<Parameter<float>*> parameters() override;
+  void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
 
   // The update on the rollout collected so far (n_steps rows, or fewer):
   // advantages, then `epochs` passes of shuffled minibatches. Empties the rollout.

@@ -26,6 +26,8 @@
 
 namespace ag::rl {
 
+class StateVisitor;  // rl/agent_state.hpp
+
 // One sampled minibatch, rows = transitions. Allocate it once with
 // ReplayBuffer::make_batch (or size it yourself) and reuse it: sample() writes
 // into it in place.
@@ -116,6 +118,9 @@ class ReplayBuffer {
   const Eigen::VectorXf& truncated() const { return truncated_; }
   const std::vector<int>& action_index() const { return action_index_; }
   Eigen::Index next_slot() const { return next_; }
+
+  // Saves or restores the filled slots and the ring position under `name`.
+  void visit_state(StateVisitor& v, const std::string& name);
 
  private:
   static void check_vector(const char* what, Eigen::Index rows, Eigen::Index cols, Eigen::Index want);

@@ -116,6 +116,7 @@ class SacAgent : public Agent {
   void train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) override;
   long steps_done() const override { return steps_done_; }
   std::vector<Parameter<float>*> parameters() override;
+  void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
 
   // One gradient update from a minibatch of the buffer (critics, actor,
   // temperature, targets); train() calls it once warm. Throws

@@ -81,6 +81,7 @@ class Td3Agent : public Agent {
   void train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) override;
   long steps_done() const override { return steps_done_; }
   std::vector<Parameter<float>*> parameters() override;
+  void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
 
   // One critic update; every policy_delay-th also steps the actor and the
   // three targets. Throws std::logic_error if the buffer is empty.

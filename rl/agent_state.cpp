@@ -1,0 +1,252 @@
+#include <rl/agent_state.hpp>
+
+#include <rl/dqn.hpp>
+#include <rl/ppo.hpp>
+#include <rl/replay_buffer.hpp>
+#include <rl/sac.hpp>
+#include <rl/td3.hpp>
+
+namespace ag::rl {
+
+using nn::DType;
+
+// ---------------------------------------------------------------- the visitor
+
+void StateVisitor::raw(const std::string& name, DType dtype, void* data, std::int64_t rows, std::int64_t cols) {
+  if (restoring_)
+    dict_.get(name, dtype, data, rows, cols);
+  else
+    dict_.put(name, dtype, data, rows, cols);
+}
+
+void StateVisitor::value(const std::string& name, float& x) { raw(name, DType::F32, &x, 1, 1); }
+void StateVisitor::value(const std::string& name, double& x) { raw(name, DType::F64, &x, 1, 1); }
+void StateVisitor::value(const std::string& name, std::uint64_t& x) { raw(name, DType::U64, &x, 1, 1); }
+
+void StateVisitor::value(const std::string& name, long& x) {
+  std::int64_t v = x;
+  raw(name, DType::I64, &v, 1, 1);
+  x = static_cast<long>(v);
+}
+
+void StateVisitor::value(const std::string& name, int& x) {
+  std::int64_t v = x;
+  raw(name, DType::I64, &v, 1, 1);
+  if (v < INT32_MIN || v > INT32_MAX) dict_.fail(name, std::to_string(v) + " does not fit an int");
+  x = static_cast<int>(v);
+}
+
+void StateVisitor::value(const std::string& name, bool& x) {
+  std::uint8_t v = x ? 1 : 0;
+  raw(name, DType::U8, &v, 1, 1);
+  if (v > 1) dict_.fail(name, "a flag must be 0 or 1, the file has " + std::to_string(v));
+  x = v == 1;
+}
+
+void StateVisitor::vector(const std::string& name, std::vector<float>& v) {
+  raw(name, DType::F32, v.data(), static_cast<std::int64_t>(v.size()), 1);
+}
+
+void StateVisitor::vector(const std::string& name, std::vector<std::uint8_t>& v) {
+  raw(name, DType::U8, v.data(), static_cast<std::int64_t>(v.size()), 1);
+}
+
+void StateVisitor::vector(const std::string& name, std::vector<int>& v) {
+  std::vector<std::int64_t> wide(v.begin(), v.end());
+  raw(name, DType::I64, wide.data(), static_cast<std::int64_t>(wide.size()), 1);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<int>(wide[i]);
+}
+
+void StateVisitor::rng(const std::string& name, Rng& r) {
+  Rng::State s = r.state();
+  raw(name, DType::U64, s.data(), 1, static_cast<std::int64_t>(s.size()));
+  if (restoring_) {
+    if (s == Rng::State{}) dict_.fail(name, "an all-zero generator state (xoshiro cannot leave it)");
+    r.set_state(s);
+  }
+}
+
+void StateVisitor::parameter(Parameter<float>& p) {
+  dense(p.name, p.value);
+  // Adam's moments exist once it has stepped; their count is part of the state.
+  long moments = static_cast<long>(p.state.size());
+  value(p.name + "#moments", moments);
+  if (restoring_) {
+    if (moments < 0 || moments > 2) dict_.fail(p.name + "#moments", std::to_string(moments) + " (allowed: 0 to 2)");
+    p.state.assign(static_cast<std::size_t>(moments), Mat<float>::Zero(p.rows(), p.cols()));
+    ++p.version;
+  }
+  for (std::size_t k = 0; k < p.state.size(); ++k) dense(p.name + "#moment" + std::to_string(k), p.state[k]);
+}
+
+void StateVisitor::parameters(const std::vector<Parameter<float>*>& ps) {
+  for (Parameter<float>* p : ps) parameter(*p);
+}
+
+void StateVisitor::adam(const std::string& name, nn::Adam<float>& opt) {
+  long steps = opt.steps();
+  value(name + ".steps", steps);
+  if (restoring_) {
+    if (steps < 0) dict_.fail(name + ".steps", std::to_string(steps) + " (must be >= 0)");
+    opt.set_steps(steps);
+  }
+}
+
+void StateVisitor::episode(const std::string& name, EpisodeRecord& e) {
+  value(name + ".episode", e.episode);
+  value(name + ".end_step", e.end_step);
+  value(name + ".return", e.return_);
+  value(name + ".length", e.length);
+  value(name + ".success", e.success);
+  value(name + ".crash", e.crash);
+  value(name + ".out_of_bounds", e.out_of_bounds);
+  value(name + ".depleted", e.depleted);
+  value(name + ".truncated", e.truncated);
+  value(name + ".battery_used", e.battery_used);
+}
+
+namespace {
+
+// Vec3 lists as (n, 3) arrays, n itself part of the state.
+void vec3_list(StateVisitor& v, const std::string& name, std::vector<env::Vec3>& list) {
+  long n = static_cast<long>(list.size());
+  v.value(name + ".count", n);
+  if (v.restoring()) {
+    if (n < 0 || n > 4096) v.dict().fail(name + ".count", std::to_string(n) + " (allowed: 0 to 4096)");
+    list.assign(static_cast<std::size_t>(n), env::Vec3::Zero());
+  }
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> rows(n, 3);
+  for (long i = 0; i < n; ++i) rows.row(i) = list[static_cast<std::size_t>(i)].transpose();
+  v.raw(name, DType::F64, rows.data(), n, 3);
+  for (long i = 0; i < n; ++i) list[static_cast<std::size_t>(i)] = rows.row(i).transpose();
+}
+
+void layout(StateVisitor& v, const std::string& name, env::Layout& l) {
+  vec3_list(v, name + ".obstacles", l.obstacles);
+  vec3_list(v, name + ".obstacle_velocities", l.obstacle_velocities);
+  v.dense(name + ".start", l.start);
+  v.dense(name + ".goal", l.goal);
+}
+
+}  // namespace
+
+void StateVisitor::environment(const std::string& name, env::DroneEnv& e) {
+  env::DroneEnv::State s = e.state();
+  layout(*this, name + ".layout", s.layout);
+  layout(*this, name + ".initial_layout", s.initial_layout);
+  dense(name + ".position", s.position);
+  dense(name + ".velocity", s.velocity);
+  value(name + ".battery", s.battery);
+  value(name + ".steps", s.steps);
+  value(name + ".over", s.over);
+  value(name + ".obstacle_radius", s.obstacle_radius);
+  value(name + ".drag", s.drag);
+  value(name + ".mass_scale", s.mass_scale);
+  dense(name + ".observation", s.observation);
+  raw(name + ".layout_rng", DType::U64, s.layout_rng.data(), 1, 4);
+  raw(name + ".step_rng", DType::U64, s.step_rng.data(), 1, 4);
+  if (restoring_) {
+    try {
+      e.set_state(s);
+    } catch (const std::invalid_argument& err) {
+      dict_.fail(name, err.what());
+    }
+  }
+}
+
+// ---------------------------------------------------------------- the replay buffer
+
+void ReplayBuffer::visit_state(StateVisitor& v, const std::string& name) {
+  // Only the filled slots: [0, size) is all of them until the ring wraps.
+  long size = static_cast<long>(size_), next = static_cast<long>(next_);
+  v.value(name + ".size", size);
+  v.value(name + ".next", next);
+  if (v.restoring() && (size < 0 || size > capacity() || next < 0 || next >= capacity() ||
+                        (size < capacity() && next != size)))
+    v.dict().fail(name + ".size", "size " + std::to_string(size) + " / next " + std::to_string(next) +
+                                      " impossible for capacity " + std::to_string(capacity()));
+  v.raw(name + ".obs", DType::F32, obs_.data(), size, obs_dim());
+  v.raw(name + ".action", DType::F32, action_.data(), size, act_dim());
+  v.raw(name + ".next_obs", DType::F32, next_obs_.data(), size, obs_dim());
+  v.raw(name + ".reward", DType::F32, reward_.data(), size, 1);
+  v.raw(name + ".terminated", DType::F32, terminated_.data(), size, 1);
+  v.raw(name + ".truncated", DType::F32, truncated_.data(), size, 1);
+  std::vector<std::int64_t> index(action_index_.begin(), action_index_.begin() + size);
+  v.raw(name + ".action_index", DType::I64, index.data(), size, 1);
+  std::copy(index.begin(), index.end(), action_index_.begin());
+  size_ = size;
+  next_ = next;
+}
+
+// ---------------------------------------------------------------- the agents
+
+void DqnAgent::visit_state(StateVisitor& v) {
+  v.parameters(parameters());
+  v.adam("q.adam", adam_);
+  v.rng("rng.init", init_rng_);
+  v.rng("rng.explore", explore_rng_);
+  v.rng("rng.replay", replay_rng_);
+  replay_.visit_state(v, "replay");
+  v.value("steps", steps_);
+  v.value("updates", updates_);
+  v.value("epsilon", epsilon_);
+  v.dense("episode.obs", obs_);
+  v.episode("episode", episode_);
+  v.value("episodes", episodes_);
+}
+
+void PpoAgent::visit_state(StateVisitor& v) {
+  v.parameters(parameters());
+  v.adam("adam", adam_);
+  v.rng("rng.init", init_rng_);
+  v.rng("rng.sample", sample_rng_);
+  v.rng("rng.shuffle", shuffle_rng_);
+  v.dense("rollout.obs", obs_);
+  v.dense("rollout.actions", actions_);
+  v.dense("rollout.log_prob", log_prob_);
+  v.vector("rollout.reward", reward_);
+  v.vector("rollout.value", value_);
+  v.vector("rollout.next_value", next_value_);
+  v.vector("rollout.advantage", advantage_);
+  v.vector("rollout.return", return_);
+  v.vector("rollout.terminated", terminated_);
+  v.vector("rollout.done", done_);
+  v.value("rollout.filled", filled_);
+  if (v.restoring() && (filled_ < 0 || filled_ > obs_.rows()))
+    v.dict().fail("rollout.filled", std::to_string(filled_) + " outside [0, " + std::to_string(obs_.rows()) + "]");
+  v.value("steps", steps_);
+  v.value("updates", updates_);
+  v.dense("episode.obs", current_obs_);
+  v.value("episode.have_value", have_value_);
+  v.value("episode.value", current_value_);
+  v.episode("episode", episode_);
+  v.value("episodes", episodes_);
+}
+
+void SacAgent::visit_state(StateVisitor& v) {
+  v.parameters(parameters());
+  v.adam("actor.adam", *actor_opt_);
+  v.adam("critic.adam", *critic_opt_);
+  v.adam("alpha.adam", *alpha_opt_);
+  v.value("alpha", alpha_);
+  v.rng("rng", rng_);
+  buffer_.visit_state(v, "replay");
+  v.value("steps", steps_done_);
+  v.value("updates", updates_done_);
+  v.value("episodes", episodes_done_);
+  v.value("episode.return", episode_return_);
+}
+
+void Td3Agent::visit_state(StateVisitor& v) {
+  v.parameters(parameters());
+  v.adam("actor.adam", *actor_opt_);
+  v.adam("critic.adam", *critic_opt_);
+  v.rng("rng", rng_);
+  buffer_.visit_state(v, "replay");
+  v.value("steps", steps_done_);
+  v.value("updates", updates_done_);
+  v.value("episodes", episodes_done_);
+  v.value("episode.return", episode_return_);
+}
+
+}  // namespace ag::rl

@@ -1,0 +1,194 @@
+// Nothing lost: `aerograd train` killed with SIGKILL at a random point and
+// started again with --resume finishes with weights, episode log, learning
+// curve and evaluation byte-identical to a run that was never interrupted,
+// for each of SAC, PPO, DQN and TD3. Also: checkpoints do not change results
+// (a run without any is identical), and a run's directory is the same
+// whatever the number of parallel jobs of the experiment that made it.
+#include <nn/file_io.hpp>
+#include <random/rng.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::string kBinary = AEROGRAD_BINARY_DIR "/apps/aerograd";
+
+// Starts the tool with stdout and stderr to `log`; returns its pid.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::FILE* f = std::fopen(log.c_str(), "wb");
+    if (f) {
+      dup2(fileno(f), 1);
+      dup2(fileno(f), 2);
+    }
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(kBinary.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(kBinary.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+}
+
+int run_tool(const std::vector<std::string>& args, const fs::path& log) { return wait_exit(spawn(args, log)); }
+
+std::string bytes_of(const fs::path& p) { return fs::exists(p) ? ag::nn::read_file_bytes(p) : std::string("<missing>"); }
+
+// config.json without its "provenance" (timestamps), the one field allowed to differ.
+json config_without_provenance(const fs::path& run) {
+  json j = json::parse(bytes_of(run / "config.json"));
+  j.erase("provenance");
+  return j;
+}
+
+void expect_same_run(const fs::path& a, const fs::path& b) {
+  for (const char* f : {"weights.safetensors", "episodes.csv", "curve.csv", "eval.json", "trajectories.csv", "COMPLETE"})
+    EXPECT_TRUE(bytes_of(a / f) == bytes_of(b / f)) << f << " differs between " << a << " and " << b;
+  EXPECT_EQ(config_without_provenance(a), config_without_provenance(b));
+  EXPECT_FALSE(fs::exists(b / "checkpoint.agck")) << "a complete run keeps no checkpoint";
+}
+
+struct ResumeCase {
+  std::string algo;
+  long steps, checkpoint_every;
+};
+
+std::ostream& operator<<(std::ostream& os, const ResumeCase& c) { return os << c.algo; }
+
+class ResumeAfterSigkill : public ::testing::TestWithParam<ResumeCase> {};
+
+fs::path scratch(const std::string& name) {
+  const fs::path root = fs::current_path() / "resume_scratch" / name;
+  fs::remove_all(root);
+  fs::create_directories(root);
+  return root;
+}
+
+std::vector<std::string> train_args(const ResumeCase& c, const fs::path& out, long checkpoint_every) {
+  return {"train", "--algo", c.algo, "--seed", "7", "--steps", std::to_string(c.steps), "--eval-every",
+          std::to_string(c.steps / 3), "--curve-episodes", "2", "--eval-episodes", "3", "--checkpoint-every",
+          std::to_string(checkpoint_every), "--quiet", "--out", out.string()};
+}
+
+TEST_P(ResumeAfterSigkill, ResumedRunIsByteIdenticalToAnUninterruptedOne) {
+  const ResumeCase& c = GetParam();
+  const fs::path root = scratch(c.algo);
+  ASSERT_EQ(run_tool(train_args(c, root / "uninterrupted", c.checkpoint_every), root / "uninterrupted.log"), 0)
+      << bytes_of(root / "uninterrupted.log");
+
+  // The kill lands at a random moment after the first checkpoint: a delay
+  // drawn from [0, 0.5 s) (seeded, so a failure can be replayed).
+  ag::Rng rng(std::hash<std::string>{}(c.algo));
+  const fs::path part = root / "interrupted";
+  const pid_t pid = spawn(train_args(c, part, c.checkpoint_every), root / "interrupted.log");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!fs::exists(part / "checkpoint.agck") && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(rng.uniform(0, 500))));
+  kill(pid, SIGKILL);
+  ASSERT_EQ(wait_exit(pid), -SIGKILL) << "the run ended before it was killed: " << bytes_of(root / "interrupted.log");
+  ASSERT_FALSE(fs::exists(part / "COMPLETE"));
+  ASSERT_TRUE(fs::exists(part / "checkpoint.agck"));
+
+  std::vector<std::string> resume = train_args(c, part, c.checkpoint_every);
+  resume.push_back("--resume");
+  ASSERT_EQ(run_tool(resume, root / "resumed.log"), 0) << bytes_of(root / "resumed.log");
+  expect_same_run(root / "uninterrupted", part);
+  const json provenance = json::parse(bytes_of(part / "config.json"))["provenance"];
+  EXPECT_EQ(provenance["resumed_at"].size(), 1u) << provenance.dump();
+}
+
+// Checkpoints are a side channel: writing none gives the same results.
+TEST_P(ResumeAfterSigkill, CheckpointsDoNotChangeTheResults) {
+  const ResumeCase& c = GetParam();
+  const fs::path root = scratch(c.algo + "_no_checkpoints");
+  ASSERT_EQ(run_tool(train_args(c, root / "with", c.checkpoint_every), root / "with.log"), 0);
+  ASSERT_EQ(run_tool(train_args(c, root / "without", 0), root / "without.log"), 0);
+  expect_same_run(root / "with", root / "without");
+}
+
+// Sizes such that a run lasts a few seconds here (PPO's steps are cheapest),
+// with several checkpoints before the end.
+INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
+                         ::testing::Values(ResumeCase{"sac", 6000, 1000}, ResumeCase{"ppo", 40000, 4096},
+                                           ResumeCase{"dqn", 12000, 2000}, ResumeCase{"td3", 8000, 1000}),
+                         [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.algo; });
+
+// ---------------------------------------------------------------- experiments
+
+std::vector<std::string> study_args(const fs::path& out, int jobs) {
+  return {"experiment", "main", "--algos", "dqn,sac", "--seeds", "1,2", "--steps", "3000", "--eval-every", "1500",
+          "--curve-episodes", "2", "--eval-episodes", "3", "--checkpoint-every", "500", "--jobs",
+          std::to_string(jobs), "--out", out.string()};
+}
+
+const std::vector<std::string> kStudyRuns = {"main/dqn_s1", "main/dqn_s2", "main/sac_s1",
+                                             "main/sac_s2", "main/astar_s1", "main/astar_s2"};
+
+// The same runs, executed in-process one after the other or as two parallel
+// processes, leave byte-identical run directories and reports.
+TEST(ExperimentDeterminism, RunDirectoriesAndReportDoNotDependOnJobs) {
+  const fs::path root = scratch("jobs");
+  ASSERT_EQ(run_tool(study_args(root / "one", 1), root / "one.log"), 0) << bytes_of(root / "one.log");
+  ASSERT_EQ(run_tool(study_args(root / "two", 2), root / "two.log"), 0) << bytes_of(root / "two.log");
+  for (const auto& id : kStudyRuns) expect_same_run(root / "one" / id, root / "two" / id);
+  for (const char* study : {"one", "two"})
+    ASSERT_EQ(run_tool({"report", (root / study).string()}, root / (std::string(study) + "_report.log")), 0);
+  EXPECT_TRUE(bytes_of(root / "one/report/report.md") == bytes_of(root / "two/report/report.md"));
+  EXPECT_TRUE(bytes_of(root / "one/report/report.json") == bytes_of(root / "two/report/report.json"));
+}
+
+// A study killed part-way and started again skips its complete runs, resumes
+// the interrupted one from its checkpoint and reports exactly what an
+// uninterrupted study reports.
+TEST(ExperimentResume, KilledStudyFinishesOnlyTheMissingRunsAndReportsTheSame) {
+  const fs::path root = scratch("study");
+  ASSERT_EQ(run_tool(study_args(root / "uninterrupted", 1), root / "uninterrupted.log"), 0);
+
+  const fs::path part = root / "interrupted";
+  const pid_t pid = spawn(study_args(part, 1), root / "interrupted.log");
+  // Killed once the first run is complete and the second has a checkpoint.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(180);
+  while (!(fs::exists(part / kStudyRuns[0] / "COMPLETE") && fs::exists(part / kStudyRuns[1] / "checkpoint.agck")) &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  kill(pid, SIGKILL);
+  ASSERT_EQ(wait_exit(pid), -SIGKILL) << bytes_of(root / "interrupted.log");
+  ASSERT_FALSE(fs::exists(part / kStudyRuns[1] / "COMPLETE"));
+
+  ASSERT_EQ(run_tool(study_args(part, 1), root / "restarted.log"), 0) << bytes_of(root / "restarted.log");
+  const std::string log = bytes_of(root / "restarted.log");
+  EXPECT_NE(log.find(kStudyRuns[0] + " already complete, skipped"), std::string::npos) << log;
+  EXPECT_EQ(log.find(kStudyRuns[1] + " already complete"), std::string::npos) << log;
+  const json provenance = json::parse(bytes_of(part / kStudyRuns[1] / "config.json"))["provenance"];
+  EXPECT_EQ(provenance["resumed_at"].size(), 1u) << "the interrupted run resumed from its checkpoint";
+
+  for (const auto& id : kStudyRuns) expect_same_run(root / "uninterrupted" / id, part / id);
+  for (const char* study : {"uninterrupted", "interrupted"})
+    ASSERT_EQ(run_tool({"report", (root / study).string()}, root / (std::string(study) + "_report.log")), 0);
+  EXPECT_TRUE(bytes_of(root / "uninterrupted/report/report.md") == bytes_of(part / "report/report.md"));
+  EXPECT_TRUE(bytes_of(root / "uninterrupted/report/report.json") == bytes_of(part / "report/report.json"));
+}
+
+}  // namespace

@@ -4,6 +4,7 @@
 // for each of SAC, PPO, DQN and TD3. Also: checkpoints do not change results
 // (a run without any is identical), and a run's directory is the same
 // whatever the number of parallel jobs of the experiment that made it.
+#include <nn/checkpoint.hpp>
 #include <nn/file_io.hpp>
 #include <random/rng.hpp>
 
@@ -189,6 +190,27 @@ TEST(ExperimentResume, KilledStudyFinishesOnlyTheMissingRunsAndReportsTheSame) {
     ASSERT_EQ(run_tool({"report", (root / study).string()}, root / (std::string(study) + "_report.log")), 0);
   EXPECT_TRUE(bytes_of(root / "uninterrupted/report/report.md") == bytes_of(part / "report/report.md"));
   EXPECT_TRUE(bytes_of(root / "uninterrupted/report/report.json") == bytes_of(part / "report/report.json"));
+}
+
+// A run whose training diverges stops with exit code 3, names the step and
+// the tensor, and keeps its last good checkpoint (and writes no weights).
+TEST(NonFiniteGuard, DivergingRunStopsNamingStepAndTensorAndKeepsTheLastCheckpoint) {
+  const fs::path root = scratch("diverge");
+  // lr 1e30: the first Adam step (at step 1,000, the end of warm-up) sends the
+  // weights to ~1e30, and the next TD loss overflows.
+  const int code = run_tool({"train", "--algo", "dqn", "--steps", "5000", "--set", "lr=1e30", "--eval-every", "0",
+                             "--eval-episodes", "1", "--checkpoint-every", "500", "--quiet", "--out",
+                             (root / "run").string()},
+                            root / "run.log");
+  const std::string log = bytes_of(root / "run.log");
+  EXPECT_EQ(code, 3) << log;
+  EXPECT_NE(log.find("step 1001: DQN TD loss is"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(root / "run" / "COMPLETE"));
+  EXPECT_FALSE(fs::exists(root / "run" / "weights.safetensors"));
+  const ag::nn::StateDict last = ag::nn::load_checkpoint(root / "run" / "checkpoint.agck");
+  std::int64_t steps = 0;
+  last.get("steps", ag::nn::DType::I64, &steps, 1, 1);
+  EXPECT_EQ(steps, 1000) << "the checkpoint before the divergence is the one kept";
 }
 
 }  // namespace

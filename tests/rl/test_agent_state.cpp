@@ -1,0 +1,211 @@
+// Checkpoint state of the agents: an agent restored from a saved state (into
+// a fresh agent of the same config and seed, with its environment) trains on
+// exactly as the original does — for each of SAC, PPO, DQN and TD3, saved
+// mid-episode, with a partly filled buffer or rollout. A state from a network
+// of another shape is refused naming the entry. And the non-finite guard.
+#include <rl/agent_state.hpp>
+#include <rl/dqn.hpp>
+#include <rl/ppo.hpp>
+#include <rl/sac.hpp>
+#include <rl/td3.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <memory>
+
+namespace {
+using namespace ag;
+using namespace ag::rl;
+
+// Small networks and buffers: the test is about state, not learning.
+std::unique_ptr<Agent> make(const std::string& algo, int width) {
+  const std::vector<int> hidden = {width, width};
+  if (algo == "sac") {
+    SacConfig c = SacConfig::paper();
+    c.hidden = hidden;
+    c.buffer_capacity = 700;  // wraps within the test
+    c.warmup = 200;
+    c.batch_size = 16;
+    return std::make_unique<SacAgent>(c, 11);
+  }
+  if (algo == "td3") {
+    Td3Config c = Td3Config::paper();
+    c.hidden = hidden;
+    c.buffer_capacity = 700;
+    c.warmup = 200;
+    c.batch_size = 16;
+    return std::make_unique<Td3Agent>(c, 11);
+  }
+  if (algo == "dqn") {
+    DqnConfig c = DqnConfig::paper();
+    c.hidden = hidden;
+    c.replay_capacity = 700;
+    c.warmup_steps = 200;
+    c.batch_size = 16;
+    return std::make_unique<DqnAgent>(c, 11);
+  }
+  PpoConfig c = PpoConfig::paper();
+  c.hidden = hidden;
+  c.n_steps = 256;
+  c.minibatch_size = 32;
+  c.epochs = 2;
+  return std::make_unique<PpoAgent>(c, 11);
+}
+
+nn::StateDict save(Agent& agent, env::DroneEnv& env) {
+  nn::StateDict d("test-state");
+  StateVisitor v(d, /*restoring=*/false);
+  agent.visit_state(v);
+  v.environment("env", env);
+  return d;
+}
+
+void restore(nn::StateDict& d, Agent& agent, env::DroneEnv& env) {
+  StateVisitor v(d, /*restoring=*/true);
+  agent.visit_state(v);
+  v.environment("env", env);
+}
+
+class AgentState : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(AgentState, RestoredAgentContinuesBitForBit) {
+  const std::string algo = GetParam();
+  env::EnvConfig ec;
+  auto original = make(algo, 16);
+  env::DroneEnv env(ec, 5);
+  // 1,003 steps: mid-episode, past warm-up, buffer wrapped, PPO mid-rollout.
+  original->train(env, 1'003, {});
+  nn::StateDict saved = save(*original, env);
+
+  auto restored = make(algo, 16);
+  env::DroneEnv restored_env(ec, 5);
+  restore(saved, *restored, restored_env);
+  EXPECT_EQ(restored->steps_done(), 1'003);
+
+  std::vector<EpisodeRecord> a, b;
+  original->train(env, 600, {[&](const EpisodeRecord& e) { a.push_back(e); }});
+  restored->train(restored_env, 600, {[&](const EpisodeRecord& e) { b.push_back(e); }});
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].end_step, b[i].end_step);
+    EXPECT_EQ(a[i].return_, b[i].return_);  // exact: same arithmetic in the same order
+  }
+  const auto pa = original->parameters(), pb = restored->parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_TRUE(pa[i]->value == pb[i]->value) << pa[i]->name;
+    ASSERT_EQ(pa[i]->state.size(), pb[i]->state.size()) << pa[i]->name;
+    for (std::size_t k = 0; k < pa[i]->state.size(); ++k) EXPECT_TRUE(pa[i]->state[k] == pb[i]->state[k]);
+  }
+  EXPECT_TRUE(env.position() == restored_env.position());
+  EXPECT_EQ(env.steps(), restored_env.steps());
+}
+
+TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
+  const std::string algo = GetParam();
+  env::EnvConfig ec;
+  auto small = make(algo, 8);
+  env::DroneEnv env(ec, 5);
+  small->train(env, 50, {});
+  nn::StateDict saved = save(*small, env);
+  auto wide = make(algo, 16);
+  env::DroneEnv other(ec, 5);
+  try {
+    restore(saved, *wide, other);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("test-state: entry '"), std::string::npos) << m;
+    EXPECT_NE(m.find("expected F32 16x"), std::string::npos) << m;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "ppo", "dqn", "td3"),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+TEST(EnvState, RoundTripContinuesTheEpisodeAndTheStreams) {
+  env::EnvConfig ec;
+  ec.wind_sigma = 0.3;  // the step stream matters
+  ec.sensor_noise = 0.05;
+  env::DroneEnv a(ec, 9);
+  a.reset();
+  for (int i = 0; i < 30; ++i) a.step(env::Vec3(0.5, -0.2, 0.1));
+  env::DroneEnv b(ec, 1234);
+  b.set_state(a.state());
+  for (int i = 0; i < 30 && !a.episode_over(); ++i) {
+    const auto ra = a.step(env::Vec3(0.3, 0.3, -0.1));
+    const auto rb = b.step(env::Vec3(0.3, 0.3, -0.1));
+    EXPECT_TRUE(ra.obs == rb.obs);
+    EXPECT_EQ(ra.reward, rb.reward);
+  }
+  if (a.episode_over()) {
+    a.reset();
+    b.reset();
+  }
+  EXPECT_TRUE(a.layout().goal == b.layout().goal) << "the layout stream continued identically";
+}
+
+TEST(EnvState, ImpossibleStateIsRefusedAndLeavesTheEnvironmentUnchanged) {
+  env::EnvConfig ec;
+  env::DroneEnv e(ec, 3);
+  e.reset();
+  const env::Vec3 before = e.position();
+  env::DroneEnv::State s = e.state();
+  s.battery = 150;
+  EXPECT_THROW(e.set_state(s), std::invalid_argument);
+  s = e.state();
+  s.steps = ec.max_steps + 1;
+  EXPECT_THROW(e.set_state(s), std::invalid_argument);
+  s = e.state();
+  s.position.x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(e.set_state(s), std::invalid_argument);
+  EXPECT_TRUE(e.position() == before);
+}
+
+// ---------------------------------------------------------------- non-finite guard
+
+TEST(NonFiniteGuard, NanParameterStopsTheNextUpdateNamingTheStepAndTheLoss) {
+  DqnConfig c = DqnConfig::paper();
+  c.hidden = {8, 8};
+  c.warmup_steps = 100;
+  c.batch_size = 8;
+  DqnAgent agent(c, 1);
+  env::DroneEnv env(env::EnvConfig{}, 1);
+  agent.train(env, 120, {});
+  agent.parameters()[0]->value(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  const Mat<float> before = agent.parameters()[1]->value;
+  try {
+    agent.train(env, 1, {});
+    FAIL() << "no error";
+  } catch (const NonFiniteError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("step 121"), std::string::npos) << m;  // the 121st environment step's update
+    EXPECT_NE(m.find("DQN TD loss"), std::string::npos) << m;
+  }
+  EXPECT_TRUE(agent.parameters()[1]->value == before) << "no optimiser step with a non-finite loss";
+}
+
+TEST(NonFiniteGuard, ParameterCheckNamesTheTensorAndWhetherValueOrGradient) {
+  Parameter<float> w("actor.1.weight", Mat<float>::Ones(2, 2));
+  Parameter<float> b("actor.1.bias", Mat<float>::Ones(1, 2));
+  EXPECT_NO_THROW(require_finite_parameters({&w, &b}, 7));
+  b.grad(0, 1) = std::numeric_limits<float>::infinity();
+  try {
+    require_finite_parameters({&w, &b}, 7);
+    FAIL() << "no error";
+  } catch (const NonFiniteError& e) {
+    EXPECT_STREQ(e.what(), "step 7: gradient of actor.1.bias holds NaN or infinity");
+  }
+  w.value(1, 0) = std::numeric_limits<float>::quiet_NaN();
+  try {
+    require_finite_parameters({&w, &b}, 8);
+    FAIL() << "no error";
+  } catch (const NonFiniteError& e) {
+    EXPECT_STREQ(e.what(), "step 8: parameter actor.1.weight holds NaN or infinity");
+  }
+}
+
+}  // namespace

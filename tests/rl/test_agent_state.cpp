@@ -23,22 +23,16 @@ using namespace ag::rl;
 // Small networks and buffers: the test is about state, not learning.
 std::unique_ptr<Agent> make(const std::string& algo, int width) {
   const std::vector<int> hidden = {width, width};
-  if (algo == "sac") {
-    SacConfig c = SacConfig::paper();
+  // SAC and TD3 name these fields alike.
+  auto off_policy = [&](auto c) {
     c.hidden = hidden;
     c.buffer_capacity = 700;  // wraps within the test
     c.warmup = 200;
     c.batch_size = 16;
-    return std::make_unique<SacAgent>(c, 11);
-  }
-  if (algo == "td3") {
-    Td3Config c = Td3Config::paper();
-    c.hidden = hidden;
-    c.buffer_capacity = 700;
-    c.warmup = 200;
-    c.batch_size = 16;
-    return std::make_unique<Td3Agent>(c, 11);
-  }
+    return c;
+  };
+  if (algo == "sac") return std::make_unique<SacAgent>(off_policy(SacConfig::paper()), 11);
+  if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), 11);
   if (algo == "dqn") {
     DqnConfig c = DqnConfig::paper();
     c.hidden = hidden;

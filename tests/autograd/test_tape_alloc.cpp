@@ -1,8 +1,7 @@
 // clear() keeps every node's buffers, so once a training step's graph has
 // been recorded once, recording it again and running backward allocates
-// nothing. The count comes from wrapping glibc's malloc in this binary (Eigen
-// and operator new both end in malloc); builds where that wrapping is not
-// possible (sanitizers replace malloc themselves) skip the test.
+// nothing. The count comes from support/malloc_counter.hpp; builds where it
+// cannot count (sanitizers replace malloc themselves) skip the test.
 #include <gtest/gtest.h>
 
 #include <autograd/ops.hpp>
@@ -12,32 +11,7 @@
 
 #include "tape_test_util.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define AEROGRAD_COUNT_MALLOC 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer)
-#define AEROGRAD_COUNT_MALLOC 0
-#endif
-#endif
-#if !defined(AEROGRAD_COUNT_MALLOC) && defined(__GLIBC__)
-#define AEROGRAD_COUNT_MALLOC 1
-#endif
-#if !defined(AEROGRAD_COUNT_MALLOC)
-#define AEROGRAD_COUNT_MALLOC 0
-#endif
-
-namespace {
-// Plain counter: the tests are single-threaded and only read it between steps.
-long malloc_calls = 0;
-}  // namespace
-
-#if AEROGRAD_COUNT_MALLOC
-extern "C" void* __libc_malloc(std::size_t size);
-extern "C" void* malloc(std::size_t size) noexcept {
-  ++malloc_calls;
-  return __libc_malloc(size);
-}
-#endif
+#include <support/malloc_counter.hpp>
 
 namespace {
 using ag::Mat;
@@ -84,31 +58,31 @@ struct Step {
 };
 
 TEST(TapeAlloc, SteadyStateStepAllocatesNothing) {
-  if (!AEROGRAD_COUNT_MALLOC) GTEST_SKIP() << "malloc cannot be counted in this build";
+  if (!AG_COUNT_MALLOC) GTEST_SKIP() << "malloc cannot be counted in this build";
   // The counter sees allocations at all: a fresh matrix is one malloc.
-  const long before_control = malloc_calls;
+  const long before_control = ag::test::mallocs();
   {
     Mat<float> fresh(20, 20);
     fresh.setZero();
     ASSERT_EQ(fresh.sum(), 0.0f);
   }
-  ASSERT_GT(malloc_calls, before_control);
+  ASSERT_GT(ag::test::mallocs(), before_control);
 
   Step step;
   Tape<float> t;
   step.run(t);  // first step: every node allocates its buffers
-  const long after_first = malloc_calls;
+  const long after_first = ag::test::mallocs();
   for (int k = 0; k < 5; ++k) step.run(t);
-  EXPECT_EQ(malloc_calls - after_first, 0) << "allocations in 5 steady-state steps";
+  EXPECT_EQ(ag::test::mallocs() - after_first, 0) << "allocations in 5 steady-state steps";
 }
 
 TEST(TapeAlloc, FirstRecordingDoesAllocate) {
-  if (!AEROGRAD_COUNT_MALLOC) GTEST_SKIP() << "malloc cannot be counted in this build";
+  if (!AG_COUNT_MALLOC) GTEST_SKIP() << "malloc cannot be counted in this build";
   Step step;
   Tape<float> t;
-  const long before = malloc_calls;
+  const long before = ag::test::mallocs();
   step.run(t);
-  EXPECT_GT(malloc_calls - before, 20);  // at least one buffer per node
+  EXPECT_GT(ag::test::mallocs() - before, 20);  // at least one buffer per node
 }
 
 }  // namespace

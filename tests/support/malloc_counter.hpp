@@ -9,8 +9,16 @@
 
 #if defined(__SANITIZE_ADDRESS__)
 #define AG_COUNT_MALLOC 0
-#else
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer)
+#define AG_COUNT_MALLOC 0
+#endif
+#endif
+#if !defined(AG_COUNT_MALLOC) && defined(__GLIBC__)
 #define AG_COUNT_MALLOC 1
+#endif
+#if !defined(AG_COUNT_MALLOC)
+#define AG_COUNT_MALLOC 0
 #endif
 
 namespace ag::test {

@@ -4,6 +4,7 @@ function(aerograd_bench name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} benchmark::benchmark)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR})  # <support/...>
   if(AEROGRAD_NATIVE)
     target_compile_definitions(${name} PRIVATE AEROGRAD_NATIVE_BUILD=1)
   else()

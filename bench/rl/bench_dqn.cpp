@@ -9,6 +9,7 @@
 //
 //   bench_dqn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <rl/dqn.hpp>
+#include <support/rl_bench.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -22,12 +23,6 @@ using ag::Mat;
 using ag::Rng;
 
 constexpr int kBatch = 64, kObs = 16, kHidden = 128, kActions = 27;
-
-double thread_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 // An agent whose replay holds 5,000 real transitions and which has not
 // updated yet (warm-up longer than the fill).
@@ -44,16 +39,8 @@ struct TapeUpdate {
   float run() { return agent.update(); }
 };
 
-Mat<float> gaussian(Eigen::Index r, Eigen::Index c, Rng& rng, float sd) {
-  Mat<float> m(r, c);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = sd * static_cast<float>(rng.normal());
-  return m;
-}
-
-struct AdamSlot {
-  Mat<float> p, g, m, v;
-  explicit AdamSlot(Mat<float> init) : p(std::move(init)), g(p), m(Mat<float>::Zero(p.rows(), p.cols())), v(m) {}
-};
+using ag::bench::AdamSlot;
+using ag::bench::gaussian;
 
 // The floor: no tape, no closures, no per-op bookkeeping.
 struct FloorUpdate {
@@ -140,15 +127,7 @@ struct FloorUpdate {
     dh1 = (h1.array() > 0.0f).select(dh1, 0.0f);
     online[0].g.noalias() = x.transpose() * dh1;
     online[1].g = dh1.colwise().sum();
-    // Adam (PyTorch's formula).
-    ++t;
-    const float b1 = 0.9f, b2 = 0.999f, lr = 3e-4f, eps = 1e-8f;
-    const float c1 = 1.0f - std::pow(b1, static_cast<float>(t)), c2 = std::sqrt(1.0f - std::pow(b2, static_cast<float>(t)));
-    for (AdamSlot& s : online) {
-      s.m = b1 * s.m + (1 - b1) * s.g;
-      s.v = b2 * s.v + (1 - b2) * s.g.cwiseProduct(s.g);
-      s.p.array() -= (lr / c1) * s.m.array() / (s.v.array().sqrt() / c2 + eps);
-    }
+    ag::bench::adam_step(online, ++t);
     return loss / kBatch;
   }
 };
@@ -168,20 +147,8 @@ BENCHMARK(BM_DqnFloor)->Unit(benchmark::kMicrosecond);
 void BM_DqnTapeVsFloor(benchmark::State& state) {
   TapeUpdate u;
   FloorUpdate f;
-  double tape = 0, floor = 0;
-  for (auto _ : state) {
-    const double t0 = thread_seconds();
-    benchmark::DoNotOptimize(u.run());
-    const double t1 = thread_seconds();
-    benchmark::DoNotOptimize(f.run());
-    const double t2 = thread_seconds();
-    tape += t1 - t0;
-    floor += t2 - t1;
-  }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["tape_us"] = 1e6 * tape / n;
-  state.counters["floor_us"] = 1e6 * floor / n;
-  state.counters["tape_over_floor"] = tape / floor;
+  ag::bench::tape_vs_floor(
+      state, [&] { benchmark::DoNotOptimize(u.run()); }, [&] { benchmark::DoNotOptimize(f.run()); });
 }
 BENCHMARK(BM_DqnTapeVsFloor)->Unit(benchmark::kMicrosecond);
 

@@ -11,6 +11,7 @@
 //
 //   bench_ppo --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <rl/ppo.hpp>
+#include <support/rl_bench.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -25,12 +26,6 @@ using ag::Mat;
 using ag::Rng;
 
 constexpr int kBatch = 64, kObs = 16, kHidden = 128, kAct = 3, kRollout = 2048;
-
-double thread_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 // An agent holding a rollout of 2,047 real steps (one short of an update).
 struct TapeMinibatch {
@@ -48,16 +43,8 @@ struct TapeMinibatch {
   }
 };
 
-Mat<float> gaussian(Eigen::Index r, Eigen::Index c, Rng& rng, float sd) {
-  Mat<float> m(r, c);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = sd * static_cast<float>(rng.normal());
-  return m;
-}
-
-struct AdamSlot {
-  Mat<float> p, g, m, v;
-  explicit AdamSlot(Mat<float> init) : p(std::move(init)), g(p), m(Mat<float>::Zero(p.rows(), p.cols())), v(m) {}
-};
+using ag::bench::AdamSlot;
+using ag::bench::gaussian;
 
 // A 3-layer ReLU MLP with buffers for one forward and backward pass.
 struct HandMlp {
@@ -168,14 +155,7 @@ struct FloorMinibatch {
     const float norm = std::sqrt(sq);
     const float scale = norm > 0.5f ? 0.5f / norm : 1.0f;
     ++t;
-    const float b1 = 0.9f, b2 = 0.999f, lr = 3e-4f, eps = 1e-8f;
-    const float c1 = 1.0f - std::pow(b1, static_cast<float>(t)), c2 = std::sqrt(1.0f - std::pow(b2, static_cast<float>(t)));
-    for (HandMlp* net : {&actor, &critic})
-      for (AdamSlot& s : net->w) {
-        s.m = b1 * s.m + ((1 - b1) * scale) * s.g;
-        s.v = b2 * s.v + ((1 - b2) * scale * scale) * s.g.cwiseProduct(s.g);
-        s.p.array() -= (lr / c1) * s.m.array() / (s.v.array().sqrt() / c2 + eps);
-      }
+    for (HandMlp* net : {&actor, &critic}) ag::bench::adam_step(net->w, t, scale);
     return loss;
   }
 };
@@ -195,20 +175,8 @@ BENCHMARK(BM_PpoFloor)->Unit(benchmark::kMicrosecond);
 void BM_PpoTapeVsFloor(benchmark::State& state) {
   TapeMinibatch u;
   FloorMinibatch f;
-  double tape = 0, floor = 0;
-  for (auto _ : state) {
-    const double t0 = thread_seconds();
-    benchmark::DoNotOptimize(u.run());
-    const double t1 = thread_seconds();
-    benchmark::DoNotOptimize(f.run());
-    const double t2 = thread_seconds();
-    tape += t1 - t0;
-    floor += t2 - t1;
-  }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["tape_us"] = 1e6 * tape / n;
-  state.counters["floor_us"] = 1e6 * floor / n;
-  state.counters["tape_over_floor"] = tape / floor;
+  ag::bench::tape_vs_floor(
+      state, [&] { benchmark::DoNotOptimize(u.run()); }, [&] { benchmark::DoNotOptimize(f.run()); });
 }
 BENCHMARK(BM_PpoTapeVsFloor)->Unit(benchmark::kMicrosecond);
 

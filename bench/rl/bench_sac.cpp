@@ -12,8 +12,8 @@
 #include <benchmark/benchmark.h>
 
 #include <rl/sac.hpp>
+#include <support/rl_bench.hpp>
 
-#include <ctime>
 #include <string>
 #include <vector>
 
@@ -22,19 +22,6 @@ using ag::Mat;
 using MatF = Mat<float>;
 
 constexpr int kB = 64, kObs = 16, kAct = 3, kH = 128;
-
-void fill_buffer(ag::rl::SacAgent& agent, int n) {
-  ag::Rng rng(99);
-  for (int k = 0; k < n; ++k) {
-    Eigen::Matrix<double, 16, 1> s, s2;
-    for (int i = 0; i < 16; ++i) {
-      s(i) = rng.uniform(-1, 1);
-      s2(i) = rng.uniform(-1, 1);
-    }
-    const Eigen::Vector3d a(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-    agent.buffer().add(s, a, rng.normal(), s2, k % 50 == 0, k % 400 == 399);
-  }
-}
 
 MatF rand_mat(ag::Rng& rng, int r, int c) {
   MatF m(r, c);
@@ -114,14 +101,6 @@ struct Floor {
   }
 };
 
-// This thread's CPU time: on a shared host, preemption by other processes
-// would otherwise land in whichever half of the loop it happened to hit.
-double thread_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
 void add_context() {
   benchmark::AddCustomContext("aerograd_native", AEROGRAD_NATIVE_BUILD ? "yes" : "no");
   ag::rl::SacAgent agent(ag::rl::SacConfig::paper(), 0);
@@ -134,28 +113,15 @@ void add_context() {
 
 void BM_SacUpdate(benchmark::State& state) {
   ag::rl::SacAgent agent(ag::rl::SacConfig::paper(), 1);
-  fill_buffer(agent, 5000);
+  ag::bench::fill_buffer(agent.buffer(), 5000);
   ag::Rng rng(3);
   Floor floor(rng);
   for (int k = 0; k < 20; ++k) {
     agent.update();
     floor.run();
   }
-  double tape_s = 0, floor_s = 0;
-  for (auto _ : state) {
-    const double t0 = thread_seconds();
-    agent.update();
-    const double t1 = thread_seconds();
-    floor.run();
-    const double t2 = thread_seconds();
-    tape_s += t1 - t0;
-    floor_s += t2 - t1;
-    state.SetIterationTime(t1 - t0);
-  }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["floor_us"] = 1e6 * floor_s / n;
-  state.counters["tape_us"] = 1e6 * tape_s / n;
-  state.counters["tape_over_floor"] = tape_s / floor_s;
+  ag::bench::tape_vs_floor(
+      state, [&] { agent.update(); }, [&] { floor.run(); }, /*manual_time=*/true);
   state.counters["floor_products"] = Floor::kProducts;
 }
 
@@ -166,21 +132,11 @@ void BM_SacFloorProducts(benchmark::State& state) {
 }
 
 void BM_SacTrainingStep(benchmark::State& state) {
-  ag::rl::SacAgent agent(ag::rl::SacConfig::paper(), 2);
-  ag::env::DroneEnv env(ag::env::EnvConfig{}, 2);
-  agent.train(env, agent.config().warmup + 100, {});  // past the warm-up: every step updates
-  for (auto _ : state) agent.train(env, 1, {});
-  state.SetItemsProcessed(state.iterations());
+  ag::bench::training_steps<ag::rl::SacAgent>(state, ag::rl::SacConfig::paper());
 }
 
 void BM_SacActDeterministic(benchmark::State& state) {
-  ag::rl::SacAgent agent(ag::rl::SacConfig::paper(), 4);
-  ag::env::DroneEnv env(ag::env::EnvConfig{}, 4);
-  const ag::env::Observation obs = env.reset().obs;
-  for (auto _ : state) {
-    const ag::env::Vec3 a = agent.act_deterministic(obs);
-    benchmark::DoNotOptimize(a.data());
-  }
+  ag::bench::act_deterministic<ag::rl::SacAgent>(state, ag::rl::SacConfig::paper());
 }
 
 }  // namespace

@@ -6,23 +6,11 @@
 #include <benchmark/benchmark.h>
 
 #include <rl/td3.hpp>
+#include <support/rl_bench.hpp>
 
 #include <string>
 
 namespace {
-
-void fill_buffer(ag::rl::Td3Agent& agent, int n) {
-  ag::Rng rng(99);
-  for (int k = 0; k < n; ++k) {
-    Eigen::Matrix<double, 16, 1> s, s2;
-    for (int i = 0; i < 16; ++i) {
-      s(i) = rng.uniform(-1, 1);
-      s2(i) = rng.uniform(-1, 1);
-    }
-    const Eigen::Vector3d a(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-    agent.buffer().add(s, a, rng.normal(), s2, k % 50 == 0, k % 400 == 399);
-  }
-}
 
 void add_context() {
   benchmark::AddCustomContext("aerograd_native", AEROGRAD_NATIVE_BUILD ? "yes" : "no");
@@ -36,27 +24,17 @@ void add_context() {
 
 void BM_Td3Update(benchmark::State& state) {
   ag::rl::Td3Agent agent(ag::rl::Td3Config::paper(), 1);
-  fill_buffer(agent, 5000);
+  ag::bench::fill_buffer(agent.buffer(), 5000);
   for (int k = 0; k < 20; ++k) agent.update();
   for (auto _ : state) agent.update();
 }
 
 void BM_Td3TrainingStep(benchmark::State& state) {
-  ag::rl::Td3Agent agent(ag::rl::Td3Config::paper(), 2);
-  ag::env::DroneEnv env(ag::env::EnvConfig{}, 2);
-  agent.train(env, agent.config().warmup + 100, {});
-  for (auto _ : state) agent.train(env, 1, {});
-  state.SetItemsProcessed(state.iterations());
+  ag::bench::training_steps<ag::rl::Td3Agent>(state, ag::rl::Td3Config::paper());
 }
 
 void BM_Td3ActDeterministic(benchmark::State& state) {
-  ag::rl::Td3Agent agent(ag::rl::Td3Config::paper(), 4);
-  ag::env::DroneEnv env(ag::env::EnvConfig{}, 4);
-  const ag::env::Observation obs = env.reset().obs;
-  for (auto _ : state) {
-    const ag::env::Vec3 a = agent.act_deterministic(obs);
-    benchmark::DoNotOptimize(a.data());
-  }
+  ag::bench::act_deterministic<ag::rl::Td3Agent>(state, ag::rl::Td3Config::paper());
 }
 
 }  // namespace

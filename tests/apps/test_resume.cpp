@@ -28,9 +28,12 @@ using nlohmann::json;
 const std::string kBinary = AEROGRAD_BINARY_DIR "/apps/aerograd";
 
 // Starts the tool with stdout and stderr to `log`; returns its pid.
+// The child leads a process group of its own, so that a kill of -pid also
+// reaches what it starts (GNU parallel and its runs).
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
   const pid_t pid = fork();
   if (pid == 0) {
+    setpgid(0, 0);
     std::FILE* f = std::fopen(log.c_str(), "wb");
     if (f) {
       dup2(fileno(f), 1);
@@ -160,30 +163,57 @@ TEST(ExperimentDeterminism, RunDirectoriesAndReportDoNotDependOnJobs) {
   EXPECT_TRUE(bytes_of(root / "one/report/report.json") == bytes_of(root / "two/report/report.json"));
 }
 
-// A study killed part-way and started again skips its complete runs, resumes
-// the interrupted one from its checkpoint and reports exactly what an
-// uninterrupted study reports.
-TEST(ExperimentResume, KilledStudyFinishesOnlyTheMissingRunsAndReportsTheSame) {
-  const fs::path root = scratch("study");
-  ASSERT_EQ(run_tool(study_args(root / "uninterrupted", 1), root / "uninterrupted.log"), 0);
+// A study killed part-way (the whole process group) and started again skips
+// its complete runs, resumes the interrupted one from its checkpoint and
+// reports exactly what an uninterrupted study reports: in-process runs
+// (--jobs 1) and GNU parallel's processes (--jobs 2) alike.
+class ExperimentResume : public ::testing::TestWithParam<int> {};
+
+TEST_P(ExperimentResume, KilledStudyFinishesOnlyTheMissingRunsAndReportsTheSame) {
+  const int jobs = GetParam();
+  const fs::path root = scratch("study_jobs" + std::to_string(jobs));
+  ASSERT_EQ(run_tool(study_args(root / "uninterrupted", jobs), root / "uninterrupted.log"), 0);
 
   const fs::path part = root / "interrupted";
-  const pid_t pid = spawn(study_args(part, 1), root / "interrupted.log");
-  // Killed once the first run is complete and the second has a checkpoint.
+  const pid_t pid = spawn(study_args(part, jobs), root / "interrupted.log");
+  // Killed once a first run is complete and another has a checkpoint.
+  auto some = [&](const char* file) {
+    for (const auto& id : kStudyRuns)
+      if (fs::exists(part / id / file) && !fs::exists(part / id / "COMPLETE")) return true;
+    return false;
+  };
+  auto any_complete = [&] {
+    for (const auto& id : kStudyRuns)
+      if (fs::exists(part / id / "COMPLETE")) return true;
+    return false;
+  };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(180);
-  while (!(fs::exists(part / kStudyRuns[0] / "COMPLETE") && fs::exists(part / kStudyRuns[1] / "checkpoint.agck")) &&
-         std::chrono::steady_clock::now() < deadline)
+  while (!(any_complete() && some("checkpoint.agck")) && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  kill(pid, SIGKILL);
+  kill(-pid, SIGKILL);
   ASSERT_EQ(wait_exit(pid), -SIGKILL) << bytes_of(root / "interrupted.log");
-  ASSERT_FALSE(fs::exists(part / kStudyRuns[1] / "COMPLETE"));
+  std::vector<std::string> complete, resumable;
+  for (const auto& id : kStudyRuns) {
+    if (fs::exists(part / id / "COMPLETE"))
+      complete.push_back(id);
+    else if (fs::exists(part / id / "checkpoint.agck"))
+      resumable.push_back(id);
+  }
+  ASSERT_FALSE(complete.empty());
+  ASSERT_FALSE(resumable.empty());
+  ASSERT_LT(complete.size(), kStudyRuns.size());
 
-  ASSERT_EQ(run_tool(study_args(part, 1), root / "restarted.log"), 0) << bytes_of(root / "restarted.log");
+  ASSERT_EQ(run_tool(study_args(part, jobs), root / "restarted.log"), 0) << bytes_of(root / "restarted.log");
   const std::string log = bytes_of(root / "restarted.log");
-  EXPECT_NE(log.find(kStudyRuns[0] + " already complete, skipped"), std::string::npos) << log;
-  EXPECT_EQ(log.find(kStudyRuns[1] + " already complete"), std::string::npos) << log;
-  const json provenance = json::parse(bytes_of(part / kStudyRuns[1] / "config.json"))["provenance"];
-  EXPECT_EQ(provenance["resumed_at"].size(), 1u) << "the interrupted run resumed from its checkpoint";
+  for (const auto& id : complete) {
+    const bool skipped = log.find(id + " already complete, skipped") != std::string::npos ||  // --jobs 1
+                         log.find(id + " is complete; skipped") != std::string::npos;         // aerograd run
+    EXPECT_TRUE(skipped) << id << ": " << log;
+  }
+  for (const auto& id : resumable) {
+    const json provenance = json::parse(bytes_of(part / id / "config.json"))["provenance"];
+    EXPECT_EQ(provenance["resumed_at"].size(), 1u) << id << " resumed from its checkpoint";
+  }
 
   for (const auto& id : kStudyRuns) expect_same_run(root / "uninterrupted" / id, part / id);
   for (const char* study : {"uninterrupted", "interrupted"})
@@ -191,6 +221,9 @@ TEST(ExperimentResume, KilledStudyFinishesOnlyTheMissingRunsAndReportsTheSame) {
   EXPECT_TRUE(bytes_of(root / "uninterrupted/report/report.md") == bytes_of(part / "report/report.md"));
   EXPECT_TRUE(bytes_of(root / "uninterrupted/report/report.json") == bytes_of(part / "report/report.json"));
 }
+
+INSTANTIATE_TEST_SUITE_P(Jobs, ExperimentResume, ::testing::Values(1, 2),
+                         [](const ::testing::TestParamInfo<int>& i) { return "jobs" + std::to_string(i.param); });
 
 // A run whose training diverges stops with exit code 3, names the step and
 // the tensor, and keeps its last good checkpoint (and writes no weights).

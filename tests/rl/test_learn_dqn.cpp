@@ -13,12 +13,11 @@
 // seed 3: 80% (20,000). The binary stops each seed at its first pass and
 // used 16 s of CPU (74 s wall on the loaded shared machine).
 #include <rl/dqn.hpp>
-#include <rl/evaluate.hpp>
+#include <support/learning.hpp>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdio>
 
 namespace {
 
@@ -38,21 +37,9 @@ TEST(LearnDqn, ReachesHalfSuccessInTheOpenArenaWithin30kSteps) {
     c.total_steps = kBudget;
     c.exploration_fraction = 0.3;
     ag::rl::DqnAgent agent(c, seed);
-    ag::env::DroneEnv env(arena, seed);
-    double best = 0;
-    long best_step = 0;
-    for (long done = 0; done < kBudget && best < kTarget;) {
-      agent.train(env, kEvalEvery, {});
-      done += kEvalEvery;
-      const double rate = ag::rl::summarize(ag::rl::evaluate(agent, arena, seed + 9999, kEvalEpisodes)).success_rate;
-      if (rate > best) {
-        best = rate;
-        best_step = done;
-      }
-    }
-    std::printf("dqn seed %llu: best success %.2f at step %ld\n", static_cast<unsigned long long>(seed), best,
-                best_step);
-    if (best >= kTarget) ++passed;
+    const auto outcome =
+        ag::test::train_until_success("dqn", agent, arena, seed, kBudget, kEvalEvery, kEvalEpisodes, kTarget);
+    if (outcome.best_success >= kTarget) ++passed;
   }
   EXPECT_GE(passed, 2);
 }

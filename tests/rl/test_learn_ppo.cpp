@@ -15,12 +15,11 @@
 // seed 1: 5/5/95% (passes at 61,440); seed 2: 0/5/70/100% (81,920);
 // seed 3: 0/5/5/45/100% (102,400). The binary stops each seed at its first
 // pass and used 19 s of CPU (82 s wall on the loaded shared machine).
-#include <rl/evaluate.hpp>
+#include <support/learning.hpp>
 #include <rl/ppo.hpp>
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
 
 namespace {
 
@@ -38,21 +37,9 @@ TEST(LearnPpo, ReachesEightyPercentSuccessInTheOpenArenaWithin102kSteps) {
     c.learn_log_std = true;
     c.init = ag::nn::Init::orthogonal;
     ag::rl::PpoAgent agent(c, seed);
-    ag::env::DroneEnv env(arena, seed);
-    double best = 0;
-    long best_step = 0;
-    for (long done = 0; done < kBudget && best < kTarget;) {
-      agent.train(env, kEvalEvery, {});
-      done += kEvalEvery;
-      const double rate = ag::rl::summarize(ag::rl::evaluate(agent, arena, seed + 9999, kEvalEpisodes)).success_rate;
-      if (rate > best) {
-        best = rate;
-        best_step = done;
-      }
-    }
-    std::printf("ppo seed %llu: best success %.2f at step %ld\n", static_cast<unsigned long long>(seed), best,
-                best_step);
-    if (best >= kTarget) ++passed;
+    const auto outcome =
+        ag::test::train_until_success("ppo", agent, arena, seed, kBudget, kEvalEvery, kEvalEpisodes, kTarget);
+    if (outcome.best_success >= kTarget) ++passed;
   }
   EXPECT_GE(passed, 2);
 }

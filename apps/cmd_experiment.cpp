@@ -184,7 +184,7 @@ void register_experiment(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   run->callback([r] {
-    const RunSpec spec = run_spec_from_json(read_json(r->spec));
+    const RunSpec spec = read_run_spec(r->spec);
     RunOptions options;
     options.force = r->force;
     options.quiet = r->quiet;

@@ -79,6 +79,11 @@ void run_train(const TrainOptions& o) {
           throw std::invalid_argument(o.config_file + ": " + e.what());
         }
       }
+      try {
+        validate_algo_config(spec.algo, spec.algo_config);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(o.config_file + ": " + e.what());
+      }
     }
     for (const auto& kv : o.overrides) apply_override(spec.algo_config, kv);
   }
@@ -157,7 +162,7 @@ void register_eval(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
   cmd->callback([o] {
     if (!run_is_complete(o->run)) throw std::invalid_argument("--run " + o->run + ": not a complete run");
-    const RunSpec source = run_spec_from_json(read_json(std::filesystem::path(o->run) / "config.json"));
+    const RunSpec source = read_run_spec(std::filesystem::path(o->run) / "config.json");
     RunSpec spec;
     spec.algo = source.algo;
     spec.preset = source.preset;

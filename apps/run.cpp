@@ -41,8 +41,11 @@ T field(const json& j, const char* where, const char* key, const T& fallback) {
 void refuse_unknown(const json& j, const char* where, const std::vector<std::string>& known) {
   if (!j.is_object()) throw std::invalid_argument(std::string(where) + " must be a JSON object");
   for (const auto& [key, value] : j.items())
-    if (std::find(known.begin(), known.end(), key) == known.end())
-      throw std::invalid_argument(std::string(where) + ": unknown key '" + key + "'");
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      std::string allowed;
+      for (const auto& k : known) allowed += (allowed.empty() ? "" : ", ") + k;
+      throw std::invalid_argument(std::string(where) + ": unknown key '" + key + "' (allowed: " + allowed + ")");
+    }
 }
 
 std::string utc_now() {
@@ -81,7 +84,11 @@ env::EnvConfig env_config_from_json(const json& j) {
   env::EnvConfig c;
   c.n_obstacles = field(j, "env", "n_obstacles", c.n_obstacles);
   c.obstacle_radius = field(j, "env", "obstacle_radius", c.obstacle_radius);
-  c.reward_mode = env::parse_reward_mode(field(j, "env", "reward_mode", std::string(env::to_string(c.reward_mode))));
+  try {
+    c.reward_mode = env::parse_reward_mode(field(j, "env", "reward_mode", std::string(env::to_string(c.reward_mode))));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("env.reward_mode: ") + e.what());
+  }
   c.sensor_noise = field(j, "env", "sensor_noise", c.sensor_noise);
   c.wind_sigma = field(j, "env", "wind_sigma", c.wind_sigma);
   c.max_steps = field(j, "env", "max_steps", c.max_steps);
@@ -130,6 +137,16 @@ json to_json(const RunSpec& s) {
           {"trajectories", s.trajectories},
           {"weights_from", s.weights_from},
           {"extra_evals", extra}};
+}
+
+RunSpec read_run_spec(const fs::path& file) {
+  try {
+    RunSpec spec = run_spec_from_json(read_json(file));
+    if (spec.trains()) validate_algo_config(spec.algo, spec.algo_config);
+    return spec;
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(file.string() + ": " + e.what());
+  }
 }
 
 RunSpec run_spec_from_json(const json& j) {
@@ -368,7 +385,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
     const fs::path src = spec.weights_from;
     if (!fs::exists(src / "weights.safetensors"))
       throw std::invalid_argument("weights_from = " + spec.weights_from + ": no weights.safetensors there");
-    const RunSpec source = run_spec_from_json(read_json(src / "config.json"));
+    const RunSpec source = read_run_spec(src / "config.json");
     if (!source.trains())
       throw std::invalid_argument(src.string() + ": run of '" + source.algo + "' has no weights");
     agent = make_agent(source.algo, source.algo_config, source.seed);

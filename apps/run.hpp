@@ -41,6 +41,9 @@ struct RunSpec {
 
 nlohmann::json to_json(const RunSpec& spec);
 RunSpec run_spec_from_json(const nlohmann::json& j);  // std::invalid_argument naming the field
+// A run spec file (or a run's config.json), hyperparameters checked too;
+// errors name the file and the field.
+RunSpec read_run_spec(const std::filesystem::path& file);
 nlohmann::json env_config_to_json(const env::EnvConfig& c);
 env::EnvConfig env_config_from_json(const nlohmann::json& j);
 

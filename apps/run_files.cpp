@@ -20,7 +20,7 @@ nlohmann::json read_json(const fs::path& file) {
   if (!in) throw std::runtime_error(file.string() + ": cannot open");
   try {
     return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse errors, and numbers beyond double such as 1e999
     throw std::runtime_error(file.string() + ": not valid JSON: " + e.what());
   }
 }

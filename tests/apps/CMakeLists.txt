@@ -1,5 +1,7 @@
 aerograd_test_folder(LIBS aerograd_cli)
-# test_cli runs the built tool as a subprocess.
-if(TARGET test_cli AND TARGET aerograd)
-  add_dependencies(test_cli aerograd)
-endif()
+# These run the built tool as a subprocess.
+foreach(t test_cli test_bad_files test_resume)
+  if(TARGET ${t} AND TARGET aerograd)
+    add_dependencies(${t} aerograd)
+  endif()
+endforeach()

@@ -4,12 +4,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
+#include <support/cli_runner.hpp>
 
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -19,86 +18,13 @@
 namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-const fs::path kBinary = AEROGRAD_BINARY_DIR "/apps/aerograd";
-
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write_file(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p, std::ios::binary) << text;
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::stringstream ss(text);
-  for (std::string line; std::getline(ss, line);) lines.push_back(line);
-  return lines;
-}
-
-struct CliResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-// One scratch area per test (ctest runs tests in parallel):
-//   inputs/   files the test hands to the tool
-//   work/     the tool's working directory; every output path points here
-//   capture/  the tool's stdout and stderr
-class Scratch {
- public:
-  explicit Scratch(const std::string& name) : root_(fs::current_path() / "cli_scratch" / name) {
-    fs::remove_all(root_);
-    fs::create_directories(inputs());
-    fs::create_directories(work());
-    fs::create_directories(root_ / "capture");
-  }
-  fs::path inputs() const { return root_ / "inputs"; }
-  fs::path work() const { return root_ / "work"; }
-
-  CliResult run(const std::vector<std::string>& args) const {
-    const fs::path out = root_ / "capture" / "stdout", err = root_ / "capture" / "stderr";
-    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string&&.
-    std::string cmd = "cd ";
-    for (const std::string& piece : {shell_quote(work().string()), std::string(" && exec "), shell_quote(kBinary.string())})
-      cmd += piece;
-    for (const auto& a : args) {
-      cmd += ' ';
-      cmd += shell_quote(a);
-    }
-    for (const std::string& piece : {std::string(" >"), shell_quote(out.string()), std::string(" 2>"),
-                                     shell_quote(err.string()), std::string(" </dev/null")})
-      cmd += piece;
-    const int status = std::system(cmd.c_str());
-    CliResult r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = read_file(out);
-    r.err = read_file(err);
-    return r;
-  }
-
- private:
-  fs::path root_;
-};
-
-std::string current_test_name() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = std::string(info->test_suite_name()) + "." + info->name();
-  for (char& c : name)
-    if (c == '/') c = '_';
-  return name;
-}
+using ag::test::CliResult;
+using ag::test::current_test_name;
+using ag::test::lines_of;
+using ag::test::read_file;
+using ag::test::Scratch;
+using ag::test::shell_quote;
+using ag::test::write_file;
 
 // ---------------------------------------------------------------- bad input
 

@@ -235,6 +235,26 @@ void SacAgent::visit_state(StateVisitor& v) {
   v.value("updates", updates_done_);
   v.value("episodes", episodes_done_);
   v.value("episode.return", episode_return_);
+  // The transition being assembled (action repeat, n-step returns): the hold
+  // in progress, the ring of finished decisions and each slot's discount.
+  auto pending_step = [&v](const std::string& name, PendingStep& p) {
+    v.dense(name + ".obs", p.obs);
+    v.dense(name + ".action", p.action);
+    v.value(name + ".reward", p.reward);
+    v.value(name + ".discount", p.discount);
+  };
+  v.value("assembly.hold_left", hold_left_);
+  pending_step("assembly.decision", decision_);
+  v.value("assembly.pending_start", pending_start_);
+  v.value("assembly.pending_count", pending_count_);
+  const int ring = static_cast<int>(pending_.size());
+  if (v.restoring() && (hold_left_ < 0 || hold_left_ > config_.action_repeat || pending_start_ < 0 ||
+                        pending_start_ >= std::max(ring, 1) || pending_count_ < 0 || pending_count_ > ring))
+    v.dict().fail("assembly", "hold " + std::to_string(hold_left_) + ", ring start " + std::to_string(pending_start_) +
+                                  " / count " + std::to_string(pending_count_) + " impossible for action_repeat " +
+                                  std::to_string(config_.action_repeat) + ", n_step " + std::to_string(config_.n_step));
+  for (int i = 0; i < ring; ++i) pending_step("assembly.pending." + std::to_string(i), pending_[static_cast<std::size_t>(i)]);
+  v.vector("assembly.slot_discount", slot_discount_);
 }
 
 void Td3Agent::visit_state(StateVisitor& v) {

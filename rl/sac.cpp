@@ -16,8 +16,22 @@ namespace ag::rl {
 SacConfig SacConfig::paper() { return SacConfig{}; }
 
 SacConfig SacConfig::tuned() {
-  // To be set from the tuning study.
-  return paper();
+  // The best open-arena setting of docs/tuning.md (best evaluations 25-55%
+  // on seeds 1-3 within 40k steps, not reliably higher): the 5-step decision interval lets the
+  // critics resolve the action's effect, the reward scale, Huber loss and
+  // norm clip keep the +-100..300 terminal targets from dominating their fit.
+  SacConfig c = paper();
+  c.auto_alpha = true;
+  c.random_warmup_actions = true;
+  c.warmup = 1'000;
+  c.actor_head_scale = 0.01;
+  c.reward_scale = 0.1;
+  c.action_repeat = 5;
+  c.updates_per_step = 2;
+  c.batch_size = 256;
+  c.grad_clip_norm = 1;
+  c.critic_huber_delta = 1;
+  return c;
 }
 
 namespace {
@@ -50,6 +64,11 @@ void SacConfig::validate() const {
     bad_field("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
   if (!(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm)))
     bad_field("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
+  if (n_step < 1) bad_field("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
+  if (!(critic_huber_delta >= 0 && std::isfinite(critic_huber_delta)))
+    bad_field("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
+  if (action_repeat < 1)
+    bad_field("action_repeat", std::to_string(action_repeat), "must be >= 1 (1 = a decision every step)");
 }
 
 // ------------------------------------------------------------------ losses
@@ -90,10 +109,12 @@ template <class T>
 Var<T> sac_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor, nn::MLP<T>& q1_target,
                        nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action, const Mat<T>& reward,
                        const Mat<T>& next_obs, const Mat<T>& terminated, const Mat<T>& next_noise, T gamma, T alpha,
-                       T log_std_min, T log_std_max) {
+                       T log_std_min, T log_std_max, T huber_delta) {
   const Var<T> y = sac_td_target(tape, actor, q1_target, q2_target, reward, next_obs, terminated, next_noise, gamma,
                                  alpha, log_std_min, log_std_max);
   const Var<T> sa = concat_cols(tape.constant(obs), tape.constant(action));
+  if (huber_delta > 0)
+    return huber_loss(q1.forward(tape, sa), y, huber_delta) + huber_loss(q2.forward(tape, sa), y, huber_delta);
   return mse_loss(q1.forward(tape, sa), y) + mse_loss(q2.forward(tape, sa), y);
 }
 
@@ -125,7 +146,7 @@ Var<T> sac_alpha_loss(Tape<T>& tape, Parameter<T>& log_alpha, const Mat<T>& log_
                                 const Mat<T>&, const Mat<T>&, T, T, T, T);                                       \
   template Var<T> sac_critic_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&,     \
                                   const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&,     \
-                                  const Mat<T>&, T, T, T, T);                                                    \
+                                  const Mat<T>&, T, T, T, T, T);                                                 \
   template Var<T> sac_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&, const Mat<T>&, \
                                  T, T, T, Mat<T>*);                                                              \
   template Var<T> sac_alpha_loss(Tape<T>&, Parameter<T>&, const Mat<T>&, T);
@@ -165,6 +186,11 @@ SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
       obs_row_(Mat<float>::Zero(1, env::kObsDim)),
       actor_out_(Mat<float>::Zero(1, 2 * env::kActDim)),
       unit_seed_(Mat<float>::Ones(1, 1)) {
+  pending_.resize(static_cast<std::size_t>(config_.n_step));
+  if (variable_discount()) {
+    slot_discount_.assign(static_cast<std::size_t>(config_.buffer_capacity), 0.0f);
+    bootstrap_terminated_.setZero(config_.batch_size, 1);
+  }
   if (config_.actor_head_scale != 1.0) {
     Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;
     head.value *= static_cast<float>(config_.actor_head_scale);
@@ -220,11 +246,21 @@ void SacAgent::update() {
   const auto clip = static_cast<float>(config_.grad_clip_norm);
   buffer_.sample(config_.batch_size, rng_, batch_);
 
+  // n-step transitions bootstrap with gamma^k, k per slot: folded into the
+  // terminal mask, y = r + 1 * (1 - m) (...) with 1 - m = gamma^k (1 - terminated).
+  const bool n_step = variable_discount();
+  if (n_step)
+    for (Eigen::Index r = 0; r < batch_.size(); ++r)
+      bootstrap_terminated_(r, 0) =
+          1.0f - slot_discount_[static_cast<std::size_t>(batch_.slot[static_cast<std::size_t>(r)])] *
+                     (1.0f - batch_.terminated(r, 0));
   fill_normal(next_noise_);
   critic_tape_.clear();
-  const Var<float> critic_loss =
-      sac_critic_loss(critic_tape_, q1_, q2_, actor_, q1_target_, q2_target_, batch_.obs, batch_.action,
-                      batch_.reward, batch_.next_obs, batch_.terminated, next_noise_, gamma, alpha_, lo, hi);
+  const Var<float> critic_loss = sac_critic_loss(
+      critic_tape_, q1_, q2_, actor_, q1_target_, q2_target_, batch_.obs, batch_.action, batch_.reward,
+      batch_.next_obs, n_step ? bootstrap_terminated_ : batch_.terminated, next_noise_, n_step ? 1.0f : gamma,
+      alpha_, lo, hi, static_cast<float>(config_.critic_huber_delta));
+  require_finite_loss(critic_loss.item(), "SAC critic loss", steps_done_);
   critic_opt_->zero_grad();
   critic_tape_.backward(critic_loss, unit_seed_);
   if (clip > 0) nn::clip_grad_norm(critic_params_, clip);
@@ -233,7 +269,9 @@ void SacAgent::update() {
 
   fill_normal(noise_);
   actor_tape_.clear();
-  const Var<float> actor_loss = sac_actor_loss(actor_tape_, actor_, q1_, q2_, batch_.obs, noise_, alpha_, lo, hi, &log_pi_);
+  const Var<float> actor_loss =
+      sac_actor_loss(actor_tape_, actor_, q1_, q2_, batch_.obs, noise_, alpha_, lo, hi, &log_pi_);
+  require_finite_loss(actor_loss.item(), "SAC actor loss", steps_done_);
   actor_opt_->zero_grad();
   actor_tape_.backward(actor_loss, unit_seed_);
   if (clip > 0) nn::clip_grad_norm(actor_opt_->parameters(), clip);
@@ -244,6 +282,7 @@ void SacAgent::update() {
     alpha_tape_.clear();
     const Var<float> alpha_loss =
         sac_alpha_loss(alpha_tape_, log_alpha_, log_pi_, static_cast<float>(config_.target_entropy));
+    require_finite_loss(alpha_loss.item(), "SAC temperature loss", steps_done_);
     alpha_opt_->zero_grad();
     alpha_tape_.backward(alpha_loss, unit_seed_);
     alpha_opt_->step();
@@ -252,6 +291,36 @@ void SacAgent::update() {
 
   nn::polyak_update(critic_target_params_, critic_params_, static_cast<float>(config_.tau));
   ++updates_done_;
+}
+
+// One-step: the decision as it is. n-step: the oldest pending decision once
+// n are pending, and every pending one at an episode's end (their sums are
+// shorter, their bootstrap discount smaller; a terminal end stops
+// bootstrapping for all of them, a truncation does not).
+void SacAgent::store(const PendingStep& decision, const env::StepResult& r) {
+  if (!variable_discount()) {
+    buffer_.add(decision.obs, decision.action, decision.reward, r.obs, r.terminated, r.truncated);
+    return;
+  }
+  const int n = config_.n_step;
+  pending_[static_cast<std::size_t>((pending_start_ + pending_count_) % n)] = decision;
+  ++pending_count_;
+  const bool episode_end = r.terminated || r.truncated;
+  if (pending_count_ < n && !episode_end) return;
+  const int emit = episode_end ? pending_count_ : 1;
+  for (int e = 0; e < emit; ++e) {
+    double sum = 0, discount = 1;
+    for (int j = 0; j < pending_count_; ++j) {
+      const PendingStep& p = pending_[static_cast<std::size_t>((pending_start_ + j) % n)];
+      sum += discount * p.reward;
+      discount *= p.discount;
+    }
+    const PendingStep& first = pending_[static_cast<std::size_t>(pending_start_)];
+    slot_discount_[static_cast<std::size_t>(buffer_.next_slot())] = static_cast<float>(discount);
+    buffer_.add(first.obs, first.action, sum, r.obs, r.terminated, r.truncated);
+    pending_start_ = (pending_start_ + 1) % n;
+    --pending_count_;
+  }
 }
 
 // for each step: act, step the environment, store (s, a, r, s', terminated,
@@ -263,16 +332,25 @@ void SacAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
       env.reset();
       episode_return_ = 0;
     }
-    const env::Observation obs = env.observation();
-    const bool warming_up = buffer_.size() < config_.warmup;
-    env::Vec3 action;
-    if (config_.random_warmup_actions && warming_up) {
-      for (int j = 0; j < env::kActDim; ++j) action(j) = rng_.uniform(-1.0, 1.0);
-    } else {
-      action = act(obs);
+    if (hold_left_ == 0) {
+      decision_.obs = env.observation();
+      const bool warming_up = buffer_.size() < config_.warmup;
+      if (config_.random_warmup_actions && warming_up) {
+        for (int j = 0; j < env::kActDim; ++j) decision_.action(j) = rng_.uniform(-1.0, 1.0);
+      } else {
+        decision_.action = act(decision_.obs);
+      }
+      decision_.reward = 0;
+      decision_.discount = 1;
+      hold_left_ = config_.action_repeat;
     }
-    const env::StepResult r = env.step(action);
-    buffer_.add(obs, action, config_.reward_scale * r.reward, r.obs, r.terminated, r.truncated);
+    const env::StepResult r = env.step(decision_.action);
+    decision_.reward += decision_.discount * (config_.reward_scale * r.reward);
+    decision_.discount *= config_.gamma;
+    --hold_left_;
+    if (r.terminated || r.truncated) hold_left_ = 0;
+    const bool decided = hold_left_ == 0;
+    if (decided) store(decision_, r);
     episode_return_ += r.reward;
     ++steps_done_;
     if (r.terminated || r.truncated) {
@@ -292,7 +370,7 @@ void SacAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
         callbacks.on_episode(rec);
       }
     }
-    if (buffer_.size() >= std::max<long>(config_.warmup, 1))
+    if (decided && buffer_.size() >= std::max<long>(config_.warmup, 1))
       for (int u = 0; u < config_.updates_per_step; ++u) update();
   }
 }

@@ -43,6 +43,25 @@ struct SacConfig {
   // targets then span about +-3 instead of +-300 (1 = the paper).
   double reward_scale = 1.0;
   double grad_clip_norm = 0;    // > 0: clip each network's gradient norm to this
+  // > 1: n-step returns. Each stored transition carries the discounted sum of
+  // the next n rewards and bootstraps from the state n steps on with gamma^n
+  // (fewer at an episode's end). The action changes the state mostly through
+  // the velocity, so its one-step effect on the reward is ~0.01 against
+  // returns of +-100s; over n steps it enters the target directly.
+  int n_step = 1;
+  // > 1: each action is held for this many environment steps and stored as
+  // one transition (discounted reward sum over the hold, bootstrap with
+  // gamma^k); updates_per_step then counts updates per decision. At 20 Hz
+  // with drag, one step's action moves the goal distance by ~0.005 m, so the
+  // critic's action gradient is buried in the noise of its fit; a longer
+  // decision interval makes it k times larger (the continuous-time collapse
+  // of Q to V, Tallec et al. 2019). Deterministic actions are still decided
+  // at every step.
+  int action_repeat = 1;
+  // > 0: the critics' loss is the Huber loss with this delta (in scaled reward
+  // units) instead of the squared error, so the rare +-100..300 terminal
+  // targets do not dominate every critic step (DQN's remedy here too).
+  double critic_huber_delta = 0;
 
   // Table 4 of the paper (and its section 2.4.3; log sigma range from its code).
   static SacConfig paper();
@@ -76,13 +95,14 @@ Var<T> sac_td_target(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1_target, nn
                      const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
                      const Mat<T>& next_noise, T gamma, T alpha, T log_std_min, T log_std_max);
 
-// mse(Q1(s, a), y) + mse(Q2(s, a), y) with y from sac_td_target: gradients
-// reach the two critics only.
+// mse(Q1(s, a), y) + mse(Q2(s, a), y) with y from sac_td_target (the Huber
+// loss with this delta instead when huber_delta > 0): gradients reach the two
+// critics only.
 template <class T>
 Var<T> sac_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor, nn::MLP<T>& q1_target,
                        nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action, const Mat<T>& reward,
                        const Mat<T>& next_obs, const Mat<T>& terminated, const Mat<T>& next_noise, T gamma, T alpha,
-                       T log_std_min, T log_std_max);
+                       T log_std_min, T log_std_max, T huber_delta = 0);
 
 // mean(alpha log pi(a|s) - min(Q1, Q2)(s, a)), a = tanh(mean + sigma noise),
 // the critics recorded frozen (gradient to the action, none to their
@@ -129,6 +149,12 @@ class SacAgent : public Agent {
   float last_critic_loss() const { return last_critic_loss_; }
   float last_actor_loss() const { return last_actor_loss_; }
   ReplayBuffer& buffer() { return buffer_; }
+  // The bootstrap discount of a buffer slot's transition: gamma^k, k the
+  // environment steps its reward sum covers (gamma with n_step = action_repeat = 1).
+  float slot_discount(Eigen::Index slot) const {
+    return slot_discount_.empty() ? static_cast<float>(config_.gamma)
+                                  : slot_discount_[static_cast<std::size_t>(slot)];
+  }
   nn::MLP<float>& actor() { return actor_; }
   nn::MLP<float>& q1() { return q1_; }
   nn::MLP<float>& q2() { return q2_; }
@@ -152,6 +178,24 @@ class SacAgent : public Agent {
   Tape<float> critic_tape_, actor_tape_, alpha_tape_;
   Mat<float> obs_row_, actor_out_;  // one-row workspaces for act / act_deterministic
   Mat<float> unit_seed_;            // the 1x1 backward seed, kept so backward allocates nothing
+  // Transition assembly. A decision's hold accumulates in decision_*; the
+  // finished decision joins a ring of the last n_step ones (allocated once),
+  // and the bootstrap discount gamma^k of each buffer slot is kept here
+  // (k = the environment steps the slot's reward sum covers).
+  struct PendingStep {
+    env::Observation obs;
+    env::Vec3 action;
+    double reward;    // discounted sum over the decision's hold
+    double discount;  // gamma^(steps held)
+  };
+  void store(const PendingStep& decision, const env::StepResult& last);
+  bool variable_discount() const { return config_.n_step > 1 || config_.action_repeat > 1; }
+  std::vector<PendingStep> pending_;
+  int pending_start_ = 0, pending_count_ = 0;
+  PendingStep decision_{};
+  int hold_left_ = 0;
+  std::vector<float> slot_discount_;
+  Mat<float> bootstrap_terminated_;  // 1 - gamma^k (1 - terminated), with gamma passed as 1
   long steps_done_ = 0;
   long updates_done_ = 0;
   long episodes_done_ = 0;

@@ -184,6 +184,7 @@ void Td3Agent::update() {
       td3_critic_loss(critic_tape_, q1_, q2_, actor_target_, q1_target_, q2_target_, batch_.obs, batch_.action,
                       batch_.reward, batch_.next_obs, batch_.terminated, smoothing_noise_,
                       static_cast<float>(config_.gamma));
+  require_finite_loss(critic_loss.item(), "TD3 critic loss", steps_done_);
   critic_opt_->zero_grad();
   critic_tape_.backward(critic_loss, unit_seed_);
   if (clip > 0) nn::clip_grad_norm(critic_params_, clip);
@@ -193,6 +194,7 @@ void Td3Agent::update() {
   if (updates_done_ % config_.policy_delay == 0) {
     actor_tape_.clear();
     const Var<float> actor_loss = td3_actor_loss(actor_tape_, actor_, q1_, batch_.obs);
+    require_finite_loss(actor_loss.item(), "TD3 actor loss", steps_done_);
     actor_opt_->zero_grad();
     actor_tape_.backward(actor_loss, unit_seed_);
     if (clip > 0) nn::clip_grad_norm(actor_params_, clip);

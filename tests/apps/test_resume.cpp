@@ -76,9 +76,11 @@ void expect_same_run(const fs::path& a, const fs::path& b) {
 struct ResumeCase {
   std::string algo;
   long steps, checkpoint_every;
+  std::string preset = "paper";
+  std::string name() const { return algo + (preset == "paper" ? "" : "_" + preset); }
 };
 
-std::ostream& operator<<(std::ostream& os, const ResumeCase& c) { return os << c.algo; }
+std::ostream& operator<<(std::ostream& os, const ResumeCase& c) { return os << c.name(); }
 
 class ResumeAfterSigkill : public ::testing::TestWithParam<ResumeCase> {};
 
@@ -90,20 +92,20 @@ fs::path scratch(const std::string& name) {
 }
 
 std::vector<std::string> train_args(const ResumeCase& c, const fs::path& out, long checkpoint_every) {
-  return {"train", "--algo", c.algo, "--seed", "7", "--steps", std::to_string(c.steps), "--eval-every",
+  return {"train", "--algo", c.algo, "--preset", c.preset, "--seed", "7", "--steps", std::to_string(c.steps), "--eval-every",
           std::to_string(c.steps / 3), "--curve-episodes", "2", "--eval-episodes", "3", "--checkpoint-every",
           std::to_string(checkpoint_every), "--quiet", "--out", out.string()};
 }
 
 TEST_P(ResumeAfterSigkill, ResumedRunIsByteIdenticalToAnUninterruptedOne) {
   const ResumeCase& c = GetParam();
-  const fs::path root = scratch(c.algo);
+  const fs::path root = scratch(c.name());
   ASSERT_EQ(run_tool(train_args(c, root / "uninterrupted", c.checkpoint_every), root / "uninterrupted.log"), 0)
       << bytes_of(root / "uninterrupted.log");
 
   // The kill lands at a random moment after the first checkpoint: a delay
   // drawn from [0, 0.5 s) (seeded, so a failure can be replayed).
-  ag::Rng rng(std::hash<std::string>{}(c.algo));
+  ag::Rng rng(std::hash<std::string>{}(c.name()));
   const fs::path part = root / "interrupted";
   const pid_t pid = spawn(train_args(c, part, c.checkpoint_every), root / "interrupted.log");
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
@@ -126,7 +128,7 @@ TEST_P(ResumeAfterSigkill, ResumedRunIsByteIdenticalToAnUninterruptedOne) {
 // Checkpoints are a side channel: writing none gives the same results.
 TEST_P(ResumeAfterSigkill, CheckpointsDoNotChangeTheResults) {
   const ResumeCase& c = GetParam();
-  const fs::path root = scratch(c.algo + "_no_checkpoints");
+  const fs::path root = scratch(c.name() + "_no_checkpoints");
   ASSERT_EQ(run_tool(train_args(c, root / "with", c.checkpoint_every), root / "with.log"), 0);
   ASSERT_EQ(run_tool(train_args(c, root / "without", 0), root / "without.log"), 0);
   expect_same_run(root / "with", root / "without");
@@ -136,8 +138,10 @@ TEST_P(ResumeAfterSigkill, CheckpointsDoNotChangeTheResults) {
 // with several checkpoints before the end.
 INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
                          ::testing::Values(ResumeCase{"sac", 6000, 1000}, ResumeCase{"ppo", 40000, 4096},
-                                           ResumeCase{"dqn", 12000, 2000}, ResumeCase{"td3", 8000, 1000}),
-                         [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.algo; });
+                                           ResumeCase{"dqn", 12000, 2000}, ResumeCase{"td3", 8000, 1000},
+                                           // held actions: checkpoints fall inside a hold
+                                           ResumeCase{"sac", 9000, 1001, "tuned"}),
+                         [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.name(); });
 
 // ---------------------------------------------------------------- experiments
 

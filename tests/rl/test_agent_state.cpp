@@ -1,6 +1,7 @@
 // Checkpoint state of the agents: an agent restored from a saved state (into
 // a fresh agent of the same config and seed, with its environment) trains on
-// exactly as the original does — for each of SAC, PPO, DQN and TD3, saved
+// exactly as the original does — for each of SAC (also with held actions and
+// n-step returns in assembly), PPO, DQN and TD3, saved
 // mid-episode, with a partly filled buffer or rollout. A state from a network
 // of another shape is refused naming the entry. And the non-finite guard.
 #include <rl/agent_state.hpp>
@@ -32,6 +33,11 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     return c;
   };
   if (algo == "sac") return std::make_unique<SacAgent>(off_policy(SacConfig::paper()), 11);
+  if (algo == "sac_assembly") {  // a hold of 5 steps and 3-step returns: transitions in assembly
+    SacConfig c = off_policy(SacConfig::tuned());
+    c.n_step = 3;
+    return std::make_unique<SacAgent>(c, 11);
+  }
   if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), 11);
   if (algo == "dqn") {
     DqnConfig c = DqnConfig::paper();
@@ -117,7 +123,7 @@ TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "ppo", "dqn", "td3"),
+INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "td3"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(EnvState, RoundTripContinuesTheEpisodeAndTheStreams) {

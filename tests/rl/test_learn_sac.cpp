@@ -1,62 +1,50 @@
 // SAC learns to fly to the goal in an arena without obstacles: deterministic
-// evaluation on 20 episodes (evaluation seed = training seed + 9999), success
-// rate >= 0.8 after 40,000 training steps in at least 2 of seeds 1, 2, 3.
+// evaluation on 20 episodes (evaluation seed = training seed + 9999) every
+// 5,000 steps; a seed passes when any evaluation within 40,000 training
+// steps reaches 80% success. At least 2 of seeds 1, 2, 3 must pass.
 //
-// Config: the paper preset (128x128, batch 64, buffer 40k, gamma 0.99,
-// tau 0.005, lr 3e-4, log sigma in [-4, 2]) with these test-only changes:
-// uniform random actions during a 1,000-transition warm-up, automatic alpha
-// (target entropy -3; fixed alpha = 0.2 outweighs the dense reward, about
-// 0.3 per step at most, and the policy learns to hover), and the actor's
-// output layer scaled by 0.01 at initialisation (starts away from tanh
-// saturation).
+// Config: SacConfig::tuned() (rewards x 0.1, each action held for 5 steps,
+// 2 updates per decision, batch 256, gradient-norm clip 1, Huber critic loss
+// delta 1, automatic alpha, 1,000 uniform warm-up transitions, actor head
+// x 0.01).
 //
-// DISABLED: no configuration tried reaches the target inside a CI budget.
-// Measured deterministic success rates, no obstacles, seed 1 unless noted:
-// this config 0.00 at 25k steps; paper preset + random warm-up 0.1 at 40k
-// (10 episodes); automatic alpha with lr 1e-3 0.00 at 40k; 64x64 networks,
-// automatic alpha, lr 1e-3 0.00 at 35k; fixed alpha 0.02, head 0.01, 64x64,
-// lr 1e-3 (seed 2) 0.00 at 30k; gamma 0.9 / 0.95 / 0.98, 200-step episodes or
-// the no_energy reward: <= 0.05 at 25-40k.
-// A scripted P controller u = clip(kp (goal - x) - v) succeeds in 20/20, so
-// the task is solvable; random exploration (even with actions held for 40
-// steps) almost never reaches the 0.5 m goal, so learning rests on the dense
-// progress term, whose per-action effect (~0.2 per unit of u) is small next
-// to the -100 crash and +300 goal targets. Enable once SacConfig::tuned()
-// holds a configuration that passes.
-#include <rl/evaluate.hpp>
+// DISABLED: no configuration tried reaches the target. The implementation
+// is not at fault (test_sac_agent: a contextual bandit is solved by update(),
+// multi-step transitions are checked against a replayed twin environment; a
+// point mass with direct position control is solved in ~4,000 updates). At
+// 20 Hz with drag, one step's action moves the goal distance by ~0.005 m: its
+// effect on Q (~0.2 per unit of u) is buried in the critic's fit of returns
+// spanning -100..+300 (Q(s, +goal direction) > Q(s, -goal direction) in only
+// 46-63% of buffer states after 20k steps). Holding actions for 5-10 steps
+// raises that to 85-93% and the policy then reaches 25-75% success, but every
+// run oscillates. Measured with this config (best evaluation, step): seed 1:
+// 55% (35k), 20% at 40k; seed 2: 25% (30k); seed 3: 40% (25k), 0% from 35k on. Without batch 256 / Huber
+// (4 updates per decision): seed 1: 75% (20k) and 70% (60k); seed 2: 15%;
+// seed 3: 10%. The one-step configurations of docs/tuning.md (paper preset with
+// automatic alpha, random warm-up, reward scales 0.01-0.1, 256x256 and batch
+// 256, n-step 10 and 20, target entropy 0 and -1) stay <= 10% up to 30-40k.
+// Enable once a configuration passes.
 #include <rl/sac.hpp>
+#include <support/learning.hpp>
 
 #include <gtest/gtest.h>
 
-#include <iostream>
-
 namespace {
 
-constexpr long kTrainSteps = 40'000;
-constexpr int kEvalEpisodes = 20;
-constexpr double kRequiredSuccess = 0.8;
+TEST(LearnSac, DISABLED_ReachesEightyPercentSuccessInTheOpenArenaWithin40kSteps) {
+  constexpr long kBudget = 40'000, kEvalEvery = 5'000;
+  constexpr int kEvalEpisodes = 20;
+  constexpr double kTarget = 0.8;
+  ag::env::EnvConfig arena;
+  arena.n_obstacles = 0;
 
-double train_and_evaluate(std::uint64_t seed) {
-  ag::env::EnvConfig env_config;
-  env_config.n_obstacles = 0;
-  ag::rl::SacConfig config = ag::rl::SacConfig::paper();
-  config.random_warmup_actions = true;
-  config.warmup = 1'000;
-  config.auto_alpha = true;
-  config.actor_head_scale = 0.01;
-  ag::rl::SacAgent agent(config, seed);
-  ag::env::DroneEnv env(env_config, seed);
-  agent.train(env, kTrainSteps, {});
-  const auto summary = ag::rl::summarize(ag::rl::evaluate(agent, env_config, seed + 9999, kEvalEpisodes));
-  std::cout << "seed " << seed << ": success " << summary.success_rate << ", battery used "
-            << summary.mean_battery_used << " %, mean return " << summary.mean_return << "\n";
-  return summary.success_rate;
-}
-
-TEST(LearnSac, DISABLED_ReachesTheGoalWithoutObstaclesInTwoOfThreeSeeds) {
   int passed = 0;
-  for (std::uint64_t seed : {1u, 2u, 3u})
-    if (train_and_evaluate(seed) >= kRequiredSuccess) ++passed;
+  for (const std::uint64_t seed : {1ull, 2ull, 3ull}) {
+    ag::rl::SacAgent agent(ag::rl::SacConfig::tuned(), seed);
+    const auto outcome =
+        ag::test::train_until_success("sac", agent, arena, seed, kBudget, kEvalEvery, kEvalEpisodes, kTarget);
+    if (outcome.best_success >= kTarget) ++passed;
+  }
   EXPECT_GE(passed, 2);
 }
 

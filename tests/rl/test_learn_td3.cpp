@@ -14,8 +14,10 @@
 // config, seed 1: 0.2 at 15k, 0.1 at 25k; seed 2: 0.00 at 40k. Batch 256 and
 // lr 1e-3: 0.1 at 20k; 64x64 networks, lr 1e-3: 0.1 at 55k; 4 updates per
 // step: 0.00 at 20k; gamma 0.9 or 0.95 with 200-step episodes: <= 0.1 at
-// 30-40k. See test_learn_sac.cpp for why the task is slow to learn. Enable
-// once Td3Config::tuned() holds a configuration that passes.
+// 30-40k. See test_learn_sac.cpp and docs/tuning.md for why: at 20 Hz one
+// step's action barely changes Q, so the critics cannot resolve it; SAC's
+// action_repeat is the remedy that helped there, and TD3 does not have it
+// yet. Enable once Td3Config::tuned() holds a configuration that passes.
 #include <rl/evaluate.hpp>
 #include <rl/td3.hpp>
 

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -239,5 +241,135 @@ TEST(SacConfigPresets, PaperTable4) {
   EXPECT_DOUBLE_EQ(p.log_std_max, 2);
   EXPECT_FALSE(p.random_warmup_actions);
   EXPECT_DOUBLE_EQ(p.actor_head_scale, 1.0);
+  EXPECT_EQ(p.n_step, 1);
+  EXPECT_EQ(p.action_repeat, 1);
 }
 }  // namespace
+
+namespace {
+// Replays the agent's stored actions on a twin environment (same seed) and
+// rebuilds every transition the agent should have stored: each decision's
+// action held for action_repeat steps (or until the episode ends), the
+// decisions of one episode joined n_step at a time. Rows are compared in
+// decision order; the run must end at an episode's end so nothing is pending.
+void expect_multi_step_transitions(int action_repeat, int n_step) {
+  SacConfig c = small_config();
+  c.action_repeat = action_repeat;
+  c.n_step = n_step;
+  c.gamma = 0.9;  // far from 1 so a wrong power shows
+  c.reward_scale = 0.5;
+  c.random_warmup_actions = true;
+  c.warmup = 1'000;  // no update inside the run: actions are the uniform warm-up ones
+  ag::env::EnvConfig e = open_arena();
+  e.max_steps = 7;  // truncation after 7 steps; 3 episodes = 21 steps
+  SacAgent agent(c, 11);
+  ag::env::DroneEnv env(e, 4);
+  agent.train(env, 21, {});
+
+  struct Decision {
+    ag::env::Observation obs, next_obs;
+    double reward = 0, discount = 1;
+    bool terminated = false, truncated = false;
+    int episode = 0;
+  };
+  const auto& rb = agent.buffer();
+  std::vector<Decision> decisions;
+  ag::env::DroneEnv twin(e, 4);
+  int episode = -1;
+  for (Eigen::Index d = 0; d < rb.size(); ++d) {
+    if (twin.episode_over()) {
+      twin.reset();
+      ++episode;
+    }
+    Decision dec;
+    dec.obs = twin.observation();
+    dec.episode = episode;
+    const ag::env::Vec3 a = rb.action().row(d).transpose().cast<double>();
+    for (int k = 0; k < action_repeat && !twin.episode_over(); ++k) {
+      const ag::env::StepResult r = twin.step(a);
+      dec.reward += dec.discount * 0.5 * r.reward;
+      dec.discount *= 0.9;
+      dec.next_obs = r.obs;
+      dec.terminated = r.terminated;
+      dec.truncated = r.truncated;
+    }
+    decisions.push_back(dec);
+    if (!twin.episode_over() && d + 1 == rb.size()) ADD_FAILURE() << "the run did not end at an episode's end";
+  }
+  // One row per decision: 3 episodes of ceil(7 / action_repeat) decisions.
+  ASSERT_EQ(rb.size(), 3 * ((7 + action_repeat - 1) / action_repeat));
+  for (std::size_t d = 0; d < decisions.size(); ++d) {
+    double sum = 0, discount = 1;
+    std::size_t last = d;
+    for (std::size_t j = d; j < decisions.size() && j < d + static_cast<std::size_t>(n_step) &&
+                            decisions[j].episode == decisions[d].episode;
+         ++j) {
+      sum += discount * decisions[j].reward;
+      discount *= decisions[j].discount;
+      last = j;
+    }
+    const auto slot = static_cast<Eigen::Index>(d);
+    EXPECT_LT((rb.obs().row(slot).transpose().cast<double>() - decisions[d].obs).cwiseAbs().maxCoeff(), 1e-6) << d;
+    EXPECT_LT((rb.next_obs().row(slot).transpose().cast<double>() - decisions[last].next_obs).cwiseAbs().maxCoeff(),
+              1e-6)
+        << d;
+    EXPECT_NEAR(rb.reward()(slot), sum, 1e-4 * (1 + std::abs(sum))) << d;
+    EXPECT_NEAR(agent.slot_discount(slot), discount, 1e-6) << d;
+    EXPECT_EQ(rb.terminated()(slot) != 0, decisions[last].terminated) << d;
+    EXPECT_EQ(rb.truncated()(slot) != 0, decisions[last].truncated) << d;
+  }
+}
+}  // namespace
+
+TEST(SacAgent, ActionRepeatStoresOneTransitionPerHeldDecision) { expect_multi_step_transitions(3, 1); }
+TEST(SacAgent, NStepJoinsConsecutiveStepsWithinAnEpisode) { expect_multi_step_transitions(1, 3); }
+TEST(SacAgent, ActionRepeatAndNStepCompose) { expect_multi_step_transitions(2, 2); }
+
+TEST(SacAgent, OneStepTransitionsKeepGammaAsTheirDiscount) {
+  SacAgent agent(small_config(), 12);
+  ag::env::DroneEnv env(open_arena(), 5);
+  agent.train(env, 5, {});
+  EXPECT_FLOAT_EQ(agent.slot_discount(0), 0.99f);
+}
+
+// The update machinery alone (no environment): on a contextual bandit with
+// reward -|a - a*(s)|^2 and a*(s) = 0.8 (s0, s1, -s2), terminal transitions
+// from uniform random actions, the deterministic action must approach a*.
+// Its mean distance from a* starts near 1 (the untrained actor's tanh(mean)
+// is unrelated to a*, and |a*| alone averages ~0.8) and a working actor-critic
+// gets it below 0.25 (0.135 measured after 4,000 updates); a sign error in the actor loss, a critic that does not see the
+// action, or gradients reaching the wrong network leave it near 1.
+TEST(SacAgent, UpdateSolvesAContextualBandit) {
+  SacConfig c = SacConfig::paper();
+  c.hidden = {64, 64};
+  c.alpha = 0.01;
+  c.warmup = 0;
+  SacAgent agent(c, 1);
+  auto target = [](const ag::env::Observation& s) { return ag::env::Vec3(0.8 * s(0), 0.8 * s(1), -0.8 * s(2)); };
+  auto random_state = [](ag::Rng& rng) {
+    ag::env::Observation s;
+    for (int i = 0; i < ag::env::kObsDim; ++i) s(i) = rng.uniform(-1, 1);
+    return s;
+  };
+  ag::Rng rng(7);
+  for (int k = 0; k < 20'000; ++k) {
+    const ag::env::Observation s = random_state(rng);
+    const ag::env::Vec3 a(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    agent.buffer().add(s, a, -(a - target(s)).squaredNorm(), s, true, false);
+  }
+  auto mean_error = [&] {
+    ag::Rng eval_rng(123);
+    double err = 0;
+    for (int e = 0; e < 200; ++e) {
+      const ag::env::Observation s = random_state(eval_rng);
+      err += (agent.act_deterministic(s) - target(s)).norm();
+    }
+    return err / 200;
+  };
+  const double before = mean_error();
+  for (int u = 0; u < 4'000; ++u) agent.update();
+  const double after = mean_error();
+  std::printf("contextual bandit: mean |a - a*| %.3f before, %.3f after 4,000 updates\n", before, after);
+  EXPECT_GT(before, 0.5);
+  EXPECT_LT(after, 0.25);
+}

@@ -181,6 +181,38 @@ TEST(SacLosses, CriticLossValueMatchesTheFormula) {
   EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
 }
 
+// The Huber variant: per element 0.5 e^2 for |e| <= delta, delta (|e| - delta / 2)
+// beyond, averaged, summed over the two critics; delta = the median |e| of Q1
+// so both branches occur.
+TEST(SacLosses, HuberCriticLossValueMatchesTheFormula) {
+  Nets n;
+  const double gamma = 0.99, alpha = 0.2;
+  const auto [a2, logp2] = reference_sample(n.actor, n.next_obs, n.next_noise);
+  const Mat<double> s2a2 = hcat(n.next_obs, a2);
+  const Mat<double> q_next = infer(n.q1t, s2a2).cwiseMin(infer(n.q2t, s2a2));
+  const Mat<double> y = n.reward.array() + gamma * (1 - n.terminated.array()) * (q_next - alpha * logp2).array();
+  const Mat<double> sa = hcat(n.obs, n.action);
+  const Mat<double> e1 = infer(n.q1, sa) - y, e2 = infer(n.q2, sa) - y;
+  std::vector<double> abs1(e1.data(), e1.data() + e1.size());
+  for (double& v : abs1) v = std::abs(v);
+  std::sort(abs1.begin(), abs1.end());
+  const double delta = abs1[abs1.size() / 2];
+  auto huber = [delta](const Mat<double>& e) {
+    double total = 0;
+    for (Eigen::Index i = 0; i < e.size(); ++i) {
+      const double a = std::abs(e(i));
+      total += a <= delta ? 0.5 * a * a : delta * (a - 0.5 * delta);
+    }
+    return total / static_cast<double>(e.size());
+  };
+  const double expected = huber(e1) + huber(e2);
+  Tape<double> t;
+  const auto loss = ag::rl::sac_critic_loss(t, n.q1, n.q2, n.actor, n.q1t, n.q2t, n.obs, n.action, n.reward,
+                                            n.next_obs, n.terminated, n.next_noise, gamma, alpha, kLogStdMin,
+                                            kLogStdMax, delta);
+  EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
+}
+
 TEST(SacLosses, AlphaLossGradcheckAndHandValue) {
   Parameter<double> log_alpha("log_alpha", Mat<double>::Constant(1, 1, std::log(0.5)));
   const Mat<double> log_pi = (Mat<double>(3, 1) << -1, -2, 0.5).finished();

@@ -19,6 +19,8 @@
 #include "aerograd_version.hpp"
 #include "commands.hpp"
 
+#include <rl/evaluate.hpp>
+
 namespace ag::apps {
 
 namespace {
@@ -32,60 +34,28 @@ struct BaselineOptions {
   std::string json_path;
 };
 
-struct BaselineSummary {
-  double success_pct = 0, crash_pct = 0, out_of_bounds_pct = 0, depleted_pct = 0, truncated_pct = 0;
-  double battery_used_mean = 0;
-  double return_mean = 0, return_std = 0;
-  double length_mean = 0;
-};
 
 // The policy's own stream: the environment uses streams 0 (layout) and 1
 // (step) of the same seed.
 constexpr std::uint64_t kPolicyStream = 2;
 
-BaselineSummary evaluate(const BaselineOptions& options) {
+rl::EvalSummary evaluate(const BaselineOptions& options) {
   env::EnvConfig config;
   config.n_obstacles = options.obstacles;
   config.reward_mode = env::parse_reward_mode(options.reward_mode);
   env::DroneEnv environment(config, options.seed);
   Rng policy_rng = Rng::derive(options.seed, kPolicyStream);
 
-  std::vector<env::EpisodeOutcome> outcomes;
-  outcomes.reserve(static_cast<std::size_t>(options.episodes));
-  for (int episode = 0; episode < options.episodes; ++episode) {
+  std::vector<rl::EvalEpisode> episodes(static_cast<std::size_t>(options.episodes));
+  for (rl::EvalEpisode& e : episodes) {
     environment.reset();
-    outcomes.push_back(options.policy == "astar" ? env::run_astar_episode(environment)
-                                                 : env::run_random_episode(environment, policy_rng));
+    e.outcome = options.policy == "astar" ? env::run_astar_episode(environment)
+                                          : env::run_random_episode(environment, policy_rng);
   }
-
-  BaselineSummary s;
-  const double n = static_cast<double>(outcomes.size());
-  for (const env::EpisodeOutcome& o : outcomes) {
-    s.success_pct += o.success ? 1 : 0;
-    s.crash_pct += o.crash ? 1 : 0;
-    s.out_of_bounds_pct += o.out_of_bounds ? 1 : 0;
-    s.depleted_pct += o.depleted ? 1 : 0;
-    s.truncated_pct += o.truncated ? 1 : 0;
-    s.battery_used_mean += o.battery_used;
-    s.return_mean += o.episode_return;
-    s.length_mean += o.length;
-  }
-  for (double* pct : {&s.success_pct, &s.crash_pct, &s.out_of_bounds_pct, &s.depleted_pct, &s.truncated_pct}) {
-    *pct *= 100.0 / n;
-  }
-  s.battery_used_mean /= n;
-  s.return_mean /= n;
-  s.length_mean /= n;
-  // Sample standard deviation (n - 1); a single episode has no spread.
-  if (outcomes.size() > 1) {
-    double ss = 0;
-    for (const env::EpisodeOutcome& o : outcomes) ss += (o.episode_return - s.return_mean) * (o.episode_return - s.return_mean);
-    s.return_std = std::sqrt(ss / (n - 1));
-  }
-  return s;
+  return rl::summarize(episodes);
 }
 
-void write_json(const BaselineOptions& options, const BaselineSummary& s) {
+void write_json(const BaselineOptions& options, const rl::EvalSummary& s) {
   std::ofstream out(options.json_path);
   if (!out) throw std::runtime_error("cannot open --json file '" + options.json_path + "' for writing");
   const nlohmann::json doc = {
@@ -97,15 +67,15 @@ void write_json(const BaselineOptions& options, const BaselineSummary& s) {
       {"seed", options.seed},
       {"obstacles", options.obstacles},
       {"reward_mode", options.reward_mode},
-      {"success_pct", s.success_pct},
-      {"crash_pct", s.crash_pct},
-      {"out_of_bounds_pct", s.out_of_bounds_pct},
-      {"depleted_pct", s.depleted_pct},
-      {"truncated_pct", s.truncated_pct},
-      {"battery_used_mean_pct", s.battery_used_mean},
-      {"return_mean", s.return_mean},
-      {"return_std", s.return_std},
-      {"length_mean", s.length_mean},
+      {"success_pct", 100 * s.success_rate},
+      {"crash_pct", 100 * s.crash_rate},
+      {"out_of_bounds_pct", 100 * s.out_of_bounds_rate},
+      {"depleted_pct", 100 * s.depletion_rate},
+      {"truncated_pct", 100 * s.truncation_rate},
+      {"battery_used_mean_pct", s.battery_used},
+      {"return_mean", s.mean_return},
+      {"return_std", s.std_return},
+      {"length_mean", s.mean_length},
   };
   out << doc.dump(2) << "\n";
   if (!out) throw std::runtime_error("failed writing --json file '" + options.json_path + "'");
@@ -118,18 +88,18 @@ void run_baseline(const BaselineOptions& options) {
   if (options.episodes < 1) {
     throw std::invalid_argument("--episodes " + std::to_string(options.episodes) + ": must be >= 1");
   }
-  const BaselineSummary s = evaluate(options);
+  const rl::EvalSummary s = evaluate(options);
   std::printf("baseline: policy %s, %d episodes, seed %llu, %d obstacles, reward mode %s\n",
               options.policy.c_str(), options.episodes, static_cast<unsigned long long>(options.seed),
               options.obstacles, options.reward_mode.c_str());
-  std::printf("  success        %6.1f %%\n", s.success_pct);
-  std::printf("  crash          %6.1f %%\n", s.crash_pct);
-  std::printf("  out of bounds  %6.1f %%\n", s.out_of_bounds_pct);
-  std::printf("  depleted       %6.1f %%\n", s.depleted_pct);
-  std::printf("  truncated      %6.1f %%\n", s.truncated_pct);
-  std::printf("  battery used   %6.1f %% (mean)\n", s.battery_used_mean);
-  std::printf("  return         %8.2f +/- %.2f (mean +/- sample std)\n", s.return_mean, s.return_std);
-  std::printf("  episode length %6.1f steps (mean)\n", s.length_mean);
+  std::printf("  success        %6.1f %%\n", 100 * s.success_rate);
+  std::printf("  crash          %6.1f %%\n", 100 * s.crash_rate);
+  std::printf("  out of bounds  %6.1f %%\n", 100 * s.out_of_bounds_rate);
+  std::printf("  depleted       %6.1f %%\n", 100 * s.depletion_rate);
+  std::printf("  truncated      %6.1f %%\n", 100 * s.truncation_rate);
+  std::printf("  battery used   %6.1f %% (mean)\n", s.battery_used);
+  std::printf("  return         %8.2f +/- %.2f (mean +/- sample std)\n", s.mean_return, s.std_return);
+  std::printf("  episode length %6.1f steps (mean)\n", s.mean_length);
   if (!options.json_path.empty()) write_json(options, s);
 }
 

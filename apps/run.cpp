@@ -14,6 +14,10 @@
 #include <ctime>
 #include <deque>
 #include <optional>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 #include <stdexcept>
 
 namespace ag::apps {
@@ -176,64 +180,6 @@ RunSpec run_spec_from_json(const json& j) {
 
 // ---------------------------------------------------------------- evaluation
 
-std::vector<EvalEpisode> evaluate_policy(const env::EnvPolicy& policy, const env::EnvConfig& config,
-                                         std::uint64_t seed, int episodes, int record_trajectories) {
-  env::DroneEnv env(config, seed);
-  std::vector<EvalEpisode> out(static_cast<std::size_t>(episodes));
-  for (int i = 0; i < episodes; ++i) {
-    env.reset();
-    EvalEpisode& e = out[static_cast<std::size_t>(i)];
-    if (i < record_trajectories) {
-      e.layout = env.initial_layout();
-      e.trajectory.push_back(env.position());
-      e.outcome = env::run_episode(env, [&](const env::DroneEnv& s) {
-        if (s.steps() > 0) e.trajectory.push_back(s.position());
-        return policy(s);
-      });
-      e.trajectory.push_back(env.position());
-    } else {
-      e.outcome = env::run_episode(env, policy);
-    }
-  }
-  return out;
-}
-
-EvalSummary summarize(const std::vector<EvalEpisode>& episodes) {
-  EvalSummary s;
-  s.episodes = static_cast<int>(episodes.size());
-  if (episodes.empty()) return s;
-  double ret2 = 0, bat_success = 0;
-  int successes = 0;
-  for (const auto& e : episodes) {
-    const auto& o = e.outcome;
-    s.success_rate += o.success;
-    s.crash_rate += o.crash;
-    s.out_of_bounds_rate += o.out_of_bounds;
-    s.depletion_rate += o.depleted;
-    s.truncation_rate += o.truncated;
-    s.battery_used += o.battery_used;
-    s.mean_return += o.episode_return;
-    ret2 += o.episode_return * o.episode_return;
-    s.mean_length += o.length;
-    if (o.success) {
-      ++successes;
-      bat_success += o.battery_used;
-    }
-  }
-  const double n = static_cast<double>(episodes.size());
-  s.success_rate /= n;
-  s.crash_rate /= n;
-  s.out_of_bounds_rate /= n;
-  s.depletion_rate /= n;
-  s.truncation_rate /= n;
-  s.battery_used /= n;
-  s.mean_return /= n;
-  s.mean_length /= n;
-  s.std_return = n > 1 ? std::sqrt(std::max(0.0, (ret2 - n * s.mean_return * s.mean_return) / (n - 1))) : 0.0;
-  s.battery_used_success = successes > 0 ? bat_success / successes : 0.0;
-  return s;
-}
-
 json to_json(const EvalSummary& s) {
   return {{"episodes", s.episodes},
           {"success_rate", s.success_rate},
@@ -276,7 +222,7 @@ void write_evaluation(const fs::path& dir, const std::string& file, const RunSpe
   }
   write_json_atomic(dir / (file + ".json"), {{"eval_seed", spec.eval_seed()},
                                              {"eval_env", env_config_to_json(eval_env)},
-                                             {"summary", to_json(summarize(episodes))},
+                                             {"summary", to_json(rl::summarize(episodes))},
                                              {"episodes", eps},
                                              {"layouts", layouts}});
   if (!layouts.empty()) write_file_atomic(dir / ("trajectories" + file.substr(4) + ".csv"), traj);
@@ -289,9 +235,6 @@ std::string episode_row(const rl::EpisodeRecord& e) {
          fmt(e.battery_used);
 }
 
-env::EnvPolicy agent_policy(rl::Agent& agent) {
-  return [&agent](const env::DroneEnv& e) { return agent.act_deterministic(e.observation()); };
-}
 
 }  // namespace
 
@@ -364,6 +307,27 @@ void check_log_length(const fs::path& file, long bytes, const fs::path& checkpoi
                              std::to_string(bytes) + " bytes, it has " + (ec ? std::string("none") : std::to_string(size)));
 }
 
+// An exclusive lock on the run directory itself (flock on its descriptor:
+// no lock file to leave behind). The kernel drops it when the process dies,
+// even by SIGKILL, so a stale lock cannot outlive its run; a second process
+// on the same directory is refused instead of interleaving its writes.
+class RunDirectoryLock {
+ public:
+  void acquire(const fs::path& dir) {
+    if (fd_ >= 0) return;
+    fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd_ < 0) throw std::runtime_error(dir.string() + ": cannot open the run directory to lock it");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0)
+      throw std::runtime_error(dir.string() + ": another process is running this run directory");
+  }
+  ~RunDirectoryLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+ private:
+  int fd_ = -1;
+};
+
 }  // namespace
 
 bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& options) {
@@ -375,6 +339,8 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   const bool quiet = options.quiet;
   const std::string label = dir.filename().string();
   const fs::path checkpoint = dir / kCheckpointFile;
+  RunDirectoryLock lock;
+  if (fs::is_directory(dir)) lock.acquire(dir);  // before the checkpoint is read
 
   // Everything that can be refused is read and checked before the run
   // directory is created or changed.
@@ -401,6 +367,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   }
 
   fs::create_directories(dir);
+  lock.acquire(dir);
   fs::remove(dir / kCompleteMarker);
   const auto started = std::chrono::steady_clock::now();
   json config = to_json(spec);
@@ -449,7 +416,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
       }
     };
     auto curve_point = [&](long step) {
-      const auto s = summarize(evaluate_policy(agent_policy(*agent), spec.eval_env, spec.eval_seed(),
+      const auto s = rl::summarize(rl::evaluate_policy(rl::deterministic_policy(*agent), spec.eval_env, spec.eval_seed(),
                                                spec.curve_episodes, 0));
       curve.row(std::to_string(step) + "," + fmt(s.success_rate) + "," + fmt(s.battery_used) + "," +
                 fmt(s.mean_return) + "," + fmt(s.crash_rate) + "," + fmt(s.mean_length));
@@ -479,7 +446,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   env::AStarPController controller;
   Rng random_policy_rng = Rng::derive(spec.seed, 7);
   if (agent) {
-    policy = agent_policy(*agent);
+    policy = rl::deterministic_policy(*agent);
   } else if (spec.algo == "astar") {
     policy = [&controller](const env::DroneEnv& e) {
       if (e.steps() == 0) controller.reset(e.initial_layout(), e.obstacle_radius());
@@ -488,11 +455,11 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   } else {
     policy = [&random_policy_rng](const env::DroneEnv&) { return env::uniform_random_action(random_policy_rng); };
   }
-  const auto episodes = evaluate_policy(policy, spec.eval_env, spec.eval_seed(), spec.eval_episodes, spec.trajectories);
+  const auto episodes = rl::evaluate_policy(policy, spec.eval_env, spec.eval_seed(), spec.eval_episodes, spec.trajectories);
   write_evaluation(dir, "eval", spec, spec.eval_env, episodes);
   for (const auto& [name, condition] : spec.extra_evals)
     write_evaluation(dir, "eval_" + name, spec, condition,
-                     evaluate_policy(policy, condition, spec.eval_seed(), spec.eval_episodes, 0));
+                     rl::evaluate_policy(policy, condition, spec.eval_seed(), spec.eval_episodes, 0));
 
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   config["provenance"]["finished_at"] = utc_now();
@@ -501,7 +468,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   mark_run_complete(dir);
   fs::remove(checkpoint);  // the weights are the run's product; the checkpoint was only for getting there
   if (!quiet) {
-    const auto s = summarize(episodes);
+    const auto s = rl::summarize(episodes);
     std::fprintf(stderr, "%s: success %.1f%% battery %.1f%% return %.1f (%d episodes, %.1f s)\n", label.c_str(),
                  100 * s.success_rate, s.battery_used, s.mean_return, s.episodes, wall);
   }

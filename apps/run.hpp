@@ -4,6 +4,7 @@
 #include <env/astar.hpp>
 #include <env/drone_env.hpp>
 #include <rl/agent.hpp>
+#include <rl/evaluate.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -47,25 +48,10 @@ RunSpec read_run_spec(const std::filesystem::path& file);
 nlohmann::json env_config_to_json(const env::EnvConfig& c);
 env::EnvConfig env_config_from_json(const nlohmann::json& j);
 
-// One evaluation episode as eval.json records it.
-struct EvalEpisode {
-  env::EpisodeOutcome outcome;
-  std::vector<env::Vec3> trajectory;  // positions from the reset to the end (when recorded)
-  env::Layout layout;                 // the arena (when recorded)
-};
-
-struct EvalSummary {
-  int episodes = 0;
-  double success_rate = 0, crash_rate = 0, out_of_bounds_rate = 0, depletion_rate = 0, truncation_rate = 0;
-  double battery_used = 0, battery_used_success = 0, mean_return = 0, std_return = 0, mean_length = 0;
-};
-EvalSummary summarize(const std::vector<EvalEpisode>& episodes);
+// Evaluation lives in rl/evaluate.hpp; eval.json records its summary.
+using rl::EvalEpisode;
+using rl::EvalSummary;
 nlohmann::json to_json(const EvalSummary& s);
-
-// Deterministic evaluation of `policy` over `episodes` consecutive resets of
-// DroneEnv(config, seed): every method sees the same arenas.
-std::vector<EvalEpisode> evaluate_policy(const env::EnvPolicy& policy, const env::EnvConfig& config,
-                                         std::uint64_t seed, int episodes, int record_trajectories);
 
 struct RunOptions {
   bool force = false;             // run again even if the directory is complete

@@ -1,9 +1,11 @@
 #pragma once
-// Deterministic evaluation of an agent on a fresh environment.
+// Deterministic evaluation, the one implementation the tools, the report and
+// the tests share.
 //
-// Each call builds DroneEnv(config, eval_seed) and runs consecutive resets,
-// so every method evaluated with the same seed meets the same arenas in the
+// Each call builds DroneEnv(config, seed) and runs consecutive resets, so
+// every method evaluated with the same seed meets the same arenas in the
 // same order (the layout stream is used by reset() alone).
+#include <env/astar.hpp>
 #include <env/drone_env.hpp>
 #include <rl/agent.hpp>
 
@@ -13,25 +15,32 @@
 namespace ag::rl {
 
 struct EvalEpisode {
-  double return_ = 0;
-  int length = 0;
-  bool success = false, crash = false, out_of_bounds = false, depleted = false, truncated = false;
-  double battery_used = 0;                // %, at the episode's end
-  std::vector<env::Vec3> trajectory;      // positions from the start, when recorded
+  env::EpisodeOutcome outcome;
+  std::vector<env::Vec3> trajectory;  // positions from the reset to the end (when recorded)
+  env::Layout layout;                 // the arena at the reset (when recorded)
 };
 
 struct EvalSummary {
   int episodes = 0;
-  double success_rate = 0;                // fraction in [0, 1]
-  double mean_battery_used = 0;           // %, over all episodes
-  double mean_battery_used_success = 0;   // %, over successful episodes (0 if none)
-  double mean_return = 0;
-  double crash_rate = 0, truncation_rate = 0;
+  double success_rate = 0, crash_rate = 0, out_of_bounds_rate = 0, depletion_rate = 0, truncation_rate = 0;
+  double battery_used = 0;          // %, mean over all episodes
+  double battery_used_success = 0;  // %, mean over successful episodes (0 if none)
+  double mean_return = 0, std_return = 0, mean_length = 0;
 };
 
-// episodes >= 1, else std::invalid_argument; the config is validated by DroneEnv.
-std::vector<EvalEpisode> evaluate(Agent& agent, const env::EnvConfig& config, std::uint64_t eval_seed, int episodes,
-                                  bool record_trajectories = false);
+// `episodes` consecutive episodes of `policy`; the first
+// `record_trajectories` keep their positions and arena. episodes < 1 throws
+// std::invalid_argument; the config is validated by DroneEnv.
+std::vector<EvalEpisode> evaluate_policy(const env::EnvPolicy& policy, const env::EnvConfig& config,
+                                         std::uint64_t seed, int episodes, int record_trajectories = 0);
+
+// The agent's deterministic policy (act_deterministic on the observation).
+env::EnvPolicy deterministic_policy(Agent& agent);
+
+inline std::vector<EvalEpisode> evaluate(Agent& agent, const env::EnvConfig& config, std::uint64_t seed,
+                                         int episodes, int record_trajectories = 0) {
+  return evaluate_policy(deterministic_policy(agent), config, seed, episodes, record_trajectories);
+}
 
 // Throws std::invalid_argument for an empty list.
 EvalSummary summarize(const std::vector<EvalEpisode>& episodes);

@@ -16,6 +16,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
+#include <sstream>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -28,12 +30,12 @@ using nlohmann::json;
 const std::string kBinary = AEROGRAD_BINARY_DIR "/apps/aerograd";
 
 // Starts the tool with stdout and stderr to `log`; returns its pid.
-// The child leads a process group of its own, so that a kill of -pid also
-// reaches what it starts (GNU parallel and its runs).
+// The child leads a session of its own, so that kill_session reaches all it
+// starts (GNU parallel puts each of its jobs in a process group of its own).
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
   const pid_t pid = fork();
   if (pid == 0) {
-    setpgid(0, 0);
+    setsid();
     std::FILE* f = std::fopen(log.c_str(), "wb");
     if (f) {
       dup2(fileno(f), 1);
@@ -47,6 +49,22 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
     _exit(127);
   }
   return pid;
+}
+
+// SIGKILLs every process of the session `sid` (a pre-empted node's end).
+void kill_session(pid_t sid) {
+  for (const auto& entry : fs::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    // Fields after the parenthesised command: state ppid pgrp session ...
+    std::istringstream rest(line.substr(line.rfind(')') + 2));
+    std::string state;
+    long ppid = 0, pgrp = 0, session = 0;
+    if (rest >> state >> ppid >> pgrp >> session && session == sid) kill(static_cast<pid_t>(std::stol(name)), SIGKILL);
+  }
 }
 
 int wait_exit(pid_t pid) {
@@ -167,7 +185,7 @@ TEST(ExperimentDeterminism, RunDirectoriesAndReportDoNotDependOnJobs) {
   EXPECT_TRUE(bytes_of(root / "one/report/report.json") == bytes_of(root / "two/report/report.json"));
 }
 
-// A study killed part-way (the whole process group) and started again skips
+// A study killed part-way (every process of it) and started again skips
 // its complete runs, resumes the interrupted one from its checkpoint and
 // reports exactly what an uninterrupted study reports: in-process runs
 // (--jobs 1) and GNU parallel's processes (--jobs 2) alike.
@@ -194,7 +212,7 @@ TEST_P(ExperimentResume, KilledStudyFinishesOnlyTheMissingRunsAndReportsTheSame)
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(180);
   while (!(any_complete() && some("checkpoint.agck")) && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  kill(-pid, SIGKILL);
+  kill_session(pid);
   ASSERT_EQ(wait_exit(pid), -SIGKILL) << bytes_of(root / "interrupted.log");
   std::vector<std::string> complete, resumable;
   for (const auto& id : kStudyRuns) {
@@ -248,6 +266,23 @@ TEST(NonFiniteGuard, DivergingRunStopsNamingStepAndTensorAndKeepsTheLastCheckpoi
   std::int64_t steps = 0;
   last.get("steps", ag::nn::DType::I64, &steps, 1, 1);
   EXPECT_EQ(steps, 1000) << "the checkpoint before the divergence is the one kept";
+}
+
+// Two processes on one run directory: the second is refused (exit 2, the
+// directory named) and the first finishes undisturbed.
+TEST(RunDirectoryLock, SecondProcessOnTheSameRunIsRefused) {
+  const fs::path root = scratch("lock");
+  const ResumeCase c{"sac", 6000, 1000};
+  ASSERT_EQ(run_tool(train_args(c, root / "alone", c.checkpoint_every), root / "alone.log"), 0);
+  const pid_t first = spawn(train_args(c, root / "run", c.checkpoint_every), root / "first.log");
+  while (!fs::exists(root / "run" / "checkpoint.agck")) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::vector<std::string> again = train_args(c, root / "run", c.checkpoint_every);
+  again.push_back("--resume");
+  EXPECT_EQ(run_tool(again, root / "second.log"), 2);
+  EXPECT_NE(bytes_of(root / "second.log").find("another process is running this run directory"), std::string::npos)
+      << bytes_of(root / "second.log");
+  ASSERT_EQ(wait_exit(first), 0);
+  expect_same_run(root / "alone", root / "run");
 }
 
 }  // namespace

@@ -43,7 +43,7 @@ double train_and_evaluate(std::uint64_t seed) {
   agent.train(env, kTrainSteps, {});
   const auto summary = ag::rl::summarize(ag::rl::evaluate(agent, env_config, seed + 9999, kEvalEpisodes));
   std::cout << "seed " << seed << ": success " << summary.success_rate << ", battery used "
-            << summary.mean_battery_used << " %, mean return " << summary.mean_return << "\n";
+            << summary.battery_used << " %, mean return " << summary.mean_return << "\n";
   return summary.success_rate;
 }
 

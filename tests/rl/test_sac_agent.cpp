@@ -200,18 +200,18 @@ TEST(Evaluate, SameSeedSameEpisodesAndSummaryFromThem) {
   SacAgent agent(small_config(), 10);
   ag::env::EnvConfig e = open_arena();
   e.max_steps = 60;
-  const auto a = ag::rl::evaluate(agent, e, 123, 4, /*record_trajectories=*/true);
+  const auto a = ag::rl::evaluate(agent, e, 123, 4, /*record_trajectories=*/4);
   const auto b = ag::rl::evaluate(agent, e, 123, 4);
   ASSERT_EQ(a.size(), 4u);
   double successes = 0, battery = 0, ret = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a[i].return_, b[i].return_);
-    EXPECT_EQ(a[i].length, b[i].length);
-    EXPECT_EQ(a[i].trajectory.size(), static_cast<std::size_t>(a[i].length) + 1);  // start + every step
+    EXPECT_EQ(a[i].outcome.episode_return, b[i].outcome.episode_return);
+    EXPECT_EQ(a[i].outcome.length, b[i].outcome.length);
+    EXPECT_EQ(a[i].trajectory.size(), static_cast<std::size_t>(a[i].outcome.length) + 1);  // start + every step
     EXPECT_TRUE(b[i].trajectory.empty());
-    successes += a[i].success ? 1 : 0;
-    battery += a[i].battery_used;
-    ret += a[i].return_;
+    successes += a[i].outcome.success ? 1 : 0;
+    battery += a[i].outcome.battery_used;
+    ret += a[i].outcome.episode_return;
   }
   // Episodes are consecutive resets of DroneEnv(e, 123): episode 0 starts where its first reset puts it.
   ag::env::DroneEnv env(e, 123);
@@ -220,7 +220,7 @@ TEST(Evaluate, SameSeedSameEpisodesAndSummaryFromThem) {
   const auto s = ag::rl::summarize(a);
   EXPECT_EQ(s.episodes, 4);
   EXPECT_DOUBLE_EQ(s.success_rate, successes / 4);
-  EXPECT_DOUBLE_EQ(s.mean_battery_used, battery / 4);
+  EXPECT_DOUBLE_EQ(s.battery_used, battery / 4);
   EXPECT_DOUBLE_EQ(s.mean_return, ret / 4);
   EXPECT_THROW(ag::rl::evaluate(agent, e, 123, 0), std::invalid_argument);
   EXPECT_THROW(ag::rl::summarize({}), std::invalid_argument);

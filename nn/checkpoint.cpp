@@ -193,13 +193,19 @@ StateDict parse_checkpoint(std::string_view bytes, const std::string& source) {
       const DType dtype = parse_dtype(spec.at("dtype").get<std::string>(), state, name);
       const auto& shape = spec.at("shape");
       const auto& offsets = spec.at("data_offsets");
-      if (!shape.is_array() || shape.size() != 2 || !offsets.is_array() || offsets.size() != 2)
-        state.fail(name, "shape and data_offsets must be two numbers each");
+      // Integers only: converting a float such as 1e300 to an integer is undefined.
+      auto two_integers = [](const json& a) {
+        return a.is_array() && a.size() == 2 && a[0].is_number_integer() && a[1].is_number_integer();
+      };
+      if (!two_integers(shape) || !two_integers(offsets))
+        state.fail(name, "shape and data_offsets must be two integers each");
       const auto rows = shape[0].get<std::int64_t>(), cols = shape[1].get<std::int64_t>();
       const auto begin = offsets[0].get<std::uint64_t>(), end = offsets[1].get<std::uint64_t>();
       if (rows < 0 || cols < 0 || (cols > 0 && rows > (std::int64_t{1} << 40) / cols))
         state.fail(name, "shape " + shape.dump() + " out of range");
-      if (begin > end || end > data.size()) state.fail(name, "data_offsets " + offsets.dump() + " outside the data");
+      if (!offsets[0].is_number_unsigned() || !offsets[1].is_number_unsigned() || begin > end ||
+          end > data.size())
+        state.fail(name, "data_offsets " + offsets.dump() + " outside the data");
       const std::uint64_t want = static_cast<std::uint64_t>(rows * cols) * dtype_size(dtype);
       if (end - begin != want)
         state.fail(name, describe(dtype, rows, cols) + " needs " + std::to_string(want) + " bytes, offsets give " +

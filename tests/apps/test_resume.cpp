@@ -23,9 +23,29 @@
 #include <thread>
 #include <vector>
 
+// Under AddressSanitizer every step is about 25 times slower here, so the
+// sanitizer build trains 16-wide networks instead of the presets' 128: the
+// same checkpoints, kills and comparisons, in a CI-sized time.
+#if defined(__SANITIZE_ADDRESS__)
+#define AG_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define AG_SANITIZED 1
+#endif
+#endif
+#ifndef AG_SANITIZED
+#define AG_SANITIZED 0
+#endif
+
 namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+// Extra hyperparameter overrides of every training run here ({} normally).
+std::vector<std::string> size_overrides(const std::string& algo_prefix) {
+  if (!AG_SANITIZED) return {};
+  return {"--set", algo_prefix + "hidden=[16,16]"};
+}
 
 const std::string kBinary = AEROGRAD_BINARY_DIR "/apps/aerograd";
 
@@ -110,9 +130,12 @@ fs::path scratch(const std::string& name) {
 }
 
 std::vector<std::string> train_args(const ResumeCase& c, const fs::path& out, long checkpoint_every) {
-  return {"train", "--algo", c.algo, "--preset", c.preset, "--seed", "7", "--steps", std::to_string(c.steps), "--eval-every",
-          std::to_string(c.steps / 3), "--curve-episodes", "2", "--eval-episodes", "3", "--checkpoint-every",
-          std::to_string(checkpoint_every), "--quiet", "--out", out.string()};
+  std::vector<std::string> args = {"train", "--algo", c.algo, "--preset", c.preset, "--seed", "7", "--steps",
+                                   std::to_string(c.steps), "--eval-every", std::to_string(c.steps / 3),
+                                   "--curve-episodes", "2", "--eval-episodes", "3", "--checkpoint-every",
+                                   std::to_string(checkpoint_every), "--quiet", "--out", out.string()};
+  for (const auto& a : size_overrides("")) args.push_back(a);
+  return args;
 }
 
 TEST_P(ResumeAfterSigkill, ResumedRunIsByteIdenticalToAnUninterruptedOne) {
@@ -164,9 +187,12 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
 // ---------------------------------------------------------------- experiments
 
 std::vector<std::string> study_args(const fs::path& out, int jobs) {
-  return {"experiment", "main", "--algos", "dqn,sac", "--seeds", "1,2", "--steps", "3000", "--eval-every", "1500",
-          "--curve-episodes", "2", "--eval-episodes", "3", "--checkpoint-every", "500", "--jobs",
-          std::to_string(jobs), "--out", out.string()};
+  std::vector<std::string> args = {"experiment", "main", "--algos", "dqn,sac", "--seeds", "1,2", "--steps", "3000",
+                                   "--eval-every", "1500", "--curve-episodes", "2", "--eval-episodes", "3",
+                                   "--checkpoint-every", "500", "--jobs", std::to_string(jobs), "--out", out.string()};
+  for (const char* algo : {"dqn.", "sac."})
+    for (const auto& a : size_overrides(algo)) args.push_back(a);
+  return args;
 }
 
 const std::vector<std::string> kStudyRuns = {"main/dqn_s1", "main/dqn_s2", "main/sac_s1",

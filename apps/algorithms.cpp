@@ -6,6 +6,9 @@
 #include <rl/td3.hpp>
 
 #include <algorithm>
+#include <climits>
+#include <cstdint>
+#include <map>
 #include <stdexcept>
 
 namespace ag::nn {
@@ -43,8 +46,38 @@ std::string joined(const std::vector<std::string>& names) {
   return s;
 }
 
+// The names an enumerated hyperparameter allows (the JSON mappings above).
+const std::map<std::string, std::string>& enum_names() {
+  static const std::map<std::string, std::string> names = {
+      {"loss", "mse, huber"}, {"epsilon_schedule", "multiplicative, linear"}, {"init", "he, xavier, orthogonal"}};
+  return names;
+}
+
+bool fits_int(const nlohmann::json& v) {
+  if (!v.is_number_integer()) return false;
+  if (v.is_number_unsigned()) return v.get<std::uint64_t>() <= static_cast<std::uint64_t>(INT32_MAX);
+  const auto x = v.get<std::int64_t>();
+  return x >= INT32_MIN && x <= INT32_MAX;
+}
+
+// Each value must have its default's type: an integer field takes an integer
+// that fits (converting a float such as 1e300 to an integer is undefined),
+// an integer list integers.
+void check_integer_fields(const nlohmann::json& j, const nlohmann::json& defaults, const char* algo) {
+  for (const auto& [key, value] : j.items()) {
+    if (!defaults.contains(key)) continue;  // refused below as unknown
+    const nlohmann::json& d = defaults.at(key);
+    const bool integer_list = d.is_array() && !d.empty() && d.front().is_number_integer();
+    if ((d.is_number_integer() && !fits_int(value)) ||
+        (integer_list && (!value.is_array() || !std::all_of(value.begin(), value.end(), fits_int))))
+      throw std::invalid_argument(std::string(algo) + " configuration: " + key + " = " + value.dump() + ": expected " +
+                                  (integer_list ? "a list of integers" : "an integer") + " within 32 bits");
+  }
+}
+
 template <class Config>
 Config parse_config(const nlohmann::json& j, const char* algo) {
+  check_integer_fields(j, nlohmann::json(Config{}), algo);
   Config c;
   try {
     c = j.get<Config>();
@@ -53,9 +86,17 @@ Config parse_config(const nlohmann::json& j, const char* algo) {
   }
   // Unknown keys would be silently ignored by get<>(): refuse them.
   const nlohmann::json round = c;
-  for (const auto& [key, value] : j.items())
+  for (const auto& [key, value] : j.items()) {
     if (!round.contains(key))
       throw std::invalid_argument(std::string(algo) + " configuration: unknown key '" + key + "'");
+    // An unknown name of an enumerated field would silently become its first value.
+    if (value.is_string() && round.at(key) != value) {
+      const auto names = enum_names().find(key);
+      throw std::invalid_argument(std::string(algo) + " configuration: " + key + " = " + value.dump() +
+                                  ": not a known name" +
+                                  (names != enum_names().end() ? " (allowed: " + names->second + ")" : ""));
+    }
+  }
   c.validate();
   return c;
 }
@@ -114,7 +155,14 @@ void apply_override(nlohmann::json& config, const std::string& key_value) {
     throw std::invalid_argument("unknown hyperparameter '" + key + "' (allowed: " + joined(keys) + ")");
   }
   nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded()) value = text;  // a bare word: a string
+  if (value.is_discarded()) {
+    value = text;  // a bare word: a string
+    try {
+      (void)value.dump();  // JSON strings are UTF-8
+    } catch (const nlohmann::json::exception&) {
+      throw std::invalid_argument("hyperparameter '" + key + "': the value is not valid UTF-8 text");
+    }
+  }
   nlohmann::json& slot = config[key];
   const bool same_kind = (slot.is_number() && value.is_number()) || (slot.is_boolean() && value.is_boolean()) ||
                          (slot.is_string() && value.is_string()) || (slot.is_array() && value.is_array());

@@ -13,6 +13,8 @@
 #include <cmath>
 #include <ctime>
 #include <deque>
+#include <limits>
+#include <type_traits>
 #include <optional>
 
 #include <fcntl.h>
@@ -34,6 +36,18 @@ const std::vector<std::string> kPolicies = {"sac", "td3", "ppo", "dqn", "astar",
 template <class T>
 T field(const json& j, const char* where, const char* key, const T& fallback) {
   if (!j.contains(key)) return fallback;
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    // A float (1e300) converted to an integer is undefined; a negative number
+    // to an unsigned one wraps: both are refused.
+    const json& v = j.at(key);
+    const bool fits = v.is_number_integer() && (std::is_signed_v<T> ? (v.is_number_unsigned()
+                                                                           ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+                                                                           : true)
+                                                                     : v.is_number_unsigned());
+    if (!fits)
+      throw std::invalid_argument(std::string(where) + "." + key + " = " + v.dump() + ": expected " +
+                                  (std::is_signed_v<T> ? "an integer" : "a non-negative integer"));
+  }
   try {
     return j.at(key).get<T>();
   } catch (const json::exception&) {

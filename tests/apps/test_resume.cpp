@@ -163,7 +163,8 @@ TEST_P(ResumeAfterSigkill, ResumedRunIsByteIdenticalToAnUninterruptedOne) {
   ASSERT_EQ(run_tool(resume, root / "resumed.log"), 0) << bytes_of(root / "resumed.log");
   expect_same_run(root / "uninterrupted", part);
   const json provenance = json::parse(bytes_of(part / "config.json"))["provenance"];
-  EXPECT_EQ(provenance["resumed_at"].size(), 1u) << provenance.dump();
+  ASSERT_TRUE(provenance.contains("resumed_at")) << provenance.dump();
+  EXPECT_EQ(provenance.at("resumed_at").size(), 1u) << provenance.dump();
 }
 
 // Checkpoints are a side channel: writing none gives the same results.
@@ -260,7 +261,8 @@ TEST_P(ExperimentResume, KilledStudyFinishesOnlyTheMissingRunsAndReportsTheSame)
   }
   for (const auto& id : resumable) {
     const json provenance = json::parse(bytes_of(part / id / "config.json"))["provenance"];
-    EXPECT_EQ(provenance["resumed_at"].size(), 1u) << id << " resumed from its checkpoint";
+    ASSERT_TRUE(provenance.contains("resumed_at")) << id << " resumed from its checkpoint: " << provenance.dump();
+    EXPECT_EQ(provenance.at("resumed_at").size(), 1u) << id;
   }
 
   for (const auto& id : kStudyRuns) expect_same_run(root / "uninterrupted" / id, part / id);

@@ -169,7 +169,10 @@ TEST(SteadyState, TrainingStepOfTheActorAllocatesNothing) {
   x.row(64).setOnes();
   target.row(64).setZero();
   const Counts grown = count_allocations(step);
-  EXPECT_GT(grown.news + grown.mallocs, 0);
+  // Eigen allocates with malloc, which only the non-sanitized build can count.
+  if (AG_COUNT_MALLOC) {
+    EXPECT_GT(grown.news + grown.mallocs, 0);
+  }
 }
 
 TEST(SteadyState, SingleRowInferAllocatesNothingAfterTheFirstCall) {

@@ -16,7 +16,6 @@ option(AEROGRAD_NATIVE "Build for the host CPU (-march=native); propagated to us
 option(AEROGRAD_BUILD_TESTS "Build the unit tests" ON)
 option(AEROGRAD_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(AEROGRAD_BUILD_APPS "Build the command-line tools" ON)
-option(AEROGRAD_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -29,10 +28,6 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # false positive of the intrinsic, not of this project's code.
   add_compile_options(-Wno-maybe-uninitialized)
 endif()
-if(AEROGRAD_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
-endif()
 
 # Flags every aerograd target carries and passes on to its users (Eigen's
 # alignment depends on the instruction set, so a consumer must match it).
@@ -42,6 +37,7 @@ target_compile_features(aerograd_flags INTERFACE cxx_std_20)
 if(AEROGRAD_NATIVE)
   target_compile_options(aerograd_flags INTERFACE -march=native)
 endif()
+include(cmake/Sanitize.cmake)  # option AEROGRAD_SANITIZE
 
 # Version and commit, compiled into the tools and written into every run:
 # regenerated at every build, so a binary never reports a stale commit.
@@ -69,6 +65,10 @@ if(AEROGRAD_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(AEROGRAD_SANITIZE)
+  add_subdirectory(fuzz)  # libFuzzer targets; their bounded runs are CTest tests labelled fuzz
 endif()
 
 if(AEROGRAD_BUILD_BENCH)

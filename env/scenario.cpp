@@ -150,7 +150,8 @@ Scenario load_scenario(const std::filesystem::path& path) {
   json doc;
   try {
     doc = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // Not only parse_error: a number too large for a double is out_of_range.
     throw std::runtime_error(path.string() + ": not valid JSON: " + e.what());
   }
   return scenario_from_json(doc, source);

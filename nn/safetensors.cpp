@@ -12,6 +12,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <unistd.h>
 
 namespace ag::nn {
@@ -32,13 +33,17 @@ std::string shape_string(std::int64_t rows, std::int64_t cols) {
   return std::to_string(rows) + "x" + std::to_string(cols);
 }
 
-[[noreturn]] void io_error(const char* who, const std::filesystem::path& file, const std::string& what) {
-  throw std::runtime_error(std::string(who) + "(" + file.string() + "): " + what);
+// `source` is the file's name, or whatever names bytes loaded from memory.
+[[noreturn]] void io_error(const char* who, const std::string& source, const std::string& what) {
+  throw std::runtime_error(std::string(who) + "(" + source + "): " + what);
 }
 
-[[noreturn]] void tensor_error(const std::filesystem::path& file, const std::string& tensor,
-                               const std::string& what) {
-  throw std::runtime_error("load_safetensors(" + file.string() + "): tensor '" + tensor + "': " + what);
+[[noreturn]] void io_error(const char* who, const std::filesystem::path& file, const std::string& what) {
+  io_error(who, file.string(), what);
+}
+
+[[noreturn]] void tensor_error(const std::string& source, const std::string& tensor, const std::string& what) {
+  throw std::runtime_error("load_safetensors(" + source + "): tensor '" + tensor + "': " + what);
 }
 
 std::string read_file(const char* who, const std::filesystem::path& file) {
@@ -55,7 +60,7 @@ struct Parsed {
   std::string_view data;
 };
 
-Parsed parse(const char* who, const std::filesystem::path& file, const std::string& bytes) {
+Parsed parse(const char* who, const std::string& file, std::string_view bytes) {
   if (bytes.size() < 8)
     io_error(who, file, "file has " + std::to_string(bytes.size()) + " bytes; a safetensors file starts with an 8-byte header length");
   std::uint64_t n = 0;
@@ -67,11 +72,12 @@ Parsed parse(const char* who, const std::filesystem::path& file, const std::stri
   Parsed p;
   try {
     p.header = json::parse(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(n));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // Not only parse_error: a number too large for a double is out_of_range.
     io_error(who, file, std::string("header is not valid JSON: ") + e.what());
   }
   if (!p.header.is_object()) io_error(who, file, "header is not a JSON object");
-  p.data = std::string_view(bytes).substr(8 + n);
+  p.data = bytes.substr(8 + n);
   return p;
 }
 
@@ -141,13 +147,18 @@ void save_safetensors(const std::filesystem::path& file, const std::vector<Param
 
 template <class T>
 void load_safetensors(const std::filesystem::path& file, const std::vector<Parameter<T>*>& params) {
-  const std::string bytes = read_file("load_safetensors", file);
+  load_safetensors_from_bytes(read_file("load_safetensors", file), file.string(), params);
+}
+
+template <class T>
+void load_safetensors_from_bytes(std::string_view bytes, const std::string& file,
+                                 const std::vector<Parameter<T>*>& params) {
   const Parsed parsed = parse("load_safetensors", file, bytes);
   std::vector<Mat<T>> staged;
   staged.reserve(params.size());
   for (std::size_t i = 0; i < params.size(); ++i) {
     const Parameter<T>* p = params[i];
-    if (!p) throw std::invalid_argument("load_safetensors(" + file.string() + "): parameter " + std::to_string(i) + " is null");
+    if (!p) throw std::invalid_argument("load_safetensors(" + file + "): parameter " + std::to_string(i) + " is null");
     const std::string& name = p->name;
     const auto it = parsed.header.find(name);
     if (it == parsed.header.end()) tensor_error(file, name, "missing from the file");
@@ -210,7 +221,10 @@ void load_safetensors(const std::filesystem::path& file, const std::vector<Param
 }
 
 std::map<std::string, std::string> read_safetensors_metadata(const std::filesystem::path& file) {
-  const std::string bytes = read_file("read_safetensors_metadata", file);
+  return safetensors_metadata_from_bytes(read_file("read_safetensors_metadata", file), file.string());
+}
+
+std::map<std::string, std::string> safetensors_metadata_from_bytes(std::string_view bytes, const std::string& file) {
   const Parsed parsed = parse("read_safetensors_metadata", file, bytes);
   std::map<std::string, std::string> out;
   const auto it = parsed.header.find("__metadata__");
@@ -230,5 +244,9 @@ template void save_safetensors<double>(const std::filesystem::path&, const std::
                                        const std::map<std::string, std::string>&);
 template void load_safetensors<float>(const std::filesystem::path&, const std::vector<Parameter<float>*>&);
 template void load_safetensors<double>(const std::filesystem::path&, const std::vector<Parameter<double>*>&);
+template void load_safetensors_from_bytes<float>(std::string_view, const std::string&,
+                                                 const std::vector<Parameter<float>*>&);
+template void load_safetensors_from_bytes<double>(std::string_view, const std::string&,
+                                                  const std::vector<Parameter<double>*>&);
 
 }  // namespace ag::nn

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace ag::nn {
@@ -37,5 +38,12 @@ void load_safetensors(const std::filesystem::path& file, const std::vector<Param
 
 // The "__metadata__" map (empty when absent).
 std::map<std::string, std::string> read_safetensors_metadata(const std::filesystem::path& file);
+
+// The same two loads from bytes already in memory (the whole file's content);
+// `source` stands where the file name stands in the error messages.
+template <class T>
+void load_safetensors_from_bytes(std::string_view bytes, const std::string& source,
+                                 const std::vector<Parameter<T>*>& params);
+std::map<std::string, std::string> safetensors_metadata_from_bytes(std::string_view bytes, const std::string& source);
 
 }  // namespace ag::nn

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The two set-up commands of the README, in one script:
 #   bash scripts/setup.sh run    install what is missing, build, run the small default job
-#   bash scripts/setup.sh test   install what is missing, build, run the whole test suite
+#   bash scripts/setup.sh test   install what is missing, build, run the whole test suite, then
+#                                the sanitizer build's tests and the fuzzers (scripts/sanitize-and-fuzz.sh)
 # Environment: AEROGRAD_BUILD_DIR (default: build), AEROGRAD_JOBS (default: nproc).
 set -euo pipefail
 
@@ -16,7 +17,9 @@ esac
 packages=(cmake g++ make git libeigen3-dev googletest libgtest-dev libbenchmark-dev
           libcli11-dev libboost-dev nlohmann-json3-dev gnuplot-nox parallel)
 if [ "$mode" = test ]; then
-  packages+=(slurmctld slurmd slurm-client munge)
+  # clang + its runtime libraries (ASan, UBSan, libFuzzer: only recommended by
+  # clang, so named) and llvm (llvm-symbolizer, for readable sanitizer reports).
+  packages+=(slurmctld slurmd slurm-client munge clang libclang-rt-14-dev llvm)
 fi
 
 missing=()
@@ -56,4 +59,6 @@ if [ "$mode" = run ]; then
 else
   echo "== running the test suite"
   ctest --test-dir "$build" --output-on-failure -j "$jobs"
+  # The same suite again under ASan + UBSan, then the fuzz targets.
+  bash "$root/scripts/sanitize-and-fuzz.sh"
 fi

@@ -1,19 +1,17 @@
+#include <nn/file_io.hpp>
 #include <nn/safetensors.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include <bit>
-#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <unistd.h>
 
 namespace ag::nn {
 
@@ -38,20 +36,16 @@ std::string shape_string(std::int64_t rows, std::int64_t cols) {
   throw std::runtime_error(std::string(who) + "(" + source + "): " + what);
 }
 
-[[noreturn]] void io_error(const char* who, const std::filesystem::path& file, const std::string& what) {
-  io_error(who, file.string(), what);
-}
-
 [[noreturn]] void tensor_error(const std::string& source, const std::string& tensor, const std::string& what) {
   throw std::runtime_error("load_safetensors(" + source + "): tensor '" + tensor + "': " + what);
 }
 
 std::string read_file(const char* who, const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) io_error(who, file, "cannot open for reading");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) io_error(who, file, "read failed");
-  return bytes;
+  try {
+    return read_file_bytes(file);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(who) + ": " + e.what());
+  }
 }
 
 // Splits the file into its JSON header and its data section.
@@ -79,27 +73,6 @@ Parsed parse(const char* who, const std::string& file, std::string_view bytes) {
   if (!p.header.is_object()) io_error(who, file, "header is not a JSON object");
   p.data = bytes.substr(8 + n);
   return p;
-}
-
-// fsync so that the rename cannot expose a file whose data is still in flight.
-void write_all(const std::filesystem::path& file, const std::filesystem::path& tmp, const std::string& bytes) {
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) io_error("save_safetensors", tmp, std::string("cannot open for writing: ") + std::strerror(errno));
-  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 &&
-                  ::fsync(fileno(f)) == 0;
-  const int saved_errno = errno;
-  if (std::fclose(f) != 0 || !ok) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    io_error("save_safetensors", tmp, std::string("write failed: ") + std::strerror(saved_errno));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    io_error("save_safetensors", file, "cannot rename " + tmp.string() + " over it: " + ec.message());
-  }
 }
 
 }  // namespace
@@ -140,9 +113,11 @@ void save_safetensors(const std::filesystem::path& file, const std::vector<Param
     const Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = p->value;
     out.append(reinterpret_cast<const char*>(rm.data()), static_cast<std::size_t>(rm.size()) * sizeof(T));
   }
-  std::filesystem::path tmp = file;
-  tmp += ".tmp";
-  write_all(file, tmp, out);
+  try {
+    write_file_atomic(file, out);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("save_safetensors: ") + e.what());
+  }
 }
 
 template <class T>

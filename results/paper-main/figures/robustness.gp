@@ -4,7 +4,7 @@ if (strstrt(GPVAL_TERMINALS, "pngcairo") > 0) {
   set terminal png size 900,560 noenhanced
 }
 set output "robustness.png"
-set title "Robustness of SAC (seeds 42, 123, 456, 789, 1011)"
+set title "Robustness of SAC (seeds 42, 123, 456)"
 set ylabel "success rate (%)"
 set yrange [0:105]
 set grid ytics

@@ -4,7 +4,7 @@
 # finds in AEROGRAD_FUZZ_SECONDS; any crash, leak, sanitizer report or
 # uncaught exception fails it and leaves the input in the build tree
 # (fuzz/artifacts/<name>/). docs/sanitizers.md says how to run one by hand.
-set(AEROGRAD_FUZZ_SECONDS 15 CACHE STRING "Seconds each fuzz target runs as a CTest test")
+set(AEROGRAD_FUZZ_SECONDS 60 CACHE STRING "Seconds each fuzz target runs as a CTest test")
 
 # aerograd_fuzzer(NAME LIBS ...): fuzz_NAME.cpp -> fuzz_NAME, test fuzz.NAME.
 function(aerograd_fuzzer name)

@@ -5,13 +5,13 @@
 # the slow learning ones there, then runs each libFuzzer target of fuzz/ for
 # a bounded time. Any sanitizer report, leak, crash or test failure fails it.
 # Environment: AEROGRAD_SAN_BUILD_DIR (default: build-san), AEROGRAD_JOBS
-# (default: nproc), AEROGRAD_FUZZ_SECONDS (per target, default 15).
+# (default: nproc), AEROGRAD_FUZZ_SECONDS (per target, default 60).
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${AEROGRAD_SAN_BUILD_DIR:-$root/build-san}
 jobs=${AEROGRAD_JOBS:-$(nproc)}
-fuzz_seconds=${AEROGRAD_FUZZ_SECONDS:-15}
+fuzz_seconds=${AEROGRAD_FUZZ_SECONDS:-60}
 command -v clang++ >/dev/null || { echo "sanitize-and-fuzz: clang++ not found (bash scripts/setup.sh test installs it)" >&2; exit 1; }
 
 # -O2 without NDEBUG: Eigen needs inlining (a training step runs ~5x faster

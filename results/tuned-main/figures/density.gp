@@ -12,4 +12,4 @@ set xtics (4, 8, 12, 16)
 set yrange [-3:103]
 set grid
 set key outside right top
-plot "density_astar.dat" using 1:2:3 with yerrorlines lw 2 pt 7 lc rgb "#7f7f7f" title "A*+P"
+plot "density_sac.dat" using 1:2:3 with yerrorlines lw 2 pt 7 lc rgb "#1f77b4" title "SAC", "density_astar.dat" using 1:2:3 with yerrorlines lw 2 pt 7 lc rgb "#7f7f7f" title "A*+P"

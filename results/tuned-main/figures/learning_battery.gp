@@ -10,4 +10,4 @@ set ylabel "battery used (%)"
 set grid
 set key top right
 set yrange [0:*]
-plot "learning_battery_ppo.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#2ca02c" notitle, "learning_battery_ppo.dat" using ($1/1000):2 with lines lw 2 lc rgb "#2ca02c" title "PPO (5 seeds)"
+plot "learning_battery_sac.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#1f77b4" notitle, "learning_battery_ppo.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#2ca02c" notitle, "learning_battery_sac.dat" using ($1/1000):2 with lines lw 2 lc rgb "#1f77b4" title "SAC (5 seeds)", "learning_battery_ppo.dat" using ($1/1000):2 with lines lw 2 lc rgb "#2ca02c" title "PPO (5 seeds)"

@@ -10,4 +10,4 @@ set ylabel "success rate (%)"
 set grid
 set key top left
 set yrange [-3:103]
-plot "learning_success_ppo.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#2ca02c" notitle, "learning_success_ppo.dat" using ($1/1000):2 with lines lw 2 lc rgb "#2ca02c" title "PPO (5 seeds)"
+plot "learning_success_sac.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#1f77b4" notitle, "learning_success_ppo.dat" using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb "#2ca02c" notitle, "learning_success_sac.dat" using ($1/1000):2 with lines lw 2 lc rgb "#1f77b4" title "SAC (5 seeds)", "learning_success_ppo.dat" using ($1/1000):2 with lines lw 2 lc rgb "#2ca02c" title "PPO (5 seeds)"

@@ -93,6 +93,25 @@ Var<T> matmul(Var<T> a, Var<T> b) {
   return {&t, o};
 }
 
+// out = x w + b (b broadcast over rows). Eigen's `=` product zeroes its
+// destination and then accumulates; a matrix-matrix product instead starts
+// from the broadcast bias, which saves the zeroing pass and the bias pass.
+// For depths up to Eigen's k-block (a few hundred) the kernel adds each
+// complete dot product to the destination once, so the result is bit for bit
+// that of x w + b. Products Eigen evaluates as matrix-vector
+// (one row or one column) accumulate in several steps, so for those the bias
+// is added afterwards, keeping the summation order of x w + b.
+template <class T>
+void affine(const Mat<T>& x, const Mat<T>& w, const Mat<T>& b, Mat<T>& out) {
+  if (x.rows() > 1 && w.cols() > 1) {
+    out = b.row(0).replicate(x.rows(), 1);
+    out.noalias() += x * w;
+  } else {
+    out.noalias() = x * w;
+    out.rowwise() += b.row(0);
+  }
+}
+
 template <class T>
 Var<T> linear(Var<T> x, Var<T> w, Var<T> b) {
   Tape<T>& t = tape_of("linear", x, w);
@@ -101,8 +120,7 @@ Var<T> linear(Var<T> x, Var<T> w, Var<T> b) {
   if (b.rows() != 1 || b.cols() != w.cols()) shape_error("linear", w, b, "bias must be (1 x weight columns)");
   const int o = t.push(t.any_requires_grad(x, w, b));
   Node<T>& out = t.node(o);
-  out.value.noalias() = t.value(x.id) * t.value(w.id);
-  out.value.rowwise() += t.value(b.id).row(0);
+  affine(t.value(x.id), t.value(w.id), t.value(b.id), out.value);
   if (out.requires_grad)
     out.backward.set([x = x.id, w = w.id, b = b.id, o](Tape<T>& t) {
       const Mat<T>& g = t.grad(o);
@@ -125,8 +143,7 @@ Var<T> linear_relu(Var<T> x, Var<T> w, Var<T> b) {
   if (b.rows() != 1 || b.cols() != w.cols()) shape_error("linear_relu", w, b, "bias must be (1 x weight columns)");
   const int o = t.push(t.any_requires_grad(x, w, b));
   Node<T>& out = t.node(o);
-  out.value.noalias() = t.value(x.id) * t.value(w.id);
-  out.value.rowwise() += t.value(b.id).row(0);
+  affine(t.value(x.id), t.value(w.id), t.value(b.id), out.value);
   out.value = out.value.cwiseMax(T(0));
   if (out.requires_grad)
     out.backward.set([x = x.id, w = w.id, b = b.id, o](Tape<T>& t) {

@@ -1,5 +1,6 @@
 #include <nn/optim.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -65,6 +66,22 @@ Adam<T>::Adam(std::vector<Parameter<T>*> params, AdamConfig cfg) : params_(std::
 
 template <class T>
 void Adam<T>::step() {
+  update(false);
+}
+
+template <class T>
+void Adam<T>::step_and_zero_grad() {
+  update(true);
+}
+
+// The moments, the value and (optionally) the gradient are updated in chunks
+// that stay in L1: each Eigen statement below is its own pass, and over a
+// whole parameter those passes would stream m, v, w and the gradient through
+// memory three times (the optimiser's cost is memory traffic, not arithmetic).
+// Chunks start at multiples of 16 elements, so every element is computed by
+// the same vector or scalar path as one whole-array expression would use.
+template <class T>
+void Adam<T>::update(bool zero_grad_after) {
   ++steps_;
   const double t = static_cast<double>(steps_);
   const T b1 = static_cast<T>(cfg_.beta1), b2 = static_cast<T>(cfg_.beta2);
@@ -72,15 +89,23 @@ void Adam<T>::step() {
   // Bias corrections in double: beta2^t for large t loses digits in float.
   const T step_size = static_cast<T>(cfg_.lr / (1.0 - std::pow(cfg_.beta1, t)));
   const T inv_sqrt_bc2 = static_cast<T>(1.0 / std::sqrt(1.0 - std::pow(cfg_.beta2, t)));
+  constexpr Eigen::Index kChunk = 1024;
+  using Array = Eigen::Array<T, Eigen::Dynamic, 1>;
   for (Parameter<T>* p : params_) {
     ensure_state(*p, 2);  // no-op unless someone replaced the state
-    auto m = p->state[0].array();
-    auto v = p->state[1].array();
-    auto w = p->value.array();
-    const auto g = p->grad.array() + wd * w;
-    m = b1 * m + (1 - b1) * g;
-    v = b2 * v + (1 - b2) * g.square();
-    w -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
+    const Eigen::Index size = p->size();
+    for (Eigen::Index start = 0; start < size; start += kChunk) {
+      const Eigen::Index n = std::min(kChunk, size - start);
+      Eigen::Map<Array> m(p->state[0].data() + start, n);
+      Eigen::Map<Array> v(p->state[1].data() + start, n);
+      Eigen::Map<Array> w(p->value.data() + start, n);
+      Eigen::Map<Array> grad(p->grad.data() + start, n);
+      const auto g = grad + wd * w;
+      m = b1 * m + (1 - b1) * g;
+      v = b2 * v + (1 - b2) * g.square();
+      w -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
+      if (zero_grad_after) grad.setZero();
+    }
     ++p->version;
   }
 }

@@ -31,6 +31,9 @@ class Adam {
 
   void step();
   void zero_grad();
+  // step() then zero_grad() in one pass over memory: for training loops that
+  // clear the gradients after every step anyway.
+  void step_and_zero_grad();
   long steps() const { return steps_; }
   void set_steps(long steps);  // for checkpoints; steps >= 0
   AdamConfig& config() { return cfg_; }
@@ -38,6 +41,8 @@ class Adam {
   const std::vector<Parameter<T>*>& parameters() const { return params_; }
 
  private:
+  void update(bool zero_grad_after);
+
   std::vector<Parameter<T>*> params_;
   AdamConfig cfg_;
   long steps_ = 0;

@@ -180,10 +180,9 @@ float DqnAgent::update() {
   const Var<float> loss = dqn_td_loss(tape_, q_, q_target_, batch_.obs, batch_.action_index, batch_.reward,
                                       batch_.next_obs, batch_.terminated, loss_options_);
   require_finite_loss(loss.item(), "DQN TD loss", steps_);
-  adam_.zero_grad();
-  tape_.backward(loss);
+  tape_.backward(loss);  // the gradients are zero: every update leaves them so
   if (config_.max_grad_norm > 0) nn::clip_grad_norm(adam_.parameters(), static_cast<float>(config_.max_grad_norm));
-  adam_.step();
+  adam_.step_and_zero_grad();
   ++updates_;
   return loss.item();
 }

@@ -345,10 +345,9 @@ float PpoAgent::update_minibatch(std::span<const int> rows) {
   const PpoLoss<float> loss = ppo_loss(tape_, actor_, critic_, log_std, mb_obs_, mb_actions_, mb_log_prob_, mb_adv_,
                                        mb_ret_, loss_options_);
   require_finite_loss(loss.total.item(), "PPO loss", steps_);
-  adam_.zero_grad();
-  tape_.backward(loss.total);
+  tape_.backward(loss.total);  // the gradients are zero: every update leaves them so
   if (config_.max_grad_norm > 0) nn::clip_grad_norm(trained_, static_cast<float>(config_.max_grad_norm));
-  adam_.step();
+  adam_.step_and_zero_grad();
 
   const Mat<float>& rho = loss.ratio.value();
   const float lo = 1.0f - loss_options_.clip_range, hi = 1.0f + loss_options_.clip_range;

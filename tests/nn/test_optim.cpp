@@ -103,6 +103,54 @@ TEST(Adam, ResumingFromStateAndStepCountIsBitwiseIdentical) {
   EXPECT_THROW(resumed.set_steps(-1), std::invalid_argument);
 }
 
+// The update runs in chunks of 1,024 elements; a parameter of 2,500 (two
+// whole chunks and a ragged tail) must get the formula in every element, and
+// step_and_zero_grad() must equal step() followed by zero_grad() exactly.
+TEST(Adam, LargeParameterFollowsTheFormulaInEveryChunkAndStepAndZeroGradMatches) {
+  const Eigen::Index n = 2500;
+  Mat<double> w0(1, n), g1(1, n), g2(1, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    w0(0, i) = std::sin(0.37 * static_cast<double>(i));
+    g1(0, i) = std::cos(0.11 * static_cast<double>(i));
+    g2(0, i) = 0.5 - std::sin(0.05 * static_cast<double>(i));
+  }
+  Parameter<double> a("a", w0), b("b", w0);
+  const AdamConfig cfg{.lr = 0.01, .beta1 = 0.9, .beta2 = 0.999, .eps = 1e-8, .weight_decay = 0.1};
+  Adam<double> split({&a}, cfg), fused({&b}, cfg);
+  for (const Mat<double>* g : {&g1, &g2}) {
+    a.grad = *g;
+    split.step();
+    split.zero_grad();
+    b.grad = *g;
+    fused.step_and_zero_grad();
+  }
+  EXPECT_EQ(a.value, b.value);
+  EXPECT_EQ(a.state[0], b.state[0]);
+  EXPECT_EQ(a.state[1], b.state[1]);
+  EXPECT_TRUE(b.grad.isZero(0.0));
+
+  // Two steps of the formula, element by element.
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double w = w0(0, i), m = 0, v = 0;
+    for (int t = 1; t <= 2; ++t) {
+      const double g = (t == 1 ? g1(0, i) : g2(0, i)) + 0.1 * w;
+      m = 0.9 * m + 0.1 * g;
+      v = 0.999 * v + 0.001 * g * g;
+      w -= 0.01 / (1 - std::pow(0.9, t)) * m / (std::sqrt(v) / std::sqrt(1 - std::pow(0.999, t)) + 1e-8);
+    }
+    ASSERT_NEAR(b.value(0, i), w, 1e-13) << "element " << i;
+  }
+}
+
+TEST(Adam, StepLeavesTheGradientAsItIs) {
+  Parameter<double> p = row("p", {0.3, -0.7});
+  Adam<double> adam({&p}, AdamConfig{.lr = 0.05});
+  set_grad(p, {0.2, 0.1});
+  adam.step();
+  EXPECT_EQ(p.grad(0, 0), 0.2);
+  EXPECT_EQ(p.grad(0, 1), 0.1);
+}
+
 TEST(Adam, RejectsBadConfigurationNamingTheField) {
   Parameter<double> p = row("p", {1.0});
   try {

@@ -71,19 +71,30 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
   return pid;
 }
 
-// SIGKILLs every process of the session `sid` (a pre-empted node's end).
+// SIGKILLs every process of the session `sid` (a pre-empted node's end) and
+// returns once none of them is left alive: one pass over /proc misses a
+// process forked during the scan, and a killed process holds its run
+// directory's lock until it has exited (a zombie holds nothing).
 void kill_session(pid_t sid) {
-  for (const auto& entry : fs::directory_iterator("/proc")) {
-    const std::string name = entry.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream stat(entry.path() / "stat");
-    std::string line;
-    if (!std::getline(stat, line)) continue;
-    // Fields after the parenthesised command: state ppid pgrp session ...
-    std::istringstream rest(line.substr(line.rfind(')') + 2));
-    std::string state;
-    long ppid = 0, pgrp = 0, session = 0;
-    if (rest >> state >> ppid >> pgrp >> session && session == sid) kill(static_cast<pid_t>(std::stol(name)), SIGKILL);
+  for (;;) {
+    int alive = 0;
+    for (const auto& entry : fs::directory_iterator("/proc")) {
+      const std::string name = entry.path().filename().string();
+      if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+      std::ifstream stat(entry.path() / "stat");
+      std::string line;
+      if (!std::getline(stat, line)) continue;
+      // Fields after the parenthesised command: state ppid pgrp session ...
+      std::istringstream rest(line.substr(line.rfind(')') + 2));
+      std::string state;
+      long ppid = 0, pgrp = 0, session = 0;
+      if (rest >> state >> ppid >> pgrp >> session && session == sid && state != "Z") {
+        kill(static_cast<pid_t>(std::stol(name)), SIGKILL);
+        ++alive;
+      }
+    }
+    if (alive == 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
 }
 

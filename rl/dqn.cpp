@@ -13,6 +13,7 @@
 //     every 400 steps after warm-up: Q_target <- Q
 //     s <- s', or reset when the episode ended
 #include <rl/dqn.hpp>
+#include <rl/config_check.hpp>
 
 #include <cmath>
 #include <stdexcept>
@@ -33,37 +34,28 @@ DqnConfig DqnConfig::tuned() {
   return paper();
 }
 
-namespace {
-[[noreturn]] void bad(const std::string& field, const std::string& value, const char* allowed) {
-  throw std::invalid_argument("DqnConfig." + field + " = " + value + ": " + allowed);
-}
-}  // namespace
-
 void DqnConfig::validate() const {
-  if (hidden.empty()) bad("hidden", "{}", "needs at least one hidden layer");
-  for (int h : hidden)
-    if (h <= 0) bad("hidden", std::to_string(h), "layer sizes must be > 0");
-  if (replay_capacity <= 0) bad("replay_capacity", std::to_string(replay_capacity), "must be > 0");
-  if (batch_size <= 0) bad("batch_size", std::to_string(batch_size), "must be > 0");
-  if (warmup_steps < 1) bad("warmup_steps", std::to_string(warmup_steps), "must be >= 1");
-  if (target_update_interval <= 0)
-    bad("target_update_interval", std::to_string(target_update_interval), "must be > 0");
-  if (update_every <= 0) bad("update_every", std::to_string(update_every), "must be > 0");
-  if (!(gamma >= 0 && gamma <= 1)) bad("gamma", std::to_string(gamma), "must be in [0, 1]");
-  if (!(lr > 0 && std::isfinite(lr))) bad("lr", std::to_string(lr), "must be > 0 and finite");
-  if (!(huber_delta > 0)) bad("huber_delta", std::to_string(huber_delta), "must be > 0");
-  if (!(max_grad_norm >= 0 && std::isfinite(max_grad_norm)))
-    bad("max_grad_norm", std::to_string(max_grad_norm), "must be >= 0 (0 = off) and finite");
-  if (!(reward_scale > 0 && std::isfinite(reward_scale)))
-    bad("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
+  const FieldCheck check("DqnConfig");
+  check.hidden_layers(hidden);
+  check.require(replay_capacity > 0, "replay_capacity", replay_capacity, "must be > 0");
+  check.require(batch_size > 0, "batch_size", batch_size, "must be > 0");
+  check.require(warmup_steps >= 1, "warmup_steps", warmup_steps, "must be >= 1");
+  check.require(target_update_interval > 0, "target_update_interval", target_update_interval, "must be > 0");
+  check.require(update_every > 0, "update_every", update_every, "must be > 0");
+  check.require(gamma >= 0 && gamma <= 1, "gamma", gamma, "must be in [0, 1]");
+  check.require(lr > 0 && std::isfinite(lr), "lr", lr, "must be > 0 and finite");
+  check.require(huber_delta > 0, "huber_delta", huber_delta, "must be > 0");
+  check.require(max_grad_norm >= 0 && std::isfinite(max_grad_norm), "max_grad_norm", max_grad_norm,
+                "must be >= 0 (0 = off) and finite");
+  check.require(reward_scale > 0 && std::isfinite(reward_scale), "reward_scale", reward_scale,
+                "must be > 0 and finite");
   if (!(epsilon_end >= 0 && epsilon_end <= epsilon_start && epsilon_start <= 1))
-    bad("epsilon_start/epsilon_end", std::to_string(epsilon_start) + "/" + std::to_string(epsilon_end),
-        "need 0 <= epsilon_end <= epsilon_start <= 1");
-  if (!(epsilon_decay > 0 && epsilon_decay <= 1))
-    bad("epsilon_decay", std::to_string(epsilon_decay), "must be in (0, 1]");
-  if (total_steps <= 0) bad("total_steps", std::to_string(total_steps), "must be > 0");
-  if (!(exploration_fraction > 0 && exploration_fraction <= 1))
-    bad("exploration_fraction", std::to_string(exploration_fraction), "must be in (0, 1]");
+    check.fail("epsilon_start/epsilon_end", std::to_string(epsilon_start) + "/" + std::to_string(epsilon_end),
+               "need 0 <= epsilon_end <= epsilon_start <= 1");
+  check.require(epsilon_decay > 0 && epsilon_decay <= 1, "epsilon_decay", epsilon_decay, "must be in (0, 1]");
+  check.require(total_steps > 0, "total_steps", total_steps, "must be > 0");
+  check.require(exploration_fraction > 0 && exploration_fraction <= 1, "exploration_fraction", exploration_fraction,
+                "must be in (0, 1]");
 }
 
 double dqn_epsilon(const DqnConfig& c, long steps, long updates) {

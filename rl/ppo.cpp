@@ -13,6 +13,7 @@
 //       L <- -mean min(rho A, clip(rho, 0.8, 1.2) A) + 0.5 mean (V(s) - R)^2 - 0.01 H
 //       Adam step on L after clipping the global gradient norm to 0.5
 #include <rl/ppo.hpp>
+#include <rl/config_check.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -39,34 +40,25 @@ PpoConfig PpoConfig::tuned() {
   return c;
 }
 
-namespace {
-[[noreturn]] void bad(const std::string& field, const std::string& value, const char* allowed) {
-  throw std::invalid_argument("PpoConfig." + field + " = " + value + ": " + allowed);
-}
-}  // namespace
-
 void PpoConfig::validate() const {
-  if (hidden.empty()) bad("hidden", "{}", "needs at least one hidden layer");
-  for (int h : hidden)
-    if (h <= 0) bad("hidden", std::to_string(h), "layer sizes must be > 0");
-  if (n_steps <= 0) bad("n_steps", std::to_string(n_steps), "must be > 0");
-  if (epochs <= 0) bad("epochs", std::to_string(epochs), "must be > 0");
-  if (minibatch_size <= 1 || minibatch_size > n_steps)
-    bad("minibatch_size", std::to_string(minibatch_size), "must be in [2, n_steps]");
-  if (!(gamma >= 0 && gamma <= 1)) bad("gamma", std::to_string(gamma), "must be in [0, 1]");
-  if (!(gae_lambda >= 0 && gae_lambda <= 1)) bad("gae_lambda", std::to_string(gae_lambda), "must be in [0, 1]");
-  if (!(clip_range > 0 && clip_range < 1)) bad("clip_range", std::to_string(clip_range), "must be in (0, 1)");
-  if (!(entropy_coef >= 0 && std::isfinite(entropy_coef)))
-    bad("entropy_coef", std::to_string(entropy_coef), "must be >= 0 and finite");
-  if (!(value_coef >= 0 && std::isfinite(value_coef)))
-    bad("value_coef", std::to_string(value_coef), "must be >= 0 and finite");
-  if (!(max_grad_norm >= 0 && std::isfinite(max_grad_norm)))
-    bad("max_grad_norm", std::to_string(max_grad_norm), "must be >= 0 (0 = off) and finite");
-  if (!(lr > 0 && std::isfinite(lr))) bad("lr", std::to_string(lr), "must be > 0 and finite");
-  if (!(reward_scale > 0 && std::isfinite(reward_scale)))
-    bad("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
-  if (!(log_std_init >= -20 && log_std_init <= 2))
-    bad("log_std_init", std::to_string(log_std_init), "must be in [-20, 2]");
+  const FieldCheck check("PpoConfig");
+  check.hidden_layers(hidden);
+  check.require(n_steps > 0, "n_steps", n_steps, "must be > 0");
+  check.require(epochs > 0, "epochs", epochs, "must be > 0");
+  check.require(minibatch_size >= 2 && minibatch_size <= n_steps, "minibatch_size", minibatch_size,
+                "must be in [2, n_steps]");
+  check.require(gamma >= 0 && gamma <= 1, "gamma", gamma, "must be in [0, 1]");
+  check.require(gae_lambda >= 0 && gae_lambda <= 1, "gae_lambda", gae_lambda, "must be in [0, 1]");
+  check.require(clip_range > 0 && clip_range < 1, "clip_range", clip_range, "must be in (0, 1)");
+  check.require(entropy_coef >= 0 && std::isfinite(entropy_coef), "entropy_coef", entropy_coef,
+                "must be >= 0 and finite");
+  check.require(value_coef >= 0 && std::isfinite(value_coef), "value_coef", value_coef, "must be >= 0 and finite");
+  check.require(max_grad_norm >= 0 && std::isfinite(max_grad_norm), "max_grad_norm", max_grad_norm,
+                "must be >= 0 (0 = off) and finite");
+  check.require(lr > 0 && std::isfinite(lr), "lr", lr, "must be > 0 and finite");
+  check.require(reward_scale > 0 && std::isfinite(reward_scale), "reward_scale", reward_scale,
+                "must be > 0 and finite");
+  check.require(log_std_init >= -20 && log_std_init <= 2, "log_std_init", log_std_init, "must be in [-20, 2]");
 }
 
 // ---------------------------------------------------------------- GAE

@@ -132,7 +132,7 @@ Var<T> linear(Var<T> x, Var<T> w, Var<T> b) {
 }
 
 // A hidden layer as one node: the activation is applied in place and the
-// backward masks the gradient once into `saved`, instead of a separate ReLU
+// backward masks the gradient once into the tape's scratch buffer, instead of a separate ReLU
 // node with its own value and gradient buffers (the extra memory traffic is
 // most of what a small network's update spends outside the products).
 template <class T>
@@ -147,16 +147,15 @@ Var<T> linear_relu(Var<T> x, Var<T> w, Var<T> b) {
   out.value = out.value.cwiseMax(T(0));
   if (out.requires_grad)
     out.backward.set([x = x.id, w = w.id, b = b.id, o](Tape<T>& t) {
-      Node<T>& n = t.node(o);
       const Mat<T>& g = t.grad(o);
-      n.saved.resize(g.rows(), g.cols());
-      const T* y = n.value.data();
+      auto masked = t.scratch(g.rows(), g.cols());
+      const T* y = t.value(o).data();
       const T* gp = g.data();
-      T* gm = n.saved.data();
+      T* gm = masked.data();
       for (Eigen::Index i = 0; i < g.size(); ++i) gm[i] = y[i] > T(0) ? gp[i] : T(0);
-      if (t.requires_grad(x)) t.accumulate(x, n.saved * t.value(w).transpose());
-      if (t.requires_grad(w)) t.accumulate(w, t.value(x).transpose() * n.saved);
-      if (t.requires_grad(b)) t.accumulate(b, n.saved.colwise().sum());
+      if (t.requires_grad(x)) t.accumulate(x, masked * t.value(w).transpose());
+      if (t.requires_grad(w)) t.accumulate(w, t.value(x).transpose() * masked);
+      if (t.requires_grad(b)) t.accumulate(b, masked.colwise().sum());
     });
   return {&t, o};
 }

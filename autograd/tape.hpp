@@ -220,6 +220,18 @@ class Tape {
     return n.grad;
   }
 
+  // A work matrix for one backward closure (e.g. a masked gradient), shared
+  // by all nodes: closures run one at a time, and one buffer instead of one
+  // per node keeps the pass's memory, and so its cache footprint, small. It
+  // only grows, so a graph recorded again allocates nothing. Valid until the
+  // next call; the contents are unspecified.
+  using ScratchMap = Eigen::Map<Mat<T>, Eigen::AlignedMax>;
+  ScratchMap scratch(Eigen::Index rows, Eigen::Index cols) {
+    const auto n = static_cast<std::size_t>(rows * cols);
+    if (scratch_.size() < n) scratch_.resize(n);
+    return ScratchMap(scratch_.data(), rows, cols);
+  }
+
   // The new node's requires_grad when its inputs are `ins`.
   template <class... V>
   bool any_requires_grad(const V&... ins) const {
@@ -247,6 +259,7 @@ class Tape {
   }
 
   std::deque<Node<T>> nodes_;
+  std::vector<T, Eigen::aligned_allocator<T>> scratch_;
   int size_ = 0;
   bool grad_enabled_ = true;
 };

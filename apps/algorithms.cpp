@@ -23,7 +23,7 @@ NLOHMANN_JSON_SERIALIZE_ENUM(EpsilonSchedule,
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SacConfig, hidden, buffer_capacity, batch_size, warmup, gamma, tau, actor_lr,
                                    critic_lr, alpha_lr, alpha, auto_alpha, target_entropy, log_std_min, log_std_max,
                                    updates_per_step, random_warmup_actions, actor_head_scale, reward_scale,
-                                   grad_clip_norm, n_step, action_repeat, critic_huber_delta)
+                                   grad_clip_norm, n_step, action_repeat, critic_huber_delta, obs_scale)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DqnConfig, hidden, replay_capacity, batch_size, warmup_steps,
                                    target_update_interval, update_every, gamma, lr, loss, huber_delta, double_dqn,
                                    max_grad_norm, reward_scale, epsilon_schedule, epsilon_start, epsilon_end, epsilon_decay,

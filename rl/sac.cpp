@@ -16,10 +16,13 @@ namespace ag::rl {
 SacConfig SacConfig::paper() { return SacConfig{}; }
 
 SacConfig SacConfig::tuned() {
-  // The best open-arena setting of docs/tuning.md (best evaluations 25-55%
-  // on seeds 1-3 within 40k steps, not reliably higher): the 5-step decision interval lets the
-  // critics resolve the action's effect, the reward scale, Huber loss and
-  // norm clip keep the +-100..300 terminal targets from dominating their fit.
+  // The open-arena setting of docs/tuning.md (best evaluations 100 / 100 /
+  // 100% on seeds 1-3 within 80k steps, >= 80% first at 50k / 55k / 35k):
+  // the 5-step decision interval lets the critics resolve the action's
+  // effect; the reward scale, Huber loss and norm clip keep the +-100..300
+  // terminal targets from dominating their fit; the goal vector and distance
+  // x 5 (so 1 m from the goal reads ~0.58 instead of ~0.12) let both networks
+  // tell the goal's direction near the goal, where they otherwise stall.
   SacConfig c = paper();
   c.auto_alpha = true;
   c.random_warmup_actions = true;
@@ -31,6 +34,8 @@ SacConfig SacConfig::tuned() {
   c.batch_size = 256;
   c.grad_clip_norm = 1;
   c.critic_huber_delta = 1;
+  c.obs_scale.assign(env::kObsDim, 1.0);
+  for (const int j : {0, 1, 2, 7}) c.obs_scale[static_cast<std::size_t>(j)] = 5.0;  // goal - x, |goal - x|
   return c;
 }
 
@@ -67,6 +72,12 @@ void SacConfig::validate() const {
   if (n_step < 1) bad_field("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
   if (!(critic_huber_delta >= 0 && std::isfinite(critic_huber_delta)))
     bad_field("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
+  if (!obs_scale.empty() && obs_scale.size() != static_cast<std::size_t>(env::kObsDim))
+    bad_field("obs_scale", std::to_string(obs_scale.size()) + " values",
+              "must be empty or hold one factor per observation component (16)");
+  for (std::size_t i = 0; i < obs_scale.size(); ++i)
+    if (!(obs_scale[i] > 0 && std::isfinite(obs_scale[i])))
+      bad_field("obs_scale[" + std::to_string(i) + "]", std::to_string(obs_scale[i]), "must be > 0 and finite");
   if (action_repeat < 1)
     bad_field("action_repeat", std::to_string(action_repeat), "must be >= 1 (1 = a decision every step)");
 }
@@ -191,6 +202,10 @@ SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
     slot_discount_.assign(static_cast<std::size_t>(config_.buffer_capacity), 0.0f);
     bootstrap_terminated_.setZero(config_.batch_size, 1);
   }
+  if (!config_.obs_scale.empty()) {
+    obs_scale_.resize(1, env::kObsDim);
+    for (int j = 0; j < env::kObsDim; ++j) obs_scale_(0, j) = static_cast<float>(config_.obs_scale[static_cast<std::size_t>(j)]);
+  }
   if (config_.actor_head_scale != 1.0) {
     Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;
     head.value *= static_cast<float>(config_.actor_head_scale);
@@ -217,8 +232,14 @@ void SacAgent::fill_normal(Mat<float>& m) {
   for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = static_cast<float>(rng_.normal());
 }
 
+void SacAgent::scale_obs(Mat<float>& rows) const {
+  if (obs_scale_.size() == 0) return;
+  rows.array().rowwise() *= obs_scale_.row(0).array();
+}
+
 env::Vec3 SacAgent::act_deterministic(const env::Observation& obs) {
   obs_row_ = obs.cast<float>().transpose();
+  scale_obs(obs_row_);
   actor_.infer(obs_row_, actor_out_);
   return {std::tanh(static_cast<double>(actor_out_(0, 0))), std::tanh(static_cast<double>(actor_out_(0, 1))),
           std::tanh(static_cast<double>(actor_out_(0, 2)))};
@@ -226,6 +247,7 @@ env::Vec3 SacAgent::act_deterministic(const env::Observation& obs) {
 
 env::Vec3 SacAgent::act(const env::Observation& obs) {
   obs_row_ = obs.cast<float>().transpose();
+  scale_obs(obs_row_);
   actor_.infer(obs_row_, actor_out_);
   const float lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
   env::Vec3 a;
@@ -245,6 +267,8 @@ void SacAgent::update() {
   const auto lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
   const auto clip = static_cast<float>(config_.grad_clip_norm);
   buffer_.sample(config_.batch_size, rng_, batch_);
+  scale_obs(batch_.obs);
+  scale_obs(batch_.next_obs);
 
   // n-step transitions bootstrap with gamma^k, k per slot: folded into the
   // terminal mask, y = r + 1 * (1 - m) (...) with 1 - m = gamma^k (1 - terminated).

@@ -62,6 +62,11 @@ struct SacConfig {
   // units) instead of the squared error, so the rare +-100..300 terminal
   // targets do not dominate every critic step (DQN's remedy here too).
   double critic_huber_delta = 0;
+  // Empty: the networks see the observation as the environment gives it.
+  // Otherwise kObsDim positive factors, one per component, applied to every
+  // observation the actor and the critics see (acting and updating; the
+  // buffer keeps the raw values).
+  std::vector<double> obs_scale = {};
 
   // Table 4 of the paper (and its section 2.4.3; log sigma range from its code).
   static SacConfig paper();
@@ -164,6 +169,7 @@ class SacAgent : public Agent {
 
  private:
   void fill_normal(Mat<float>& m);
+  void scale_obs(Mat<float>& rows) const;  // rows * diag(obs_scale), no-op when it is empty
 
   SacConfig config_;
   Rng rng_;
@@ -177,6 +183,7 @@ class SacAgent : public Agent {
   Mat<float> noise_, next_noise_, log_pi_;
   Tape<float> critic_tape_, actor_tape_, alpha_tape_;
   Mat<float> obs_row_, actor_out_;  // one-row workspaces for act / act_deterministic
+  Mat<float> obs_scale_;            // (1, kObsDim) row of config_.obs_scale, empty when off
   Mat<float> unit_seed_;            // the 1x1 backward seed, kept so backward allocates nothing
   // Transition assembly. A decision's hold accumulates in decision_*; the
   // finished decision joins a ring of the last n_step ones (allocated once),

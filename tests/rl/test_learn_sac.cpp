@@ -12,14 +12,16 @@
 // seed 1: 100% (60k), first >= 80% at 50k; seed 2: 100% (60k), first at 55k;
 // seed 3: 100% (60k), first at 35k; all three stay at 100% from 60k to 80k.
 // Without the x 5 input scale (the previous tuned(), same 80k budget):
-// SEE_BASELINE.
+// seed 1: 55% (35k), then 10-35%; seed 2: 25% (30k), <= 5% from 40k on;
+// seed 3: 45% (70k), 5% at 80k: the test fails with it (0 of 3 seeds).
 //
 // Why the input scale: the observation gives (goal - x) / (5 sqrt 3), so 1 m
 // from the goal it is ~0.12. Measured on buffer states, the critic's
 // Q(s, +0.8 g) - Q(s, -0.8 g) (g the goal direction) was 0.07-0.13 beyond
-// 4 m but 0.00-0.02 within 2 m, and the deterministic policy's |a| fell from
-// ~0.8 beyond 4 m to 0.1-0.15 within 2 m: it flew towards the goal and
-// stalled 1-1.5 m short of it (40-70% of the evaluation episodes truncated).
+// 4 m but -0.03..+0.02 within 2 m, and the deterministic policy's |a| fell
+// from ~0.8 beyond 4 m to 0.1-0.15 within 2 m: it flew towards the goal and
+// stalled 1-1.5 m short of it (seed 1, 35-40k: 40-70% of the evaluation
+// episodes truncated at 400 steps).
 // With the scale the same runs pass through the goal and keep doing so.
 #include <rl/sac.hpp>
 #include <support/learning.hpp>

@@ -196,6 +196,57 @@ TEST(SacAgent, ActorHeadScaleMultipliesOnlyTheOutputLayer) {
   EXPECT_EQ(b.q1().layer(0).weight.value, a.q1().layer(0).weight.value);
 }
 
+// obs_scale multiplies observation component j by s_j before any network
+// sees it: the same as multiplying row j of every network's first-layer
+// weight by s_j. So an agent with obs_scale and a twin without it but with
+// those rows scaled act alike, and their first update sees equal critic
+// losses (same batch, same noise: the forward passes agree; the actor loss
+// comes after a critic step, and Adam's steps are not invariant to the
+// rescaling, so it is not compared).
+TEST(SacAgent, ObsScaleActsLikeScalingTheFirstLayersInputRows) {
+  SacConfig scaled = small_config();
+  scaled.obs_scale.assign(16, 1.0);
+  for (int j = 0; j < 16; ++j) scaled.obs_scale[static_cast<std::size_t>(j)] = 0.5 + 0.25 * j;
+  SacAgent a(scaled, 12), b(small_config(), 12);
+  for (ag::nn::MLP<float>* net : {&b.actor(), &b.q1(), &b.q2(), &b.q1_target(), &b.q2_target()}) {
+    ag::Parameter<float>& w = net->layer(0).weight;
+    for (int j = 0; j < 16; ++j) w.value.row(j) *= static_cast<float>(scaled.obs_scale[static_cast<std::size_t>(j)]);
+    ++w.version;
+  }
+  ag::env::Observation obs;
+  for (int j = 0; j < 16; ++j) obs(j) = std::sin(1.0 + j);
+  const ag::env::Vec3 ua = a.act_deterministic(obs), ub = b.act_deterministic(obs);
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(ua(j), ub(j), 1e-5) << j;
+
+  fill_buffer(a, 300);
+  fill_buffer(b, 300);
+  a.update();
+  b.update();
+  EXPECT_NEAR(a.last_critic_loss(), b.last_critic_loss(), 1e-4 * std::abs(b.last_critic_loss()));
+  // The unscaled twin differs, so the comparison above can fail.
+  SacAgent plain(small_config(), 12);
+  const ag::env::Vec3 up = plain.act_deterministic(obs);
+  EXPECT_GT((up - ua).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(SacAgent, ObsScaleMustHoldOnePositiveFactorPerComponent) {
+  SacConfig c = small_config();
+  c.obs_scale.assign(15, 1.0);
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c.obs_scale.assign(16, 1.0);
+  EXPECT_NO_THROW(c.validate());
+  for (const double bad : {0.0, -1.0, std::nan("")}) {
+    c.obs_scale[3] = bad;
+    try {
+      c.validate();
+      ADD_FAILURE() << "obs_scale[3] = " << bad << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("obs_scale[3]"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_TRUE(SacConfig::paper().obs_scale.empty());
+}
+
 TEST(Evaluate, SameSeedSameEpisodesAndSummaryFromThem) {
   SacAgent agent(small_config(), 10);
   ag::env::EnvConfig e = open_arena();

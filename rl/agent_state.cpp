@@ -1,5 +1,6 @@
 #include <rl/agent_state.hpp>
 
+#include <rl/decision_assembly.hpp>
 #include <rl/dqn.hpp>
 #include <rl/ppo.hpp>
 #include <rl/replay_buffer.hpp>
@@ -178,6 +179,28 @@ void ReplayBuffer::visit_state(StateVisitor& v, const std::string& name) {
   next_ = next;
 }
 
+// ---------------------------------------------------------------- the decision assembly
+
+void DecisionAssembly::visit_state(StateVisitor& v, const std::string& name) {
+  auto decision = [&v](const std::string& prefix, Decision& p) {
+    v.dense(prefix + ".obs", p.obs);
+    v.dense(prefix + ".action", p.action);
+    v.value(prefix + ".reward", p.reward);
+    v.value(prefix + ".discount", p.discount);
+  };
+  v.value(name + ".hold_left", hold_left_);
+  decision(name + ".decision", decision_);
+  v.value(name + ".pending_start", pending_start_);
+  v.value(name + ".pending_count", pending_count_);
+  const int ring = static_cast<int>(pending_.size());
+  if (v.restoring() && (hold_left_ < 0 || hold_left_ > action_repeat_ || pending_start_ < 0 ||
+                        pending_start_ >= std::max(ring, 1) || pending_count_ < 0 || pending_count_ > ring))
+    v.dict().fail(name, "hold " + std::to_string(hold_left_) + ", ring start " + std::to_string(pending_start_) +
+                            " / count " + std::to_string(pending_count_) + " impossible for action_repeat " +
+                            std::to_string(action_repeat_) + ", n_step " + std::to_string(n_step_));
+  for (int i = 0; i < ring; ++i) decision(name + ".pending." + std::to_string(i), pending_[static_cast<std::size_t>(i)]);
+}
+
 // ---------------------------------------------------------------- the agents
 
 void DqnAgent::visit_state(StateVisitor& v) {
@@ -237,23 +260,7 @@ void SacAgent::visit_state(StateVisitor& v) {
   v.value("episode.return", episode_return_);
   // The transition being assembled (action repeat, n-step returns): the hold
   // in progress, the ring of finished decisions and each slot's discount.
-  auto pending_step = [&v](const std::string& name, PendingStep& p) {
-    v.dense(name + ".obs", p.obs);
-    v.dense(name + ".action", p.action);
-    v.value(name + ".reward", p.reward);
-    v.value(name + ".discount", p.discount);
-  };
-  v.value("assembly.hold_left", hold_left_);
-  pending_step("assembly.decision", decision_);
-  v.value("assembly.pending_start", pending_start_);
-  v.value("assembly.pending_count", pending_count_);
-  const int ring = static_cast<int>(pending_.size());
-  if (v.restoring() && (hold_left_ < 0 || hold_left_ > config_.action_repeat || pending_start_ < 0 ||
-                        pending_start_ >= std::max(ring, 1) || pending_count_ < 0 || pending_count_ > ring))
-    v.dict().fail("assembly", "hold " + std::to_string(hold_left_) + ", ring start " + std::to_string(pending_start_) +
-                                  " / count " + std::to_string(pending_count_) + " impossible for action_repeat " +
-                                  std::to_string(config_.action_repeat) + ", n_step " + std::to_string(config_.n_step));
-  for (int i = 0; i < ring; ++i) pending_step("assembly.pending." + std::to_string(i), pending_[static_cast<std::size_t>(i)]);
+  assembly_.visit_state(v, "assembly");
   v.vector("assembly.slot_discount", slot_discount_);
 }
 
@@ -267,6 +274,8 @@ void Td3Agent::visit_state(StateVisitor& v) {
   v.value("updates", updates_done_);
   v.value("episodes", episodes_done_);
   v.value("episode.return", episode_return_);
+  assembly_.visit_state(v, "assembly");
+  v.vector("assembly.slot_discount", slot_discount_);
 }
 
 }  // namespace ag::rl

@@ -185,12 +185,10 @@ SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
       log_pi_(Mat<float>::Zero(config_.batch_size, 1)),
       obs_row_(Mat<float>::Zero(1, env::kObsDim)),
       actor_out_(Mat<float>::Zero(1, 2 * env::kActDim)),
-      unit_seed_(Mat<float>::Ones(1, 1)) {
-  pending_.resize(static_cast<std::size_t>(config_.n_step));
-  if (variable_discount()) {
-    slot_discount_.assign(static_cast<std::size_t>(config_.buffer_capacity), 0.0f);
-    bootstrap_terminated_.setZero(config_.batch_size, 1);
-  }
+      unit_seed_(Mat<float>::Ones(1, 1)),
+      assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale),
+      slot_discount_(assembly_.make_slot_discounts(config_.buffer_capacity)) {
+  if (variable_discount()) bootstrap_terminated_.setZero(config_.batch_size, 1);
   if (config_.actor_head_scale != 1.0) {
     Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;
     head.value *= static_cast<float>(config_.actor_head_scale);
@@ -293,38 +291,10 @@ void SacAgent::update() {
   ++updates_done_;
 }
 
-// One-step: the decision as it is. n-step: the oldest pending decision once
-// n are pending, and every pending one at an episode's end (their sums are
-// shorter, their bootstrap discount smaller; a terminal end stops
-// bootstrapping for all of them, a truncation does not).
-void SacAgent::store(const PendingStep& decision, const env::StepResult& r) {
-  if (!variable_discount()) {
-    buffer_.add(decision.obs, decision.action, decision.reward, r.obs, r.terminated, r.truncated);
-    return;
-  }
-  const int n = config_.n_step;
-  pending_[static_cast<std::size_t>((pending_start_ + pending_count_) % n)] = decision;
-  ++pending_count_;
-  const bool episode_end = r.terminated || r.truncated;
-  if (pending_count_ < n && !episode_end) return;
-  const int emit = episode_end ? pending_count_ : 1;
-  for (int e = 0; e < emit; ++e) {
-    double sum = 0, discount = 1;
-    for (int j = 0; j < pending_count_; ++j) {
-      const PendingStep& p = pending_[static_cast<std::size_t>((pending_start_ + j) % n)];
-      sum += discount * p.reward;
-      discount *= p.discount;
-    }
-    const PendingStep& first = pending_[static_cast<std::size_t>(pending_start_)];
-    slot_discount_[static_cast<std::size_t>(buffer_.next_slot())] = static_cast<float>(discount);
-    buffer_.add(first.obs, first.action, sum, r.obs, r.terminated, r.truncated);
-    pending_start_ = (pending_start_ + 1) % n;
-    --pending_count_;
-  }
-}
-
-// for each step: act, step the environment, store (s, a, r, s', terminated,
-// truncated), reset at either end, update once the buffer is warm.
+// for each step: act (a new decision once the last one's hold is over), step
+// the environment, hand the result to the decision assembly (which stores
+// the finished transitions), reset at either end, update after each
+// decision once the buffer is warm.
 void SacAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) {
   if (steps < 0) throw std::invalid_argument("SacAgent::train: steps = " + std::to_string(steps) + ": must be >= 0");
   for (long k = 0; k < steps; ++k) {
@@ -332,25 +302,18 @@ void SacAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
       env.reset();
       episode_return_ = 0;
     }
-    if (hold_left_ == 0) {
-      decision_.obs = env.observation();
-      const bool warming_up = buffer_.size() < config_.warmup;
-      if (config_.random_warmup_actions && warming_up) {
-        for (int j = 0; j < env::kActDim; ++j) decision_.action(j) = rng_.uniform(-1.0, 1.0);
+    if (assembly_.deciding()) {
+      const env::Observation obs = env.observation();
+      env::Vec3 action;
+      if (config_.random_warmup_actions && buffer_.size() < config_.warmup) {
+        for (int j = 0; j < env::kActDim; ++j) action(j) = rng_.uniform(-1.0, 1.0);
       } else {
-        decision_.action = act(decision_.obs);
+        action = act(obs);
       }
-      decision_.reward = 0;
-      decision_.discount = 1;
-      hold_left_ = config_.action_repeat;
+      assembly_.begin(obs, action);
     }
-    const env::StepResult r = env.step(decision_.action);
-    decision_.reward += decision_.discount * (config_.reward_scale * r.reward);
-    decision_.discount *= config_.gamma;
-    --hold_left_;
-    if (r.terminated || r.truncated) hold_left_ = 0;
-    const bool decided = hold_left_ == 0;
-    if (decided) store(decision_, r);
+    const env::StepResult r = env.step(assembly_.action());
+    const bool decided = assembly_.record(r, buffer_, slot_discount_);
     episode_return_ += r.reward;
     ++steps_done_;
     if (r.terminated || r.truncated) {

@@ -12,6 +12,7 @@
 #include <nn/optim.hpp>
 #include <random/rng.hpp>
 #include <rl/agent.hpp>
+#include <rl/decision_assembly.hpp>
 #include <rl/replay_buffer.hpp>
 
 #include <cstdint>
@@ -178,22 +179,12 @@ class SacAgent : public Agent {
   Tape<float> critic_tape_, actor_tape_, alpha_tape_;
   Mat<float> obs_row_, actor_out_;  // one-row workspaces for act / act_deterministic
   Mat<float> unit_seed_;            // the 1x1 backward seed, kept so backward allocates nothing
-  // Transition assembly. A decision's hold accumulates in decision_*; the
-  // finished decision joins a ring of the last n_step ones (allocated once),
-  // and the bootstrap discount gamma^k of each buffer slot is kept here
-  // (k = the environment steps the slot's reward sum covers).
-  struct PendingStep {
-    env::Observation obs;
-    env::Vec3 action;
-    double reward;    // discounted sum over the decision's hold
-    double discount;  // gamma^(steps held)
-  };
-  void store(const PendingStep& decision, const env::StepResult& last);
-  bool variable_discount() const { return config_.n_step > 1 || config_.action_repeat > 1; }
-  std::vector<PendingStep> pending_;
-  int pending_start_ = 0, pending_count_ = 0;
-  PendingStep decision_{};
-  int hold_left_ = 0;
+  // Transition assembly (rl/decision_assembly.hpp, shared with TD3): the
+  // hold, the ring of the last n_step decisions and, beside the buffer, the
+  // bootstrap discount gamma^k of each slot (k = the environment steps the
+  // slot's reward sum covers; empty for one-step transitions).
+  bool variable_discount() const { return assembly_.variable_discount(); }
+  DecisionAssembly assembly_;
   std::vector<float> slot_discount_;
   Mat<float> bootstrap_terminated_;  // 1 - gamma^k (1 - terminated), with gamma passed as 1
   long steps_done_ = 0;

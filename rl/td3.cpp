@@ -50,6 +50,11 @@ void Td3Config::validate() const {
     bad_field("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
   if (!(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm)))
     bad_field("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
+  if (action_repeat < 1)
+    bad_field("action_repeat", std::to_string(action_repeat), "must be >= 1 (1 = a decision every step)");
+  if (n_step < 1) bad_field("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
+  if (!(critic_huber_delta >= 0 && std::isfinite(critic_huber_delta)))
+    bad_field("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
 }
 
 // ------------------------------------------------------------------ losses
@@ -69,15 +74,17 @@ Var<T> td3_td_target(Tape<T>& tape, nn::MLP<T>& actor_target, nn::MLP<T>& q1_tar
   return tape.constant(reward) + gamma * mul(not_terminal, q_next);
 }
 
-// L_Q = mse(Q1(s, a), y) + mse(Q2(s, a), y).
+// L_Q = mse(Q1(s, a), y) + mse(Q2(s, a), y) (or the Huber loss).
 template <class T>
 Var<T> td3_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor_target,
                        nn::MLP<T>& q1_target, nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action,
                        const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
-                       const Mat<T>& smoothing_noise, T gamma) {
+                       const Mat<T>& smoothing_noise, T gamma, T huber_delta) {
   const Var<T> y =
       td3_td_target(tape, actor_target, q1_target, q2_target, reward, next_obs, terminated, smoothing_noise, gamma);
   const Var<T> sa = concat_cols(tape.constant(obs), tape.constant(action));
+  if (huber_delta > 0)
+    return huber_loss(q1.forward(tape, sa), y, huber_delta) + huber_loss(q2.forward(tape, sa), y, huber_delta);
   return mse_loss(q1.forward(tape, sa), y) + mse_loss(q2.forward(tape, sa), y);
 }
 
@@ -93,7 +100,7 @@ Var<T> td3_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, const Ma
                                 const Mat<T>&, const Mat<T>&, T);                                                \
   template Var<T> td3_critic_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&,     \
                                   const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&,     \
-                                  const Mat<T>&, T);                                                             \
+                                  const Mat<T>&, T, T);                                                          \
   template Var<T> td3_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&);
 AG_TD3_INSTANTIATE(float)
 AG_TD3_INSTANTIATE(double)
@@ -133,7 +140,10 @@ Td3Agent::Td3Agent(const Td3Config& config, std::uint64_t seed)
       smoothing_noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
       obs_row_(Mat<float>::Zero(1, env::kObsDim)),
       actor_out_(Mat<float>::Zero(1, env::kActDim)),
-      unit_seed_(Mat<float>::Ones(1, 1)) {
+      unit_seed_(Mat<float>::Ones(1, 1)),
+      assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale),
+      slot_discount_(assembly_.make_slot_discounts(config_.buffer_capacity)) {
+  if (assembly_.variable_discount()) bootstrap_terminated_.setZero(config_.batch_size, 1);
   if (config_.actor_head_scale != 1.0) {
     Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;
     head.value *= static_cast<float>(config_.actor_head_scale);
@@ -179,11 +189,15 @@ void Td3Agent::update() {
   const double c = config_.target_noise_clip;
   for (Eigen::Index i = 0; i < smoothing_noise_.size(); ++i)
     smoothing_noise_(i) = static_cast<float>(std::clamp(config_.target_noise_sigma * rng_.normal(), -c, c));
+  // Multi-step transitions bootstrap with gamma^k, k per slot: folded into
+  // the terminal mask, y = r + 1 * (1 - m) (...) with 1 - m = gamma^k (1 - terminated).
+  const bool multi_step = assembly_.variable_discount();
+  if (multi_step) fold_slot_discounts(batch_, slot_discount_, bootstrap_terminated_);
   critic_tape_.clear();
-  const Var<float> critic_loss =
-      td3_critic_loss(critic_tape_, q1_, q2_, actor_target_, q1_target_, q2_target_, batch_.obs, batch_.action,
-                      batch_.reward, batch_.next_obs, batch_.terminated, smoothing_noise_,
-                      static_cast<float>(config_.gamma));
+  const Var<float> critic_loss = td3_critic_loss(
+      critic_tape_, q1_, q2_, actor_target_, q1_target_, q2_target_, batch_.obs, batch_.action, batch_.reward,
+      batch_.next_obs, multi_step ? bootstrap_terminated_ : batch_.terminated, smoothing_noise_,
+      multi_step ? 1.0f : static_cast<float>(config_.gamma), static_cast<float>(config_.critic_huber_delta));
   require_finite_loss(critic_loss.item(), "TD3 critic loss", steps_done_);
   critic_opt_->zero_grad();
   critic_tape_.backward(critic_loss, unit_seed_);
@@ -205,6 +219,10 @@ void Td3Agent::update() {
   }
 }
 
+// for each step: act (a new decision once the last one's hold is over), step
+// the environment, hand the result to the decision assembly (which stores
+// the finished transitions), reset at either end, update after each
+// decision once the buffer is warm.
 void Td3Agent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) {
   if (steps < 0) throw std::invalid_argument("Td3Agent::train: steps = " + std::to_string(steps) + ": must be >= 0");
   for (long k = 0; k < steps; ++k) {
@@ -212,15 +230,18 @@ void Td3Agent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
       env.reset();
       episode_return_ = 0;
     }
-    const env::Observation obs = env.observation();
-    env::Vec3 action;
-    if (config_.random_warmup_actions && buffer_.size() < config_.warmup) {
-      for (int j = 0; j < env::kActDim; ++j) action(j) = rng_.uniform(-1.0, 1.0);
-    } else {
-      action = act(obs);
+    if (assembly_.deciding()) {
+      const env::Observation obs = env.observation();
+      env::Vec3 action;
+      if (config_.random_warmup_actions && buffer_.size() < config_.warmup) {
+        for (int j = 0; j < env::kActDim; ++j) action(j) = rng_.uniform(-1.0, 1.0);
+      } else {
+        action = act(obs);
+      }
+      assembly_.begin(obs, action);
     }
-    const env::StepResult r = env.step(action);
-    buffer_.add(obs, action, config_.reward_scale * r.reward, r.obs, r.terminated, r.truncated);
+    const env::StepResult r = env.step(assembly_.action());
+    const bool decided = assembly_.record(r, buffer_, slot_discount_);
     episode_return_ += r.reward;
     ++steps_done_;
     if ((r.terminated || r.truncated) && callbacks.on_episode) {
@@ -239,7 +260,7 @@ void Td3Agent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
     } else if (r.terminated || r.truncated) {
       ++episodes_done_;
     }
-    if (buffer_.size() >= std::max<long>(config_.warmup, 1))
+    if (decided && buffer_.size() >= std::max<long>(config_.warmup, 1))
       for (int u = 0; u < config_.updates_per_step; ++u) update();
   }
 }

@@ -9,6 +9,7 @@
 #include <nn/optim.hpp>
 #include <random/rng.hpp>
 #include <rl/agent.hpp>
+#include <rl/decision_assembly.hpp>
 #include <rl/replay_buffer.hpp>
 
 #include <cstdint>
@@ -40,6 +41,17 @@ struct Td3Config {
   // targets then span about +-3 instead of +-300 (1 = the paper).
   double reward_scale = 1.0;
   double grad_clip_norm = 0;       // > 0: clip each network's gradient norm
+  // The transition assembly of SacConfig, with the same meaning
+  // (rl/decision_assembly.hpp): > 1 holds each action for this many
+  // environment steps and stores one transition (discounted reward sum,
+  // bootstrap with gamma^k), updates_per_step then counting updates per
+  // decision; deterministic actions are still decided at every step.
+  int action_repeat = 1;
+  // > 1: n-step returns over consecutive decisions of an episode.
+  int n_step = 1;
+  // > 0: the critics' loss is the Huber loss with this delta (in scaled
+  // reward units) instead of the squared error.
+  double critic_huber_delta = 0;
 
   // Fujimoto et al.'s TD3 constants with SAC's paper preset for the rest.
   static Td3Config paper();
@@ -57,12 +69,13 @@ Var<T> td3_td_target(Tape<T>& tape, nn::MLP<T>& actor_target, nn::MLP<T>& q1_tar
                      const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
                      const Mat<T>& smoothing_noise, T gamma);
 
-// mse(Q1(s, a), y) + mse(Q2(s, a), y).
+// mse(Q1(s, a), y) + mse(Q2(s, a), y) (the Huber loss with this delta
+// instead when huber_delta > 0).
 template <class T>
 Var<T> td3_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor_target,
                        nn::MLP<T>& q1_target, nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action,
                        const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
-                       const Mat<T>& smoothing_noise, T gamma);
+                       const Mat<T>& smoothing_noise, T gamma, T huber_delta = 0);
 
 // -mean(Q1(s, mu(s))), mu = the actor (tanh output), Q1 frozen.
 template <class T>
@@ -90,6 +103,12 @@ class Td3Agent : public Agent {
   const Td3Config& config() const { return config_; }
   long updates_done() const { return updates_done_; }
   ReplayBuffer& buffer() { return buffer_; }
+  // The bootstrap discount of a buffer slot's transition: gamma^k, k the
+  // environment steps its reward sum covers (gamma with n_step = action_repeat = 1).
+  float slot_discount(Eigen::Index slot) const {
+    return slot_discount_.empty() ? static_cast<float>(config_.gamma)
+                                  : slot_discount_[static_cast<std::size_t>(slot)];
+  }
   nn::MLP<float>& actor() { return actor_; }
   nn::MLP<float>& q1() { return q1_; }
   nn::MLP<float>& q2() { return q2_; }
@@ -106,6 +125,10 @@ class Td3Agent : public Agent {
   Tape<float> critic_tape_, actor_tape_;
   Mat<float> obs_row_, actor_out_;
   Mat<float> unit_seed_;  // the 1x1 backward seed, kept so backward allocates nothing
+  // Transition assembly (rl/decision_assembly.hpp), as in SacAgent.
+  DecisionAssembly assembly_;
+  std::vector<float> slot_discount_;  // gamma^k per buffer slot; empty for one-step transitions
+  Mat<float> bootstrap_terminated_;   // 1 - gamma^k (1 - terminated), with gamma passed as 1
   long steps_done_ = 0, updates_done_ = 0, episodes_done_ = 0;
   double episode_return_ = 0;
 };

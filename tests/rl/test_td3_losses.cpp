@@ -11,6 +11,8 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <string>
 #include <set>
 
 #include <support/malloc_counter.hpp>
@@ -99,6 +101,45 @@ TEST(Td3Losses, CriticLossValueMatchesTheFormula) {
   const auto loss = ag::rl::td3_critic_loss(t, n.q1, n.q2, n.actor_t, n.q1t, n.q2t, n.obs, n.action, n.reward,
                                             n.next_obs, n.terminated, n.smoothing, gamma);
   EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
+}
+
+// The Huber variant: per element 0.5 e^2 for |e| <= delta, delta (|e| - delta / 2)
+// beyond, averaged, summed over the two critics; delta = the median |e| of Q1
+// so both branches occur.
+TEST(Td3Losses, HuberCriticLossValueMatchesTheFormula) {
+  Nets n;
+  const double gamma = 0.99;
+  const Mat<double> a2 = (infer(n.actor_t, n.next_obs) + n.smoothing).cwiseMax(-1.0).cwiseMin(1.0);
+  const Mat<double> s2a2 = hcat(n.next_obs, a2);
+  const Mat<double> q_next = infer(n.q1t, s2a2).cwiseMin(infer(n.q2t, s2a2));
+  const Mat<double> y = n.reward.array() + gamma * (1 - n.terminated.array()) * q_next.array();
+  const Mat<double> sa = hcat(n.obs, n.action);
+  const Mat<double> e1 = infer(n.q1, sa) - y, e2 = infer(n.q2, sa) - y;
+  std::vector<double> abs1(e1.data(), e1.data() + e1.size());
+  for (double& v : abs1) v = std::abs(v);
+  std::sort(abs1.begin(), abs1.end());
+  const double delta = abs1[abs1.size() / 2];
+  auto huber = [delta](const Mat<double>& e) {
+    double total = 0;
+    for (Eigen::Index i = 0; i < e.size(); ++i) {
+      const double a = std::abs(e(i));
+      total += a <= delta ? 0.5 * a * a : delta * (a - 0.5 * delta);
+    }
+    return total / static_cast<double>(e.size());
+  };
+  const double expected = huber(e1) + huber(e2);
+  Tape<double> t;
+  const auto loss = ag::rl::td3_critic_loss(t, n.q1, n.q2, n.actor_t, n.q1t, n.q2t, n.obs, n.action, n.reward,
+                                            n.next_obs, n.terminated, n.smoothing, gamma, delta);
+  EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
+  auto f = [&](Tape<double>& tape) {
+    return ag::rl::td3_critic_loss(tape, n.q1, n.q2, n.actor_t, n.q1t, n.q2t, n.obs, n.action, n.reward,
+                                   n.next_obs, n.terminated, n.smoothing, gamma, delta);
+  };
+  std::vector<Parameter<double>*> critics = n.q1.parameters();
+  for (Parameter<double>* p : n.q2.parameters()) critics.push_back(p);
+  const auto r = ag::gradcheck(f, critics);
+  EXPECT_TRUE(r.ok) << r.report;
 }
 
 TEST(Td3Losses, ActorLossGradcheckThroughFrozenCritic) {
@@ -261,5 +302,33 @@ TEST(Td3Agent, BadConfigThrows) {
   c = ag::rl::Td3Config::paper();
   c.target_noise_clip = -1;
   EXPECT_THROW(ag::rl::Td3Agent(c, 0), std::invalid_argument);
+}
+
+// The transition-assembly fields: off in the paper preset, and a bad value
+// is refused naming the field and the allowed range.
+TEST(Td3Agent, AssemblyFieldsDefaultOffAndAreValidated) {
+  const ag::rl::Td3Config p = ag::rl::Td3Config::paper();
+  EXPECT_EQ(p.action_repeat, 1);
+  EXPECT_EQ(p.n_step, 1);
+  EXPECT_DOUBLE_EQ(p.critic_huber_delta, 0);
+  auto message = [](ag::rl::Td3Config c) -> std::string {
+    try {
+      c.validate();
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  ag::rl::Td3Config c = p;
+  c.action_repeat = 0;
+  EXPECT_EQ(message(c), "Td3Config.action_repeat = 0: must be >= 1 (1 = a decision every step)");
+  c = p;
+  c.n_step = -2;
+  EXPECT_EQ(message(c), "Td3Config.n_step = -2: must be >= 1 (1 = one-step targets)");
+  c = p;
+  c.critic_huber_delta = -0.5;
+  EXPECT_EQ(message(c), "Td3Config.critic_huber_delta = -0.500000: must be >= 0 (0 = squared error) and finite");
+  c.critic_huber_delta = std::numeric_limits<double>::infinity();
+  EXPECT_NE(message(c).find("Td3Config.critic_huber_delta = inf"), std::string::npos) << message(c);
 }
 }  // namespace

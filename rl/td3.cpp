@@ -15,8 +15,24 @@ namespace ag::rl {
 Td3Config Td3Config::paper() { return Td3Config{}; }
 
 Td3Config Td3Config::tuned() {
-  // To be set from the tuning study.
-  return paper();
+  // The open-arena setting of docs/tuning.md: SAC's tuned recipe (5-step
+  // decisions, rewards x 0.1, Huber loss and norm clip against the
+  // +-100..300 terminals, batch 256, 2 updates per decision, uniform warm-up,
+  // small actor head) with 5-decision returns and broader exploration
+  // (test_learn_td3: 80% and 85% success on seeds 1 and 3 at 80k steps).
+  Td3Config c = paper();
+  c.random_warmup_actions = true;
+  c.warmup = 1'000;
+  c.actor_head_scale = 0.01;
+  c.reward_scale = 0.1;
+  c.action_repeat = 5;
+  c.n_step = 5;
+  c.updates_per_step = 2;
+  c.batch_size = 256;
+  c.grad_clip_norm = 1;
+  c.critic_huber_delta = 1;
+  c.exploration_sigma = 0.3;
+  return c;
 }
 
 namespace {

@@ -55,7 +55,7 @@ struct Td3Config {
 
   // Fujimoto et al.'s TD3 constants with SAC's paper preset for the rest.
   static Td3Config paper();
-  // To be set from the tuning study; until then the paper preset.
+  // The best open-arena setting of docs/tuning.md (multi-step transitions, scaled rewards).
   static Td3Config tuned();
   void validate() const;
 };

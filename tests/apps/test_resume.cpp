@@ -182,7 +182,8 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
                          ::testing::Values(ResumeCase{"sac", 6000, 1000}, ResumeCase{"ppo", 40000, 4096},
                                            ResumeCase{"dqn", 12000, 2000}, ResumeCase{"td3", 8000, 1000},
                                            // held actions: checkpoints fall inside a hold
-                                           ResumeCase{"sac", 9000, 1001, "tuned"}),
+                                           ResumeCase{"sac", 9000, 1001, "tuned"},
+                                           ResumeCase{"td3", 9000, 1001, "tuned"}),
                          [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.name(); });
 
 // ---------------------------------------------------------------- experiments

@@ -2,6 +2,7 @@
 // docs/algorithms.md: config, the policy sample, the TD target, the three
 // losses, then the agent's act / update / train loop.
 #include <rl/sac.hpp>
+#include <rl/config_check.hpp>
 #include <rl/network_util.hpp>
 
 #include <algorithm>
@@ -39,47 +40,40 @@ SacConfig SacConfig::tuned() {
   return c;
 }
 
-namespace {
-[[noreturn]] void bad_field(const std::string& field, const std::string& value, const char* allowed) {
-  throw std::invalid_argument("SacConfig." + field + " = " + value + ": " + allowed);
-}
-}  // namespace
-
 void SacConfig::validate() const {
-  if (hidden.empty()) bad_field("hidden", "{}", "needs at least one hidden layer");
-  for (std::size_t i = 0; i < hidden.size(); ++i)
-    if (hidden[i] <= 0) bad_field("hidden[" + std::to_string(i) + "]", std::to_string(hidden[i]), "must be > 0");
-  if (buffer_capacity <= 0) bad_field("buffer_capacity", std::to_string(buffer_capacity), "must be > 0");
-  if (batch_size <= 0) bad_field("batch_size", std::to_string(batch_size), "must be > 0");
-  if (warmup < 0) bad_field("warmup", std::to_string(warmup), "must be >= 0");
-  if (!(gamma >= 0 && gamma <= 1)) bad_field("gamma", std::to_string(gamma), "must lie in [0, 1]");
-  if (!(tau >= 0 && tau <= 1)) bad_field("tau", std::to_string(tau), "must lie in [0, 1]");
-  if (!(actor_lr > 0)) bad_field("actor_lr", std::to_string(actor_lr), "must be > 0");
-  if (!(critic_lr > 0)) bad_field("critic_lr", std::to_string(critic_lr), "must be > 0");
-  if (!(alpha_lr > 0)) bad_field("alpha_lr", std::to_string(alpha_lr), "must be > 0");
+  const FieldCheck check("SacConfig");
+  check.hidden_layers(hidden);
+  if (buffer_capacity <= 0) check.fail("buffer_capacity", std::to_string(buffer_capacity), "must be > 0");
+  if (batch_size <= 0) check.fail("batch_size", std::to_string(batch_size), "must be > 0");
+  if (warmup < 0) check.fail("warmup", std::to_string(warmup), "must be >= 0");
+  if (!(gamma >= 0 && gamma <= 1)) check.fail("gamma", std::to_string(gamma), "must lie in [0, 1]");
+  if (!(tau >= 0 && tau <= 1)) check.fail("tau", std::to_string(tau), "must lie in [0, 1]");
+  if (!(actor_lr > 0)) check.fail("actor_lr", std::to_string(actor_lr), "must be > 0");
+  if (!(critic_lr > 0)) check.fail("critic_lr", std::to_string(critic_lr), "must be > 0");
+  if (!(alpha_lr > 0)) check.fail("alpha_lr", std::to_string(alpha_lr), "must be > 0");
   if (auto_alpha ? !(alpha > 0 && std::isfinite(alpha)) : !(alpha >= 0 && std::isfinite(alpha)))
-    bad_field("alpha", std::to_string(alpha), auto_alpha ? "must be > 0 (its log is learned)" : "must be >= 0");
-  if (!std::isfinite(target_entropy)) bad_field("target_entropy", std::to_string(target_entropy), "must be finite");
+    check.fail("alpha", std::to_string(alpha), auto_alpha ? "must be > 0 (its log is learned)" : "must be >= 0");
+  if (!std::isfinite(target_entropy)) check.fail("target_entropy", std::to_string(target_entropy), "must be finite");
   if (!(log_std_min < log_std_max) || !std::isfinite(log_std_min) || !std::isfinite(log_std_max))
-    bad_field("log_std_min", std::to_string(log_std_min), "must be finite and below log_std_max");
-  if (updates_per_step < 0) bad_field("updates_per_step", std::to_string(updates_per_step), "must be >= 0");
+    check.fail("log_std_min", std::to_string(log_std_min), "must be finite and below log_std_max");
+  if (updates_per_step < 0) check.fail("updates_per_step", std::to_string(updates_per_step), "must be >= 0");
   if (!(actor_head_scale > 0 && std::isfinite(actor_head_scale)))
-    bad_field("actor_head_scale", std::to_string(actor_head_scale), "must be > 0 and finite");
+    check.fail("actor_head_scale", std::to_string(actor_head_scale), "must be > 0 and finite");
   if (!(reward_scale > 0 && std::isfinite(reward_scale)))
-    bad_field("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
+    check.fail("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
   if (!(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm)))
-    bad_field("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
-  if (n_step < 1) bad_field("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
+    check.fail("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
+  if (n_step < 1) check.fail("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
   if (!(critic_huber_delta >= 0 && std::isfinite(critic_huber_delta)))
-    bad_field("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
+    check.fail("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
   if (!obs_scale.empty() && obs_scale.size() != static_cast<std::size_t>(env::kObsDim))
-    bad_field("obs_scale", std::to_string(obs_scale.size()) + " values",
+    check.fail("obs_scale", std::to_string(obs_scale.size()) + " values",
               "must be empty or hold one factor per observation component (16)");
   for (std::size_t i = 0; i < obs_scale.size(); ++i)
     if (!(obs_scale[i] > 0 && std::isfinite(obs_scale[i])))
-      bad_field("obs_scale[" + std::to_string(i) + "]", std::to_string(obs_scale[i]), "must be > 0 and finite");
+      check.fail("obs_scale[" + std::to_string(i) + "]", std::to_string(obs_scale[i]), "must be > 0 and finite");
   if (action_repeat < 1)
-    bad_field("action_repeat", std::to_string(action_repeat), "must be >= 1 (1 = a decision every step)");
+    check.fail("action_repeat", std::to_string(action_repeat), "must be >= 1 (1 = a decision every step)");
 }
 
 // ------------------------------------------------------------------ losses
@@ -271,11 +265,7 @@ void SacAgent::update() {
   // n-step transitions bootstrap with gamma^k, k per slot: folded into the
   // terminal mask, y = r + 1 * (1 - m) (...) with 1 - m = gamma^k (1 - terminated).
   const bool n_step = variable_discount();
-  if (n_step)
-    for (Eigen::Index r = 0; r < batch_.size(); ++r)
-      bootstrap_terminated_(r, 0) =
-          1.0f - slot_discount_[static_cast<std::size_t>(batch_.slot[static_cast<std::size_t>(r)])] *
-                     (1.0f - batch_.terminated(r, 0));
+  if (n_step) fold_slot_discounts(batch_, slot_discount_, bootstrap_terminated_);
   fill_normal(next_noise_);
   critic_tape_.clear();
   const Var<float> critic_loss = sac_critic_loss(
@@ -283,10 +273,9 @@ void SacAgent::update() {
       batch_.next_obs, n_step ? bootstrap_terminated_ : batch_.terminated, next_noise_, n_step ? 1.0f : gamma,
       alpha_, lo, hi, static_cast<float>(config_.critic_huber_delta));
   require_finite_loss(critic_loss.item(), "SAC critic loss", steps_done_);
-  critic_opt_->zero_grad();
-  critic_tape_.backward(critic_loss, unit_seed_);
+  critic_tape_.backward(critic_loss, unit_seed_);  // the gradients are zero: every step leaves them so
   if (clip > 0) nn::clip_grad_norm(critic_params_, clip);
-  critic_opt_->step();
+  critic_opt_->step_and_zero_grad();
   last_critic_loss_ = critic_loss.item();
 
   fill_normal(noise_);
@@ -294,10 +283,9 @@ void SacAgent::update() {
   const Var<float> actor_loss =
       sac_actor_loss(actor_tape_, actor_, q1_, q2_, batch_.obs, noise_, alpha_, lo, hi, &log_pi_);
   require_finite_loss(actor_loss.item(), "SAC actor loss", steps_done_);
-  actor_opt_->zero_grad();
   actor_tape_.backward(actor_loss, unit_seed_);
   if (clip > 0) nn::clip_grad_norm(actor_opt_->parameters(), clip);
-  actor_opt_->step();
+  actor_opt_->step_and_zero_grad();
   last_actor_loss_ = actor_loss.item();
 
   if (config_.auto_alpha) {
@@ -305,9 +293,8 @@ void SacAgent::update() {
     const Var<float> alpha_loss =
         sac_alpha_loss(alpha_tape_, log_alpha_, log_pi_, static_cast<float>(config_.target_entropy));
     require_finite_loss(alpha_loss.item(), "SAC temperature loss", steps_done_);
-    alpha_opt_->zero_grad();
     alpha_tape_.backward(alpha_loss, unit_seed_);
-    alpha_opt_->step();
+    alpha_opt_->step_and_zero_grad();
     alpha_ = std::exp(log_alpha_.value(0, 0));
   }
 

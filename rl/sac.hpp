@@ -182,6 +182,8 @@ class SacAgent : public Agent {
   ReplayBuffer buffer_;
   Batch batch_;
   Mat<float> noise_, next_noise_, log_pi_;
+  // A tape per step: each records the same graph every update, so its node
+  // buffers keep their shapes and nothing is allocated after the first one.
   Tape<float> critic_tape_, actor_tape_, alpha_tape_;
   Mat<float> obs_row_, actor_out_;  // one-row workspaces for act / act_deterministic
   Mat<float> obs_scale_;            // (1, kObsDim) row of config_.obs_scale, empty when off

@@ -1,6 +1,7 @@
 // TD3. Reads like the pseudo-code of docs/algorithms.md: config, the TD
 // target with target policy smoothing, the two losses, then the agent.
 #include <rl/td3.hpp>
+#include <rl/config_check.hpp>
 #include <rl/network_util.hpp>
 
 #include <algorithm>
@@ -35,42 +36,35 @@ Td3Config Td3Config::tuned() {
   return c;
 }
 
-namespace {
-[[noreturn]] void bad_field(const std::string& field, const std::string& value, const char* allowed) {
-  throw std::invalid_argument("Td3Config." + field + " = " + value + ": " + allowed);
-}
-}  // namespace
-
 void Td3Config::validate() const {
-  if (hidden.empty()) bad_field("hidden", "{}", "needs at least one hidden layer");
-  for (std::size_t i = 0; i < hidden.size(); ++i)
-    if (hidden[i] <= 0) bad_field("hidden[" + std::to_string(i) + "]", std::to_string(hidden[i]), "must be > 0");
-  if (buffer_capacity <= 0) bad_field("buffer_capacity", std::to_string(buffer_capacity), "must be > 0");
-  if (batch_size <= 0) bad_field("batch_size", std::to_string(batch_size), "must be > 0");
-  if (warmup < 0) bad_field("warmup", std::to_string(warmup), "must be >= 0");
-  if (!(gamma >= 0 && gamma <= 1)) bad_field("gamma", std::to_string(gamma), "must lie in [0, 1]");
-  if (!(tau >= 0 && tau <= 1)) bad_field("tau", std::to_string(tau), "must lie in [0, 1]");
-  if (!(actor_lr > 0)) bad_field("actor_lr", std::to_string(actor_lr), "must be > 0");
-  if (!(critic_lr > 0)) bad_field("critic_lr", std::to_string(critic_lr), "must be > 0");
+  const FieldCheck check("Td3Config");
+  check.hidden_layers(hidden);
+  if (buffer_capacity <= 0) check.fail("buffer_capacity", std::to_string(buffer_capacity), "must be > 0");
+  if (batch_size <= 0) check.fail("batch_size", std::to_string(batch_size), "must be > 0");
+  if (warmup < 0) check.fail("warmup", std::to_string(warmup), "must be >= 0");
+  if (!(gamma >= 0 && gamma <= 1)) check.fail("gamma", std::to_string(gamma), "must lie in [0, 1]");
+  if (!(tau >= 0 && tau <= 1)) check.fail("tau", std::to_string(tau), "must lie in [0, 1]");
+  if (!(actor_lr > 0)) check.fail("actor_lr", std::to_string(actor_lr), "must be > 0");
+  if (!(critic_lr > 0)) check.fail("critic_lr", std::to_string(critic_lr), "must be > 0");
   if (!(exploration_sigma >= 0 && std::isfinite(exploration_sigma)))
-    bad_field("exploration_sigma", std::to_string(exploration_sigma), "must be >= 0 and finite");
+    check.fail("exploration_sigma", std::to_string(exploration_sigma), "must be >= 0 and finite");
   if (!(target_noise_sigma >= 0 && std::isfinite(target_noise_sigma)))
-    bad_field("target_noise_sigma", std::to_string(target_noise_sigma), "must be >= 0 and finite");
+    check.fail("target_noise_sigma", std::to_string(target_noise_sigma), "must be >= 0 and finite");
   if (!(target_noise_clip >= 0 && std::isfinite(target_noise_clip)))
-    bad_field("target_noise_clip", std::to_string(target_noise_clip), "must be >= 0 and finite");
-  if (policy_delay < 1) bad_field("policy_delay", std::to_string(policy_delay), "must be >= 1");
-  if (updates_per_step < 0) bad_field("updates_per_step", std::to_string(updates_per_step), "must be >= 0");
+    check.fail("target_noise_clip", std::to_string(target_noise_clip), "must be >= 0 and finite");
+  if (policy_delay < 1) check.fail("policy_delay", std::to_string(policy_delay), "must be >= 1");
+  if (updates_per_step < 0) check.fail("updates_per_step", std::to_string(updates_per_step), "must be >= 0");
   if (!(actor_head_scale > 0 && std::isfinite(actor_head_scale)))
-    bad_field("actor_head_scale", std::to_string(actor_head_scale), "must be > 0 and finite");
+    check.fail("actor_head_scale", std::to_string(actor_head_scale), "must be > 0 and finite");
   if (!(reward_scale > 0 && std::isfinite(reward_scale)))
-    bad_field("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
+    check.fail("reward_scale", std::to_string(reward_scale), "must be > 0 and finite");
   if (!(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm)))
-    bad_field("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
+    check.fail("grad_clip_norm", std::to_string(grad_clip_norm), "must be >= 0 (0 = off) and finite");
   if (action_repeat < 1)
-    bad_field("action_repeat", std::to_string(action_repeat), "must be >= 1 (1 = a decision every step)");
-  if (n_step < 1) bad_field("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
+    check.fail("action_repeat", std::to_string(action_repeat), "must be >= 1 (1 = a decision every step)");
+  if (n_step < 1) check.fail("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
   if (!(critic_huber_delta >= 0 && std::isfinite(critic_huber_delta)))
-    bad_field("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
+    check.fail("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
 }
 
 // ------------------------------------------------------------------ losses
@@ -215,20 +209,18 @@ void Td3Agent::update() {
       batch_.next_obs, multi_step ? bootstrap_terminated_ : batch_.terminated, smoothing_noise_,
       multi_step ? 1.0f : static_cast<float>(config_.gamma), static_cast<float>(config_.critic_huber_delta));
   require_finite_loss(critic_loss.item(), "TD3 critic loss", steps_done_);
-  critic_opt_->zero_grad();
-  critic_tape_.backward(critic_loss, unit_seed_);
+  critic_tape_.backward(critic_loss, unit_seed_);  // the gradients are zero: every step leaves them so
   if (clip > 0) nn::clip_grad_norm(critic_params_, clip);
-  critic_opt_->step();
+  critic_opt_->step_and_zero_grad();
   ++updates_done_;
 
   if (updates_done_ % config_.policy_delay == 0) {
     actor_tape_.clear();
     const Var<float> actor_loss = td3_actor_loss(actor_tape_, actor_, q1_, batch_.obs);
     require_finite_loss(actor_loss.item(), "TD3 actor loss", steps_done_);
-    actor_opt_->zero_grad();
     actor_tape_.backward(actor_loss, unit_seed_);
     if (clip > 0) nn::clip_grad_norm(actor_params_, clip);
-    actor_opt_->step();
+    actor_opt_->step_and_zero_grad();
     const auto tau = static_cast<float>(config_.tau);
     nn::polyak_update(actor_target_params_, actor_params_, tau);
     nn::polyak_update(critic_target_params_, critic_params_, tau);

@@ -34,7 +34,7 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PpoConfig, hidden, n_steps, epochs, minibatch
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Td3Config, hidden, buffer_capacity, batch_size, warmup, gamma, tau, actor_lr,
                                    critic_lr, exploration_sigma, target_noise_sigma, target_noise_clip, policy_delay,
                                    updates_per_step, random_warmup_actions, actor_head_scale, reward_scale,
-                                   grad_clip_norm, action_repeat, n_step, critic_huber_delta)
+                                   grad_clip_norm, action_repeat, n_step, critic_huber_delta, obs_scale)
 }  // namespace ag::rl
 
 namespace ag::apps {

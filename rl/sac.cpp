@@ -66,12 +66,7 @@ void SacConfig::validate() const {
   if (n_step < 1) check.fail("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
   if (!(critic_huber_delta >= 0 && std::isfinite(critic_huber_delta)))
     check.fail("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
-  if (!obs_scale.empty() && obs_scale.size() != static_cast<std::size_t>(env::kObsDim))
-    check.fail("obs_scale", std::to_string(obs_scale.size()) + " values",
-              "must be empty or hold one factor per observation component (16)");
-  for (std::size_t i = 0; i < obs_scale.size(); ++i)
-    if (!(obs_scale[i] > 0 && std::isfinite(obs_scale[i])))
-      check.fail("obs_scale[" + std::to_string(i) + "]", std::to_string(obs_scale[i]), "must be > 0 and finite");
+  ObsScale::validate(obs_scale, check);
   if (action_repeat < 1)
     check.fail("action_repeat", std::to_string(action_repeat), "must be >= 1 (1 = a decision every step)");
 }
@@ -190,14 +185,11 @@ SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
       log_pi_(Mat<float>::Zero(config_.batch_size, 1)),
       obs_row_(Mat<float>::Zero(1, env::kObsDim)),
       actor_out_(Mat<float>::Zero(1, 2 * env::kActDim)),
+      obs_scale_(config_.obs_scale),
       unit_seed_(Mat<float>::Ones(1, 1)),
       assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale),
       slot_discount_(assembly_.make_slot_discounts(config_.buffer_capacity)) {
   if (variable_discount()) bootstrap_terminated_.setZero(config_.batch_size, 1);
-  if (!config_.obs_scale.empty()) {
-    obs_scale_.resize(1, env::kObsDim);
-    for (int j = 0; j < env::kObsDim; ++j) obs_scale_(0, j) = static_cast<float>(config_.obs_scale[static_cast<std::size_t>(j)]);
-  }
   if (config_.actor_head_scale != 1.0) {
     Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;
     head.value *= static_cast<float>(config_.actor_head_scale);
@@ -224,14 +216,9 @@ void SacAgent::fill_normal(Mat<float>& m) {
   for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = static_cast<float>(rng_.normal());
 }
 
-void SacAgent::scale_obs(Mat<float>& rows) const {
-  if (obs_scale_.size() == 0) return;
-  rows.array().rowwise() *= obs_scale_.row(0).array();
-}
-
 env::Vec3 SacAgent::act_deterministic(const env::Observation& obs) {
   obs_row_ = obs.cast<float>().transpose();
-  scale_obs(obs_row_);
+  obs_scale_.apply(obs_row_);
   actor_.infer(obs_row_, actor_out_);
   return {std::tanh(static_cast<double>(actor_out_(0, 0))), std::tanh(static_cast<double>(actor_out_(0, 1))),
           std::tanh(static_cast<double>(actor_out_(0, 2)))};
@@ -239,7 +226,7 @@ env::Vec3 SacAgent::act_deterministic(const env::Observation& obs) {
 
 env::Vec3 SacAgent::act(const env::Observation& obs) {
   obs_row_ = obs.cast<float>().transpose();
-  scale_obs(obs_row_);
+  obs_scale_.apply(obs_row_);
   actor_.infer(obs_row_, actor_out_);
   const float lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
   env::Vec3 a;
@@ -259,8 +246,8 @@ void SacAgent::update() {
   const auto lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
   const auto clip = static_cast<float>(config_.grad_clip_norm);
   buffer_.sample(config_.batch_size, rng_, batch_);
-  scale_obs(batch_.obs);
-  scale_obs(batch_.next_obs);
+  obs_scale_.apply(batch_.obs);
+  obs_scale_.apply(batch_.next_obs);
 
   // n-step transitions bootstrap with gamma^k, k per slot: folded into the
   // terminal mask, y = r + 1 * (1 - m) (...) with 1 - m = gamma^k (1 - terminated).

@@ -13,6 +13,7 @@
 #include <random/rng.hpp>
 #include <rl/agent.hpp>
 #include <rl/decision_assembly.hpp>
+#include <rl/obs_scale.hpp>
 #include <rl/replay_buffer.hpp>
 
 #include <cstdint>
@@ -170,7 +171,6 @@ class SacAgent : public Agent {
 
  private:
   void fill_normal(Mat<float>& m);
-  void scale_obs(Mat<float>& rows) const;  // rows * diag(obs_scale), no-op when it is empty
 
   SacConfig config_;
   Rng rng_;
@@ -186,7 +186,7 @@ class SacAgent : public Agent {
   // buffers keep their shapes and nothing is allocated after the first one.
   Tape<float> critic_tape_, actor_tape_, alpha_tape_;
   Mat<float> obs_row_, actor_out_;  // one-row workspaces for act / act_deterministic
-  Mat<float> obs_scale_;            // (1, kObsDim) row of config_.obs_scale, empty when off
+  ObsScale obs_scale_;              // config_.obs_scale (rl/obs_scale.hpp)
   Mat<float> unit_seed_;            // the 1x1 backward seed, kept so backward allocates nothing
   // Transition assembly (rl/decision_assembly.hpp, shared with TD3): the
   // hold, the ring of the last n_step decisions and, beside the buffer, the

@@ -65,6 +65,7 @@ void Td3Config::validate() const {
   if (n_step < 1) check.fail("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
   if (!(critic_huber_delta >= 0 && std::isfinite(critic_huber_delta)))
     check.fail("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
+  ObsScale::validate(obs_scale, check);
 }
 
 // ------------------------------------------------------------------ losses
@@ -150,6 +151,7 @@ Td3Agent::Td3Agent(const Td3Config& config, std::uint64_t seed)
       smoothing_noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
       obs_row_(Mat<float>::Zero(1, env::kObsDim)),
       actor_out_(Mat<float>::Zero(1, env::kActDim)),
+      obs_scale_(config_.obs_scale),
       unit_seed_(Mat<float>::Ones(1, 1)),
       assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale),
       slot_discount_(assembly_.make_slot_discounts(config_.buffer_capacity)) {
@@ -178,6 +180,7 @@ std::vector<Parameter<float>*> Td3Agent::parameters() {
 
 env::Vec3 Td3Agent::act_deterministic(const env::Observation& obs) {
   obs_row_ = obs.cast<float>().transpose();
+  obs_scale_.apply(obs_row_);
   actor_.infer(obs_row_, actor_out_);
   return {static_cast<double>(actor_out_(0, 0)), static_cast<double>(actor_out_(0, 1)),
           static_cast<double>(actor_out_(0, 2))};
@@ -195,6 +198,8 @@ void Td3Agent::update() {
   if (buffer_.empty()) throw std::logic_error("Td3Agent::update: the replay buffer is empty");
   const auto clip = static_cast<float>(config_.grad_clip_norm);
   buffer_.sample(config_.batch_size, rng_, batch_);
+  obs_scale_.apply(batch_.obs);
+  obs_scale_.apply(batch_.next_obs);
 
   const double c = config_.target_noise_clip;
   for (Eigen::Index i = 0; i < smoothing_noise_.size(); ++i)

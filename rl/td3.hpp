@@ -10,6 +10,7 @@
 #include <random/rng.hpp>
 #include <rl/agent.hpp>
 #include <rl/decision_assembly.hpp>
+#include <rl/obs_scale.hpp>
 #include <rl/replay_buffer.hpp>
 
 #include <cstdint>
@@ -52,6 +53,10 @@ struct Td3Config {
   // > 0: the critics' loss is the Huber loss with this delta (in scaled
   // reward units) instead of the squared error.
   double critic_huber_delta = 0;
+  // SacConfig's obs_scale (rl/obs_scale.hpp): empty, or kObsDim positive
+  // factors applied to every observation the actor and the critics see
+  // (acting and updating; the buffer keeps the raw values).
+  std::vector<double> obs_scale = {};
 
   // Fujimoto et al.'s TD3 constants with SAC's paper preset for the rest.
   static Td3Config paper();
@@ -124,6 +129,7 @@ class Td3Agent : public Agent {
   Mat<float> smoothing_noise_;
   Tape<float> critic_tape_, actor_tape_;
   Mat<float> obs_row_, actor_out_;
+  ObsScale obs_scale_;    // config_.obs_scale
   Mat<float> unit_seed_;  // the 1x1 backward seed, kept so backward allocates nothing
   // Transition assembly (rl/decision_assembly.hpp), as in SacAgent.
   DecisionAssembly assembly_;

@@ -330,5 +330,63 @@ TEST(Td3Agent, AssemblyFieldsDefaultOffAndAreValidated) {
   EXPECT_EQ(message(c), "Td3Config.critic_huber_delta = -0.500000: must be >= 0 (0 = squared error) and finite");
   c.critic_huber_delta = std::numeric_limits<double>::infinity();
   EXPECT_NE(message(c).find("Td3Config.critic_huber_delta = inf"), std::string::npos) << message(c);
+  c = p;
+  EXPECT_TRUE(c.obs_scale.empty());
+  c.obs_scale.assign(15, 1.0);
+  EXPECT_EQ(message(c),
+            "Td3Config.obs_scale = 15 values: must be empty or hold one factor per observation component (16)");
+  c.obs_scale.assign(16, 1.0);
+  EXPECT_EQ(message(c), "no error");
+  c.obs_scale[3] = 0;
+  EXPECT_EQ(message(c), "Td3Config.obs_scale[3] = 0.000000: must be > 0 and finite");
+  c.obs_scale[3] = std::nan("");
+  EXPECT_NE(message(c).find("Td3Config.obs_scale[3] = "), std::string::npos) << message(c);
+}
+
+// obs_scale multiplies what the networks see, and nothing else: an agent
+// with power-of-two factors (exact in float) acts on obs as an unscaled twin
+// (same seed) acts on obs * s, and after updates from a buffer of raw
+// transitions it holds bitwise the twin's parameters when the twin's buffer
+// holds the same transitions with obs and next_obs pre-multiplied by s.
+TEST(Td3Agent, ObsScaleActsLikeScalingTheObservationsTheNetworksSee) {
+  ag::rl::Td3Config scaled = small_config();
+  scaled.actor_head_scale = 0.5;  // keep tanh out of saturation so the actions differ visibly
+  ag::rl::Td3Config plain = scaled;
+  Eigen::Matrix<double, 16, 1> s;
+  for (int j = 0; j < 16; ++j) s(j) = std::ldexp(1.0, j % 5 - 2);  // 1/4 ... 4
+  scaled.obs_scale.assign(s.data(), s.data() + 16);
+  ag::rl::Td3Agent a(scaled, 12), b(plain, 12), raw(plain, 12);
+
+  Eigen::Matrix<double, 16, 1> obs;
+  for (int j = 0; j < 16; ++j) obs(j) = std::sin(1.0 + j);
+  const Eigen::Matrix<double, 16, 1> obs_s = obs.cwiseProduct(s);
+  EXPECT_EQ(a.act_deterministic(obs), b.act_deterministic(obs_s));
+  EXPECT_GT((a.act_deterministic(obs) - raw.act_deterministic(obs)).cwiseAbs().maxCoeff(), 1e-4);
+
+  ag::Rng rng(31);
+  for (int k = 0; k < 200; ++k) {
+    Eigen::Matrix<double, 16, 1> o, o2;
+    for (int i = 0; i < 16; ++i) {
+      o(i) = rng.uniform(-1, 1);
+      o2(i) = rng.uniform(-1, 1);
+    }
+    const Eigen::Vector3d act(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const double r = rng.normal();
+    a.buffer().add(o, act, r, o2, k % 13 == 0, k % 17 == 0);
+    raw.buffer().add(o, act, r, o2, k % 13 == 0, k % 17 == 0);
+    b.buffer().add(o.cwiseProduct(s), act, r, o2.cwiseProduct(s), k % 13 == 0, k % 17 == 0);
+  }
+  for (int k = 0; k < 4; ++k) {
+    a.update();
+    b.update();
+    raw.update();
+  }
+  const auto pa = snapshot(a.parameters()), pb = snapshot(b.parameters()), praw = snapshot(raw.parameters());
+  bool any_diff = false;
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_EQ(pa[i], pb[i]) << "tensor " << i;
+    any_diff = any_diff || pa[i] != praw[i];
+  }
+  EXPECT_TRUE(any_diff) << "the scale changed nothing: the comparison above could not fail";
 }
 }  // namespace

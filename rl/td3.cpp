@@ -19,8 +19,9 @@ Td3Config Td3Config::tuned() {
   // The open-arena setting of docs/tuning.md: SAC's tuned recipe (5-step
   // decisions, rewards x 0.1, Huber loss and norm clip against the
   // +-100..300 terminals, batch 256, 2 updates per decision, uniform warm-up,
-  // small actor head) with 5-decision returns and broader exploration
-  // (test_learn_td3: 80% and 85% success on seeds 1 and 3 at 80k steps).
+  // small actor head) with 5-decision returns, broader exploration and
+  // SAC's goal-vector scale (test_learn_td3: >= 80% success on seeds 1, 2, 3
+  // at 15k, 50k, 15k steps; without the scale seed 2 never learns).
   Td3Config c = paper();
   c.random_warmup_actions = true;
   c.warmup = 1'000;
@@ -33,6 +34,8 @@ Td3Config Td3Config::tuned() {
   c.grad_clip_norm = 1;
   c.critic_huber_delta = 1;
   c.exploration_sigma = 0.3;
+  c.obs_scale.assign(env::kObsDim, 1.0);
+  for (const int j : {0, 1, 2, 7}) c.obs_scale[static_cast<std::size_t>(j)] = 5.0;  // goal - x, |goal - x|
   return c;
 }
 

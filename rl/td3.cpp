@@ -19,8 +19,9 @@ Td3Config Td3Config::tuned() {
   // The open-arena setting of docs/tuning.md: SAC's tuned recipe (5-step
   // decisions, rewards x 0.1, Huber loss and norm clip against the
   // +-100..300 terminals, batch 256, 2 updates per decision, uniform warm-up,
-  // small actor head) with 5-decision returns and broader exploration
-  // (test_learn_td3: 80% and 85% success on seeds 1 and 3 at 80k steps).
+  // small actor head) with 5-decision returns, broader exploration and
+  // SAC's goal-vector scale (test_learn_td3: >= 80% success on seeds 1, 2, 3
+  // at 15k, 50k, 15k steps; without the scale seed 2 never learns).
   Td3Config c = paper();
   c.random_warmup_actions = true;
   c.warmup = 1'000;
@@ -33,6 +34,8 @@ Td3Config Td3Config::tuned() {
   c.grad_clip_norm = 1;
   c.critic_huber_delta = 1;
   c.exploration_sigma = 0.3;
+  c.obs_scale.assign(env::kObsDim, 1.0);
+  for (const int j : {0, 1, 2, 7}) c.obs_scale[static_cast<std::size_t>(j)] = 5.0;  // goal - x, |goal - x|
   return c;
 }
 
@@ -65,6 +68,7 @@ void Td3Config::validate() const {
   if (n_step < 1) check.fail("n_step", std::to_string(n_step), "must be >= 1 (1 = one-step targets)");
   if (!(critic_huber_delta >= 0 && std::isfinite(critic_huber_delta)))
     check.fail("critic_huber_delta", std::to_string(critic_huber_delta), "must be >= 0 (0 = squared error) and finite");
+  ObsScale::validate(obs_scale, check);
 }
 
 // ------------------------------------------------------------------ losses
@@ -150,6 +154,7 @@ Td3Agent::Td3Agent(const Td3Config& config, std::uint64_t seed)
       smoothing_noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
       obs_row_(Mat<float>::Zero(1, env::kObsDim)),
       actor_out_(Mat<float>::Zero(1, env::kActDim)),
+      obs_scale_(config_.obs_scale),
       unit_seed_(Mat<float>::Ones(1, 1)),
       assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale),
       slot_discount_(assembly_.make_slot_discounts(config_.buffer_capacity)) {
@@ -178,6 +183,7 @@ std::vector<Parameter<float>*> Td3Agent::parameters() {
 
 env::Vec3 Td3Agent::act_deterministic(const env::Observation& obs) {
   obs_row_ = obs.cast<float>().transpose();
+  obs_scale_.apply(obs_row_);
   actor_.infer(obs_row_, actor_out_);
   return {static_cast<double>(actor_out_(0, 0)), static_cast<double>(actor_out_(0, 1)),
           static_cast<double>(actor_out_(0, 2))};
@@ -195,6 +201,8 @@ void Td3Agent::update() {
   if (buffer_.empty()) throw std::logic_error("Td3Agent::update: the replay buffer is empty");
   const auto clip = static_cast<float>(config_.grad_clip_norm);
   buffer_.sample(config_.batch_size, rng_, batch_);
+  obs_scale_.apply(batch_.obs);
+  obs_scale_.apply(batch_.next_obs);
 
   const double c = config_.target_noise_clip;
   for (Eigen::Index i = 0; i < smoothing_noise_.size(); ++i)

@@ -34,6 +34,16 @@ class ObsScale {
     for (int j = 0; j < env::kObsDim; ++j) row_(0, j) = static_cast<float>(factors[static_cast<std::size_t>(j)]);
   }
 
+  // The tuned presets' factors: the goal vector and the goal distance
+  // (components 0-2 and 7) times `factor`, everything else as it is. Near the
+  // goal the raw goal vector reads ~0.1, too small for the networks to tell
+  // its direction (docs/tuning.md).
+  static std::vector<double> goal_scaled(double factor) {
+    std::vector<double> f(static_cast<std::size_t>(env::kObsDim), 1.0);
+    for (const int j : {0, 1, 2, 7}) f[static_cast<std::size_t>(j)] = factor;
+    return f;
+  }
+
   bool empty() const { return row_.size() == 0; }
 
   // rows * diag(factors), each row one observation; a no-op when empty.

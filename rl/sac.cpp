@@ -35,8 +35,7 @@ SacConfig SacConfig::tuned() {
   c.batch_size = 256;
   c.grad_clip_norm = 1;
   c.critic_huber_delta = 1;
-  c.obs_scale.assign(env::kObsDim, 1.0);
-  for (const int j : {0, 1, 2, 7}) c.obs_scale[static_cast<std::size_t>(j)] = 5.0;  // goal - x, |goal - x|
+  c.obs_scale = ObsScale::goal_scaled(5.0);
   return c;
 }
 

@@ -34,8 +34,7 @@ Td3Config Td3Config::tuned() {
   c.grad_clip_norm = 1;
   c.critic_huber_delta = 1;
   c.exploration_sigma = 0.3;
-  c.obs_scale.assign(env::kObsDim, 1.0);
-  for (const int j : {0, 1, 2, 7}) c.obs_scale[static_cast<std::size_t>(j)] = 5.0;  // goal - x, |goal - x|
+  c.obs_scale = ObsScale::goal_scaled(5.0);
   return c;
 }
 

@@ -12,7 +12,16 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(AEROGRAD_NATIVE "Build for the host CPU (-march=native); propagated to users of the package" ON)
+# The instruction set every target is built for, passed on to users of the
+# package (Eigen's alignment depends on it). "native": the host CPU, the
+# fastest. Floating-point results depend on it (Eigen picks its kernels by
+# instruction set, so AVX-512 and AVX2 builds sum in different orders): a
+# study meant to be re-made bit for bit on other machines is built with a
+# fixed one, e.g. x86-64-v3 (AVX2 + FMA). Empty: the compiler's default.
+set(AEROGRAD_ARCH "native" CACHE STRING "-march= value for every target and the package's users (native, x86-64-v3, ...; empty: none)")
+if(DEFINED AEROGRAD_NATIVE AND NOT AEROGRAD_NATIVE)  # the earlier switch, still understood
+  set(AEROGRAD_ARCH "" CACHE STRING "" FORCE)
+endif()
 option(AEROGRAD_BUILD_TESTS "Build the unit tests" ON)
 option(AEROGRAD_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(AEROGRAD_BUILD_APPS "Build the command-line tools" ON)
@@ -34,16 +43,18 @@ endif()
 add_library(aerograd_flags INTERFACE)
 add_library(aerograd::flags ALIAS aerograd_flags)
 target_compile_features(aerograd_flags INTERFACE cxx_std_20)
-if(AEROGRAD_NATIVE)
-  target_compile_options(aerograd_flags INTERFACE -march=native)
+if(AEROGRAD_ARCH)
+  target_compile_options(aerograd_flags INTERFACE -march=${AEROGRAD_ARCH})
 endif()
 include(cmake/Sanitize.cmake)  # option AEROGRAD_SANITIZE
 
-# Version and commit, compiled into the tools and written into every run:
+# Version, commit, instruction set and compiler, compiled into the tools and
+# written into every run:
 # regenerated at every build, so a binary never reports a stale commit.
 set(AEROGRAD_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_custom_target(aerograd_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          "-DARCH=${AEROGRAD_ARCH}" "-DCOMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
           -DOUT=${AEROGRAD_GENERATED_DIR}/aerograd_version.hpp -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/WriteVersion.cmake
   BYPRODUCTS ${AEROGRAD_GENERATED_DIR}/aerograd_version.hpp
   COMMENT "Stamping the git commit")

@@ -27,7 +27,10 @@ std::string unknown_command_message(const CLI::App& app, const std::string& name
 int main(int argc, char** argv) {
   CLI::App app{"aerograd: energy-aware drone navigation with a small tape autodiff"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string(AEROGRAD_VERSION) + " (" + AEROGRAD_GIT_COMMIT + ")");
+  const std::string arch = AEROGRAD_ARCH;
+  app.set_version_flag("--version", std::string(AEROGRAD_VERSION) + " (" + AEROGRAD_GIT_COMMIT + ", " +
+                                        (arch.empty() ? "the compiler's default -march" : "-march=" + arch) + ", " +
+                                        AEROGRAD_COMPILER + ")");
   ag::apps::register_train(app);
   ag::apps::register_eval(app);
   ag::apps::register_baseline(app);

@@ -28,6 +28,7 @@ using nlohmann::json;
 
 std::string project_version() { return AEROGRAD_VERSION; }
 std::string project_commit() { return AEROGRAD_GIT_COMMIT; }
+json project_build() { return {{"arch", AEROGRAD_ARCH}, {"compiler", AEROGRAD_COMPILER}}; }
 
 namespace {
 
@@ -170,7 +171,7 @@ RunSpec read_run_spec(const fs::path& file) {
 RunSpec run_spec_from_json(const json& j) {
   refuse_unknown(j, "run", {"algo", "preset", "seed", "steps", "algo_config", "train_env", "eval_env", "eval_seed",
                             "eval_every", "curve_episodes", "eval_episodes", "trajectories", "weights_from",
-                            "extra_evals", "version", "commit", "provenance"});
+                            "extra_evals", "version", "commit", "build", "provenance"});
   RunSpec s;
   s.algo = field(j, "run", "algo", s.algo);
   s.preset = field(j, "run", "preset", s.preset);
@@ -387,6 +388,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   json config = to_json(spec);
   config["version"] = project_version();
   config["commit"] = project_commit();
+  config["build"] = project_build();
   // Timestamps live under "provenance" only: the rest of the directory is a
   // function of the spec and the build.
   json provenance = {{"started_at", utc_now()}};

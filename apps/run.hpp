@@ -77,5 +77,8 @@ bool execute_run(const RunSpec& spec, const std::filesystem::path& dir, const Ru
 // The git commit and version compiled into the tool.
 std::string project_version();
 std::string project_commit();
+// The instruction set (-march) and compiler it was built with: results depend
+// on both, so config.json records them beside the commit.
+nlohmann::json project_build();
 
 }  // namespace ag::apps

@@ -5,7 +5,7 @@ function(aerograd_bench name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} benchmark::benchmark)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR})  # <support/...>
-  if(AEROGRAD_NATIVE)
+  if(AEROGRAD_ARCH STREQUAL "native")
     target_compile_definitions(${name} PRIVATE AEROGRAD_NATIVE_BUILD=1)
   else()
     target_compile_definitions(${name} PRIVATE AEROGRAD_NATIVE_BUILD=0)

@@ -12,6 +12,7 @@ else()
     string(APPEND commit "-dirty")
   endif()
 endif()
-file(WRITE "${OUT}.tmp" "#pragma once\n#define AEROGRAD_VERSION \"${VERSION}\"\n#define AEROGRAD_GIT_COMMIT \"${commit}\"\n")
+file(WRITE "${OUT}.tmp" "#pragma once\n#define AEROGRAD_VERSION \"${VERSION}\"\n#define AEROGRAD_GIT_COMMIT \"${commit}\"\n"
+  "#define AEROGRAD_ARCH \"${ARCH}\"\n#define AEROGRAD_COMPILER \"${COMPILER}\"\n")
 execute_process(COMMAND ${CMAKE_COMMAND} -E copy_if_different "${OUT}.tmp" "${OUT}")
 file(REMOVE "${OUT}.tmp")

@@ -12,7 +12,7 @@
 #include <stdexcept>
 
 namespace ag::nn {
-NLOHMANN_JSON_SERIALIZE_ENUM(Init, {{Init::he, "he"}, {Init::xavier, "xavier"}, {Init::orthogonal, "orthogonal"}})
+NLOHMANN_JSON_SERIALIZE_ENUM(Init, {{Init::he, "he"}, {Init::xavier, "xavier"}, {Init::orthogonal, "orthogonal"}, {Init::torch_default, "torch_default"}})
 }  // namespace ag::nn
 
 namespace ag::rl {
@@ -23,18 +23,19 @@ NLOHMANN_JSON_SERIALIZE_ENUM(EpsilonSchedule,
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SacConfig, hidden, buffer_capacity, batch_size, warmup, gamma, tau, actor_lr,
                                    critic_lr, alpha_lr, alpha, auto_alpha, target_entropy, log_std_min, log_std_max,
                                    updates_per_step, random_warmup_actions, actor_head_scale, reward_scale,
-                                   grad_clip_norm, n_step, action_repeat, critic_huber_delta, obs_scale)
+                                   grad_clip_norm, n_step, action_repeat, critic_huber_delta, obs_scale, init)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DqnConfig, hidden, replay_capacity, batch_size, warmup_steps,
                                    target_update_interval, update_every, gamma, lr, loss, huber_delta, double_dqn,
                                    max_grad_norm, reward_scale, epsilon_schedule, epsilon_start, epsilon_end, epsilon_decay,
-                                   total_steps, exploration_fraction)
+                                   total_steps, exploration_fraction, action_repeat, n_step, obs_scale, dueling,
+                                   init)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PpoConfig, hidden, n_steps, epochs, minibatch_size, gamma, gae_lambda, clip_range,
                                    entropy_coef, value_coef, max_grad_norm, lr, normalize_advantages, log_std_init,
                                    learn_log_std, init, reward_scale)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Td3Config, hidden, buffer_capacity, batch_size, warmup, gamma, tau, actor_lr,
                                    critic_lr, exploration_sigma, target_noise_sigma, target_noise_clip, policy_delay,
                                    updates_per_step, random_warmup_actions, actor_head_scale, reward_scale,
-                                   grad_clip_norm, action_repeat, n_step, critic_huber_delta, obs_scale)
+                                   grad_clip_norm, action_repeat, n_step, critic_huber_delta, obs_scale, init)
 }  // namespace ag::rl
 
 namespace ag::apps {
@@ -49,7 +50,7 @@ std::string joined(const std::vector<std::string>& names) {
 // The names an enumerated hyperparameter allows (the JSON mappings above).
 const std::map<std::string, std::string>& enum_names() {
   static const std::map<std::string, std::string> names = {
-      {"loss", "mse, huber"}, {"epsilon_schedule", "multiplicative, linear"}, {"init", "he, xavier, orthogonal"}};
+      {"loss", "mse, huber"}, {"epsilon_schedule", "multiplicative, linear"}, {"init", "he, xavier, orthogonal, torch_default"}};
   return names;
 }
 

@@ -61,10 +61,23 @@ void init_orthogonal(Parameter<T>& w, Rng& rng, T gain) {
   ++w.version;
 }
 
+template <class T>
+void init_torch_default(Parameter<T>& w, Parameter<T>& b, Rng& rng) {
+  require_nonempty("init_torch_default", w);
+  require_nonempty("init_torch_default", b);
+  const double a = 1.0 / std::sqrt(static_cast<double>(w.rows()));
+  for (Parameter<T>* p : {&w, &b}) {
+    for (Eigen::Index j = 0; j < p->cols(); ++j)
+      for (Eigen::Index i = 0; i < p->rows(); ++i) p->value(i, j) = static_cast<T>(rng.uniform(-a, a));
+    ++p->version;
+  }
+}
+
 #define AG_NN_INSTANTIATE_INIT(T)                            \
   template void init_he<T>(Parameter<T>&, Rng&);             \
   template void init_xavier<T>(Parameter<T>&, Rng&);         \
-  template void init_orthogonal<T>(Parameter<T>&, Rng&, T);
+  template void init_orthogonal<T>(Parameter<T>&, Rng&, T);  \
+  template void init_torch_default<T>(Parameter<T>&, Parameter<T>&, Rng&);
 AG_NN_INSTANTIATE_INIT(float)
 AG_NN_INSTANTIATE_INIT(double)
 #undef AG_NN_INSTANTIATE_INIT

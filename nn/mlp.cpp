@@ -96,6 +96,7 @@ MLP<T>::MLP(std::vector<int> sizes, Activation hidden, Activation output, std::s
       case Init::orthogonal:
         init_orthogonal(w, rng, i + 1 < n ? static_cast<T>(std::sqrt(2.0)) : T(1));
         break;
+      case Init::torch_default: init_torch_default(w, layers_.back().bias, rng); break;
     }
   }
   workspace_.resize(n - 1);

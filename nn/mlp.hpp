@@ -47,7 +47,7 @@ struct Linear {
 // parameters are "<name>.0.weight", "<name>.0.bias", ...). Weights are drawn
 // with `init` (orthogonal: gain sqrt(2) for hidden layers, 1 for the output
 // layer, the SB3/CleanRL convention; re-initialise a head with init_orthogonal
-// for another gain), biases start at zero.
+// for another gain), biases start at zero (torch_default: PyTorch's nn.Linear default, which draws them too).
 //
 // Copying an MLP copies its parameters (a target network is a copy).
 template <class T>

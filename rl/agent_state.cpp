@@ -187,6 +187,10 @@ void DecisionAssembly::visit_state(StateVisitor& v, const std::string& name) {
     v.dense(prefix + ".action", p.action);
     v.value(prefix + ".reward", p.reward);
     v.value(prefix + ".discount", p.discount);
+    v.value(prefix + ".action_index", p.action_index);
+    if (v.restoring() && (p.action_index < -1 || p.action_index >= env::kNumDiscreteActions))
+      v.dict().fail(prefix + ".action_index", std::to_string(p.action_index) + " outside [-1, " +
+                                                   std::to_string(env::kNumDiscreteActions) + ")");
   };
   v.value(name + ".hold_left", hold_left_);
   decision(name + ".decision", decision_);
@@ -216,6 +220,8 @@ void DqnAgent::visit_state(StateVisitor& v) {
   v.dense("episode.obs", obs_);
   v.episode("episode", episode_);
   v.value("episodes", episodes_);
+  assembly_.visit_state(v, "assembly");
+  v.vector("assembly.slot_discount", slot_discount_);
 }
 
 void PpoAgent::visit_state(StateVisitor& v) {

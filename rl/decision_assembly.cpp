@@ -15,9 +15,10 @@ std::vector<float> DecisionAssembly::make_slot_discounts(long capacity) const {
   return variable_discount() ? std::vector<float>(static_cast<std::size_t>(capacity), 0.0f) : std::vector<float>{};
 }
 
-void DecisionAssembly::begin(const env::Observation& obs, const env::Vec3& action) {
+void DecisionAssembly::begin(const env::Observation& obs, const env::Vec3& action, int action_index) {
   decision_.obs = obs;
   decision_.action = action;
+  decision_.action_index = action_index;
   decision_.reward = 0;
   decision_.discount = 1;
   hold_left_ = action_repeat_;
@@ -37,10 +38,19 @@ bool DecisionAssembly::record(const env::StepResult& r, ReplayBuffer& buffer, st
 // n are pending, and every pending one at an episode's end (their sums are
 // shorter, their bootstrap discount smaller; a terminal end stops
 // bootstrapping for all of them, a truncation does not).
+namespace {
+void add_decision(const DecisionAssembly::Decision& d, double reward, const env::StepResult& r, ReplayBuffer& buffer) {
+  if (d.action_index >= 0)
+    buffer.add(d.obs, d.action_index, reward, r.obs, r.terminated, r.truncated);
+  else
+    buffer.add(d.obs, d.action, reward, r.obs, r.terminated, r.truncated);
+}
+}  // namespace
+
 void DecisionAssembly::store(const Decision& decision, const env::StepResult& r, ReplayBuffer& buffer,
                              std::vector<float>& slot_discount) {
   if (!variable_discount()) {
-    buffer.add(decision.obs, decision.action, decision.reward, r.obs, r.terminated, r.truncated);
+    add_decision(decision, decision.reward, r, buffer);
     return;
   }
   const int n = n_step_;
@@ -58,7 +68,7 @@ void DecisionAssembly::store(const Decision& decision, const env::StepResult& r,
     }
     const Decision& first = pending_[static_cast<std::size_t>(pending_start_)];
     slot_discount[static_cast<std::size_t>(buffer.next_slot())] = static_cast<float>(discount);
-    buffer.add(first.obs, first.action, sum, r.obs, r.terminated, r.truncated);
+    add_decision(first, sum, r, buffer);
     pending_start_ = (pending_start_ + 1) % n;
     --pending_count_;
   }

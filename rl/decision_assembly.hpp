@@ -10,6 +10,8 @@
 //
 // The agent chooses the actions (it owns the random stream); the assembly
 // keeps the hold, the ring of finished decisions and writes the buffer.
+// SAC, TD3 and DQN use it; with action_repeat = n_step = 1 it stores each
+// step's transition as it comes.
 #include <env/drone_env.hpp>
 #include <rl/replay_buffer.hpp>
 
@@ -22,13 +24,15 @@ class StateVisitor;  // rl/agent_state.hpp
 
 class DecisionAssembly {
  public:
-  // One decision: the state it was taken in, its action, the discounted sum
+  // One decision: the state it was taken in, its action (and, for a discrete
+  // agent, the action's index; -1 for a continuous one), the discounted sum
   // of its scaled rewards and gamma^(steps held).
   struct Decision {
     env::Observation obs;
     env::Vec3 action;
     double reward;
     double discount;
+    int action_index = -1;
   };
 
   // The arguments are the agent's validated config fields (action_repeat >= 1,
@@ -44,8 +48,10 @@ class DecisionAssembly {
 
   // True when the next step needs a new action (no hold in progress).
   bool deciding() const { return hold_left_ == 0; }
-  // Starts a decision in state `obs` with `action`, held for action_repeat steps.
-  void begin(const env::Observation& obs, const env::Vec3& action);
+  // Starts a decision in state `obs` with `action`, held for action_repeat
+  // steps. A discrete agent (DQN) passes the action's index too, and the
+  // buffer (act_dim 1) then stores the index.
+  void begin(const env::Observation& obs, const env::Vec3& action, int action_index = -1);
   // The action of the decision in progress.
   const env::Vec3& action() const { return decision_.action; }
   // Adds one environment step's result to the decision in progress. When the

@@ -56,6 +56,9 @@ void DqnConfig::validate() const {
   check.require(total_steps > 0, "total_steps", total_steps, "must be > 0");
   check.require(exploration_fraction > 0 && exploration_fraction <= 1, "exploration_fraction", exploration_fraction,
                 "must be in (0, 1]");
+  check.require(action_repeat >= 1, "action_repeat", action_repeat, "must be >= 1");
+  check.require(n_step >= 1, "n_step", n_step, "must be >= 1");
+  ObsScale::validate(obs_scale, check);
 }
 
 double dqn_epsilon(const DqnConfig& c, long steps, long updates) {
@@ -70,6 +73,22 @@ double dqn_epsilon(const DqnConfig& c, long steps, long updates) {
 }
 
 // ---------------------------------------------------------------- the TD loss
+
+template <class T>
+Var<T> q_values(Var<T> output, bool dueling) {
+  if (!dueling) return output;
+  const Eigen::Index k = output.cols() - 1;
+  if (k < 1)
+    throw std::invalid_argument("q_values: a dueling output needs 1 + k columns (V, then k advantages), got " +
+                                std::to_string(output.cols()));
+  const Var<T> v = slice_cols(output, 0, 1);
+  const Var<T> a = slice_cols(output, 1, k);
+  // (V - mean A) broadcast over the k columns as a product with a row of ones.
+  const Var<T> ones = output.tape->constant(Mat<T>::Ones(1, k));
+  return add(a, matmul(sub(v, row_mean(a)), ones));
+}
+template Var<float> q_values(Var<float>, bool);
+template Var<double> q_values(Var<double>, bool);
 
 template <class T>
 Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const Mat<T>& obs,
@@ -91,9 +110,9 @@ Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const 
   {
     NoGradGuard<T> no_grad(tape);
     const Var<T> s2 = tape.constant(next_obs);
-    const Mat<T>& q_next = target.forward(tape, s2).value();
+    const Mat<T>& q_next = q_values(target.forward(tape, s2), options.dueling).value();
     const Mat<T>* q_select = &q_next;
-    if (options.double_dqn) q_select = &online.forward(tape, s2).value();
+    if (options.double_dqn) q_select = &q_values(online.forward(tape, s2), options.dueling).value();
     const int id = tape.push(false);
     Mat<T>& yv = tape.node(id).value;
     yv.resize(n, 1);
@@ -105,7 +124,7 @@ Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const 
     y = Var<T>{&tape, id};
   }
 
-  const Var<T> q_sa = gather_rows(online.forward(tape, tape.constant(obs)), actions);
+  const Var<T> q_sa = gather_rows(q_values(online.forward(tape, tape.constant(obs)), options.dueling), actions);
   return options.loss == TdLossKind::huber ? huber_loss(q_sa, y, options.huber_delta) : mse_loss(q_sa, y);
 }
 
@@ -123,7 +142,7 @@ std::vector<int> q_sizes(const DqnConfig& c) {
   c.validate();
   std::vector<int> sizes{env::kObsDim};
   sizes.insert(sizes.end(), c.hidden.begin(), c.hidden.end());
-  sizes.push_back(env::kNumDiscreteActions);
+  sizes.push_back(env::kNumDiscreteActions + (c.dueling ? 1 : 0));
   return sizes;
 }
 }  // namespace
@@ -133,19 +152,24 @@ DqnAgent::DqnAgent(DqnConfig config, std::uint64_t seed)
       init_rng_(Rng::derive(seed, 0)),
       explore_rng_(Rng::derive(seed, 1)),
       replay_rng_(Rng::derive(seed, 2)),
-      q_(q_sizes(config_), nn::Activation::relu, nn::Activation::none, "q", init_rng_),
-      q_target_(q_sizes(config_), nn::Activation::relu, nn::Activation::none, "q_target", init_rng_),
+      q_(q_sizes(config_), nn::Activation::relu, nn::Activation::none, "q", init_rng_, config_.init),
+      q_target_(q_sizes(config_), nn::Activation::relu, nn::Activation::none, "q_target", init_rng_, config_.init),
       adam_(q_.parameters(), nn::AdamConfig{config_.lr, 0.9, 0.999, 1e-8, 0}),
       replay_(config_.replay_capacity, env::kObsDim, 1),
       batch_(replay_.make_batch(config_.batch_size)),
       obs_row_(1, env::kObsDim),
-      q_row_(1, env::kNumDiscreteActions),
+      q_row_(1, env::kNumDiscreteActions + (config_.dueling ? 1 : 0)),
+      obs_scale_(config_.obs_scale),
+      assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale),
+      slot_discount_(assembly_.make_slot_discounts(config_.replay_capacity)),
       epsilon_(config_.epsilon_start) {
+  if (assembly_.variable_discount()) bootstrap_terminated_.setZero(config_.batch_size, 1);
   nn::hard_update(q_target_.parameters(), q_.parameters());
   loss_options_.gamma = static_cast<float>(config_.gamma);
   loss_options_.loss = config_.loss;
   loss_options_.huber_delta = static_cast<float>(config_.huber_delta);
   loss_options_.double_dqn = config_.double_dqn;
+  loss_options_.dueling = config_.dueling;
 }
 
 std::vector<Parameter<float>*> DqnAgent::parameters() {
@@ -156,9 +180,13 @@ std::vector<Parameter<float>*> DqnAgent::parameters() {
 
 int DqnAgent::greedy_action(const env::Observation& obs) {
   obs_row_ = to_row(obs);
+  obs_scale_.apply(obs_row_);
   q_.infer(obs_row_, q_row_);
+  // With the dueling head Q = V + A - mean(A) differs from A by one number
+  // per row, so the argmax of A is the argmax of Q.
+  const Eigen::Index first = config_.dueling ? 1 : 0;
   Eigen::Index best = 0;
-  q_row_.row(0).maxCoeff(&best);
+  q_row_.row(0).segment(first, env::kNumDiscreteActions).maxCoeff(&best);
   return static_cast<int>(best);
 }
 
@@ -168,9 +196,18 @@ env::Vec3 DqnAgent::act_deterministic(const env::Observation& obs) {
 
 float DqnAgent::update() {
   replay_.sample(config_.batch_size, replay_rng_, batch_);
+  obs_scale_.apply(batch_.obs);
+  obs_scale_.apply(batch_.next_obs);
   tape_.clear();
-  const Var<float> loss = dqn_td_loss(tape_, q_, q_target_, batch_.obs, batch_.action_index, batch_.reward,
-                                      batch_.next_obs, batch_.terminated, loss_options_);
+  // Multi-step transitions bootstrap with gamma^k, k per slot: folded into
+  // the terminal mask, with gamma passed as 1 (as SAC and TD3 do).
+  const bool multi_step = assembly_.variable_discount();
+  if (multi_step) fold_slot_discounts(batch_, slot_discount_, bootstrap_terminated_);
+  TdLossOptions<float> options = loss_options_;
+  if (multi_step) options.gamma = 1.0f;
+  const Var<float> loss =
+      dqn_td_loss(tape_, q_, q_target_, batch_.obs, batch_.action_index, batch_.reward, batch_.next_obs,
+                  multi_step ? bootstrap_terminated_ : batch_.terminated, options);
   require_finite_loss(loss.item(), "DQN TD loss", steps_);
   tape_.backward(loss);  // the gradients are zero: every update leaves them so
   if (config_.max_grad_norm > 0) nn::clip_grad_norm(adam_.parameters(), static_cast<float>(config_.max_grad_norm));
@@ -188,11 +225,14 @@ void DqnAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
     }
 
     epsilon_ = dqn_epsilon(config_, steps_, updates_);
-    const int action = explore_rng_.uniform() < epsilon_
-                           ? static_cast<int>(explore_rng_.uniform_int(env::kNumDiscreteActions))
-                           : greedy_action(obs_);
-    const env::StepResult r = env.step(env::discrete_action(action));
-    replay_.add(obs_, action, config_.reward_scale * r.reward, r.obs, r.terminated, r.truncated);
+    if (assembly_.deciding()) {
+      const int action = explore_rng_.uniform() < epsilon_
+                             ? static_cast<int>(explore_rng_.uniform_int(env::kNumDiscreteActions))
+                             : greedy_action(obs_);
+      assembly_.begin(obs_, env::discrete_action(action), action);
+    }
+    const env::StepResult r = env.step(assembly_.action());
+    assembly_.record(r, replay_, slot_discount_);
     ++steps_;
 
     if (steps_ >= config_.warmup_steps) {

@@ -14,7 +14,10 @@
 #include <nn/mlp.hpp>
 #include <nn/optim.hpp>
 #include <random/rng.hpp>
+#include <nn/init.hpp>
 #include <rl/agent.hpp>
+#include <rl/decision_assembly.hpp>
+#include <rl/obs_scale.hpp>
 #include <rl/replay_buffer.hpp>
 
 #include <cstdint>
@@ -52,6 +55,26 @@ struct DqnConfig {
   long total_steps = 200'000;        // linear: the training length the schedule spans
   double exploration_fraction = 0.1; // linear: fraction of total_steps spent decaying
 
+  // The options below are off in paper(); docs/tuning.md has what each did.
+  // > 1: each chosen action is held for this many environment steps and
+  // stored as one transition (discounted reward sum over the hold, bootstrap
+  // with gamma^k): SAC's and TD3's decision assembly (rl/decision_assembly.hpp).
+  // Epsilon-greedy chooses once per decision; update_every and
+  // target_update_interval still count environment steps.
+  int action_repeat = 1;
+  // > 1: n-step returns over consecutive decisions (Mnih et al. 2016's and
+  // Rainbow's multi-step targets, Hessel et al. 2018).
+  int n_step = 1;
+  // SacConfig's obs_scale (rl/obs_scale.hpp): empty, or kObsDim positive
+  // factors applied to every observation the Q networks see.
+  std::vector<double> obs_scale = {};
+  // The dueling head (Wang et al. 2016): the network outputs V and 27
+  // advantages, Q = V + A - mean(A).
+  bool dueling = false;
+  // The Q network's initialisation (he: the paper code's; torch_default:
+  // PyTorch's nn.Linear default, uniform +-1/sqrt(fan_in) weights and biases).
+  nn::Init init = nn::Init::he;
+
   // Table 4 and the paper's code (multiplicative epsilon decay, MSE, no clip).
   static DqnConfig paper();
   // The best setting found for this task (rl/dqn.cpp says which and why; docs/tuning.md).
@@ -70,7 +93,13 @@ struct TdLossOptions {
   TdLossKind loss = TdLossKind::mse;
   T huber_delta = T(1);
   bool double_dqn = false;
+  bool dueling = false;  // the networks' outputs are [V, A...]: Q = V + A - mean(A)
 };
+
+// The Q values a network's output stands for: the output itself, or with the
+// dueling head ((n, 1 + k): V then k advantages) V + A - mean_row(A), (n, k).
+template <class T>
+Var<T> q_values(Var<T> output, bool dueling);
 
 // Mean TD loss over a batch of n transitions: Q_online(obs) gathered at
 // `actions` against the target y computed without gradient from `target`
@@ -106,6 +135,12 @@ class DqnAgent final : public Agent {
   nn::MLP<float>& q_network() { return q_; }
   nn::MLP<float>& target_network() { return q_target_; }
   const ReplayBuffer& replay() const { return replay_; }
+  // The bootstrap discount of a buffer slot's transition: gamma^k, k the
+  // environment steps its reward sum covers (gamma for one-step transitions).
+  float slot_discount(Eigen::Index slot) const {
+    return slot_discount_.empty() ? static_cast<float>(config_.gamma)
+                                  : slot_discount_[static_cast<std::size_t>(slot)];
+  }
 
  private:
   DqnConfig config_;
@@ -117,6 +152,12 @@ class DqnAgent final : public Agent {
   Tape<float> tape_;
   TdLossOptions<float> loss_options_;
   Mat<float> obs_row_, q_row_;  // act-time workspaces
+  ObsScale obs_scale_;          // config_.obs_scale
+  // The hold and n-step ring (rl/decision_assembly.hpp) and each slot's
+  // bootstrap discount (empty for one-step transitions).
+  DecisionAssembly assembly_;
+  std::vector<float> slot_discount_;
+  Mat<float> bootstrap_terminated_;  // 1 - gamma^k (1 - terminated), with gamma passed as 1
 
   long steps_ = 0, updates_ = 0;
   double epsilon_;

@@ -8,6 +8,7 @@
 // the float agent trains with is gradient-checked in double.
 #include <autograd/ops.hpp>
 #include <autograd/tape.hpp>
+#include <nn/init.hpp>
 #include <nn/mlp.hpp>
 #include <nn/optim.hpp>
 #include <random/rng.hpp>
@@ -69,6 +70,9 @@ struct SacConfig {
   // observation the actor and the critics see (acting and updating; the
   // buffer keeps the raw values).
   std::vector<double> obs_scale = {};
+  // The networks' initialisation (he: the paper code's; torch_default:
+  // PyTorch's nn.Linear default, uniform +-1/sqrt(fan_in) weights and biases).
+  nn::Init init = nn::Init::he;
 
   // Table 4 of the paper (and its section 2.4.3; log sigma range from its code).
   static SacConfig paper();

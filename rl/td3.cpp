@@ -128,26 +128,26 @@ const Td3Config& validated(const Td3Config& c) {
 }
 
 
-nn::MLP<float> make_critic(const std::vector<int>& hidden, const char* name, Rng& rng) {
-  return nn::MLP<float>(layer_sizes(env::kObsDim + env::kActDim, hidden, 1), nn::Activation::relu,
-                        nn::Activation::none, name, rng);
+nn::MLP<float> make_critic(const Td3Config& c, const char* name, Rng& rng) {
+  return nn::MLP<float>(layer_sizes(env::kObsDim + env::kActDim, c.hidden, 1), nn::Activation::relu,
+                        nn::Activation::none, name, rng, c.init);
 }
 
-nn::MLP<float> make_actor(const std::vector<int>& hidden, const char* name, Rng& rng) {
-  return nn::MLP<float>(layer_sizes(env::kObsDim, hidden, env::kActDim), nn::Activation::relu,
-                        nn::Activation::tanh, name, rng);
+nn::MLP<float> make_actor(const Td3Config& c, const char* name, Rng& rng) {
+  return nn::MLP<float>(layer_sizes(env::kObsDim, c.hidden, env::kActDim), nn::Activation::relu,
+                        nn::Activation::tanh, name, rng, c.init);
 }
 }  // namespace
 
 Td3Agent::Td3Agent(const Td3Config& config, std::uint64_t seed)
     : config_(validated(config)),
       rng_(Rng::derive(seed, kRngStream)),
-      actor_(make_actor(config_.hidden, "actor", rng_)),
-      actor_target_(make_actor(config_.hidden, "actor_target", rng_)),
-      q1_(make_critic(config_.hidden, "q1", rng_)),
-      q2_(make_critic(config_.hidden, "q2", rng_)),
-      q1_target_(make_critic(config_.hidden, "q1_target", rng_)),
-      q2_target_(make_critic(config_.hidden, "q2_target", rng_)),
+      actor_(make_actor(config_, "actor", rng_)),
+      actor_target_(make_actor(config_, "actor_target", rng_)),
+      q1_(make_critic(config_, "q1", rng_)),
+      q2_(make_critic(config_, "q2", rng_)),
+      q1_target_(make_critic(config_, "q1_target", rng_)),
+      q2_target_(make_critic(config_, "q2_target", rng_)),
       buffer_(config_.buffer_capacity, env::kObsDim, env::kActDim),
       batch_(buffer_.make_batch(config_.batch_size)),
       smoothing_noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),

@@ -5,6 +5,7 @@
 // are those of SAC's paper preset. docs/algorithms.md gives the pseudo-code.
 #include <autograd/ops.hpp>
 #include <autograd/tape.hpp>
+#include <nn/init.hpp>
 #include <nn/mlp.hpp>
 #include <nn/optim.hpp>
 #include <random/rng.hpp>
@@ -57,6 +58,9 @@ struct Td3Config {
   // factors applied to every observation the actor and the critics see
   // (acting and updating; the buffer keeps the raw values).
   std::vector<double> obs_scale = {};
+  // The networks' initialisation (he: the paper code's; torch_default:
+  // PyTorch's nn.Linear default, uniform +-1/sqrt(fan_in) weights and biases).
+  nn::Init init = nn::Init::he;
 
   // Fujimoto et al.'s TD3 constants with SAC's paper preset for the rest.
   static Td3Config paper();

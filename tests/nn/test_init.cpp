@@ -13,6 +13,7 @@ using ag::Parameter;
 using ag::Rng;
 using ag::nn::init_he;
 using ag::nn::init_orthogonal;
+using ag::nn::init_torch_default;
 using ag::nn::init_xavier;
 
 struct Moments {
@@ -93,6 +94,31 @@ TEST(InitOrthogonal, SignCorrectionMakesTheFirstColumnTheNormalisedFirstDraw) {
   EXPECT_TRUE(w.value.col(0).isApprox(3.0 * a0.normalized(), 1e-12));
 }
 
+TEST(InitTorchDefault, WeightAndBiasUniformWithinOneOverSqrtFanIn) {
+  Rng rng(3);
+  Parameter<double> w("w", Mat<double>::Zero(400, 300)), b("b", Mat<double>::Zero(1, 300));  // fan_in 400
+  init_torch_default(w, b, rng);
+  const double a = 1.0 / std::sqrt(400.0);  // 0.05
+  for (const Parameter<double>* p : {&w, &b}) {
+    const double n = static_cast<double>(p->size());
+    EXPECT_LE(p->value.cwiseAbs().maxCoeff(), a) << p->name;
+    // Var U(-a, a) = a^2/3; Var(X^2) = 4a^4/45.
+    const Moments m = moments(p->value);
+    EXPECT_NEAR(m.mean, 0.0, 5 * std::sqrt(a * a / 3.0 / n)) << p->name;
+    EXPECT_NEAR(m.var, a * a / 3.0, 5 * std::sqrt(4.0 * a * a * a * a / 45.0 / n)) << p->name;
+    EXPECT_EQ(p->version, 1u) << p->name;
+  }
+  EXPECT_GT(w.value.cwiseAbs().maxCoeff(), 0.99 * a);
+  EXPECT_GT(b.value.cwiseAbs().maxCoeff(), 0.9 * a);  // 300 draws
+  // The bias follows the weight in the stream: drawing the weight alone
+  // again from the same seed gives the same weight.
+  Rng again(3);
+  Parameter<double> w2("w2", Mat<double>::Zero(400, 300)), b2("b2", Mat<double>::Zero(1, 300));
+  init_torch_default(w2, b2, again);
+  EXPECT_EQ(w.value, w2.value);
+  EXPECT_EQ(b.value, b2.value);
+}
+
 TEST(Init, SameSeedSameValues) {
   for (int kind = 0; kind < 3; ++kind) {
     Rng r1(9), r2(9);
@@ -111,6 +137,10 @@ TEST(Init, EmptyParameterThrows) {
   EXPECT_THROW(init_he(w, rng), std::invalid_argument);
   EXPECT_THROW(init_xavier(w, rng), std::invalid_argument);
   EXPECT_THROW(init_orthogonal(w, rng, 1.0f), std::invalid_argument);
+  Parameter<float> b("b", Mat<float>::Zero(1, 3)), empty_bias("empty_bias", Mat<float>::Zero(1, 0));
+  Parameter<float> w3("w3", Mat<float>::Zero(2, 3));
+  EXPECT_THROW(init_torch_default(w, b, rng), std::invalid_argument);
+  EXPECT_THROW(init_torch_default(w3, empty_bias, rng), std::invalid_argument);
 }
 
 }  // namespace

@@ -105,6 +105,19 @@ TEST(MLP, SameSeedSameWeightsDifferentSeedDifferent) {
   EXPECT_NE(ma.layer(0).weight.value, mc.layer(0).weight.value);
 }
 
+TEST(MLP, TorchDefaultInitDrawsBiasesOthersLeaveThemZero) {
+  Rng a(7), b(7);
+  MLP<float> he({16, 32, 3}, Activation::relu, Activation::none, "he", a);
+  MLP<float> torch({16, 32, 3}, Activation::relu, Activation::none, "torch", b, ag::nn::Init::torch_default);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_TRUE(he.layer(i).bias.value.isZero(0)) << i;
+    const float bound = 1.0f / std::sqrt(static_cast<float>(torch.layer(i).in()));
+    EXPECT_FALSE(torch.layer(i).bias.value.isZero(0)) << i;
+    EXPECT_LE(torch.layer(i).bias.value.cwiseAbs().maxCoeff(), bound) << i;
+    EXPECT_LE(torch.layer(i).weight.value.cwiseAbs().maxCoeff(), bound) << i;
+  }
+}
+
 // The direct computation the MLP must reproduce.
 Mat<double> reference_forward(MLP<double>& m, const Mat<double>& x, Activation hidden, Activation output) {
   auto act = [](Activation a, Mat<double> v) -> Mat<double> {

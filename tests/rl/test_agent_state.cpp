@@ -39,12 +39,19 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     return std::make_unique<SacAgent>(c, 11);
   }
   if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), 11);
-  if (algo == "dqn") {
+  if (algo == "dqn" || algo == "dqn_assembly") {
     DqnConfig c = DqnConfig::paper();
     c.hidden = hidden;
     c.replay_capacity = 700;
     c.warmup_steps = 200;
     c.batch_size = 16;
+    if (algo == "dqn_assembly") {  // a hold of 5 steps, 3-step returns, the dueling head, the goal scale
+      c.action_repeat = 5;
+      c.n_step = 3;
+      c.dueling = true;
+      c.double_dqn = true;
+      c.obs_scale = ObsScale::goal_scaled(5.0);
+    }
     return std::make_unique<DqnAgent>(c, 11);
   }
   PpoConfig c = PpoConfig::paper();
@@ -123,7 +130,7 @@ TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "td3"),
+INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "dqn_assembly", "td3"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(EnvState, RoundTripContinuesTheEpisodeAndTheStreams) {

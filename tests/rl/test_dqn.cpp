@@ -31,10 +31,13 @@ Mat<double> gaussian(Eigen::Index rows, Eigen::Index cols, Rng& rng, double sd) 
 
 // A small problem: two independently initialised networks (so Double DQN's
 // argmax and the target's argmax differ), and a batch mixing terminals.
+// With `dueling` the networks output V and the kActions advantages.
 struct TdProblem {
+  explicit TdProblem(bool dueling = false) : out(kActions + (dueling ? 1 : 0)) {}
+  int out;
   Rng rng{7};
-  MLP<double> online{{kObs, 8, 8, kActions}, Activation::relu, Activation::none, "online", rng};
-  MLP<double> target{{kObs, 8, 8, kActions}, Activation::relu, Activation::none, "target", rng};
+  MLP<double> online{{kObs, 8, 8, out}, Activation::relu, Activation::none, "online", rng};
+  MLP<double> target{{kObs, 8, 8, out}, Activation::relu, Activation::none, "target", rng};
   Mat<double> obs = gaussian(kBatch, kObs, rng, 1.0);
   Mat<double> next_obs = gaussian(kBatch, kObs, rng, 1.0);
   // Rewards of a few units, so Huber sees residuals on both sides of delta = 1.
@@ -43,12 +46,29 @@ struct TdProblem {
   std::vector<int> actions{0, 3, 1, 4, 2, 3};
 };
 
+// Q = V + A - mean(A) from a dueling output [V, A], written out per element.
+Mat<double> dueling_reference(const Mat<double>& out) {
+  Mat<double> q(out.rows(), out.cols() - 1);
+  for (Eigen::Index i = 0; i < out.rows(); ++i) {
+    double mean_a = 0;
+    for (Eigen::Index j = 1; j < out.cols(); ++j) mean_a += out(i, j);
+    mean_a /= static_cast<double>(out.cols() - 1);
+    for (Eigen::Index j = 1; j < out.cols(); ++j) q(i, j - 1) = out(i, 0) + out(i, j) - mean_a;
+  }
+  return q;
+}
+
 // The loss recomputed with tape-free inference and the textbook formula.
 double reference_loss(TdProblem& p, const TdLossOptions<double>& o) {
   Mat<double> q, q_next_target, q_next_online;
   p.online.infer(p.obs, q);
   p.target.infer(p.next_obs, q_next_target);
   p.online.infer(p.next_obs, q_next_online);
+  if (o.dueling) {
+    q = dueling_reference(q);
+    q_next_target = dueling_reference(q_next_target);
+    q_next_online = dueling_reference(q_next_online);
+  }
   double total = 0;
   for (int i = 0; i < kBatch; ++i) {
     Eigen::Index a_star = 0;
@@ -67,7 +87,7 @@ double reference_loss(TdProblem& p, const TdLossOptions<double>& o) {
 }
 
 void check_loss(const TdLossOptions<double>& options) {
-  TdProblem p;
+  TdProblem p(options.dueling);
   ag::Tape<double> tape;
   const double value = ag::rl::dqn_td_loss(tape, p.online, p.target, p.obs, p.actions, p.reward, p.next_obs,
                                            p.terminated, options)
@@ -104,6 +124,20 @@ TEST(DqnTdLoss, DoubleDqnValueAndGradient) {
   check_loss({0.99, TdLossKind::mse, 1.0, true});
 }
 TEST(DqnTdLoss, HuberValueAndGradient) { check_loss({0.99, TdLossKind::huber, 1.0, false}); }
+TEST(DqnTdLoss, DuelingValueAndGradient) { check_loss({0.99, TdLossKind::mse, 1.0, false, true}); }
+TEST(DqnTdLoss, DuelingDoubleDqnHuberValueAndGradient) { check_loss({0.9, TdLossKind::huber, 1.0, true, true}); }
+
+TEST(DqnQValues, DuelingIsValuePlusCentredAdvantages) {
+  ag::Tape<double> tape;
+  const Mat<double> out = (Mat<double>(2, 4) << 1, 2, 3, 4, -1, 0, 0, 3).finished();
+  const Mat<double> q = ag::rl::q_values(tape.constant(out), true).value();
+  // Row 0: V 1, A (2, 3, 4), mean 3 -> (0, 1, 2); row 1: V -1, A (0, 0, 3), mean 1 -> (-2, -2, 1).
+  const Mat<double> expected = (Mat<double>(2, 3) << 0, 1, 2, -2, -2, 1).finished();
+  EXPECT_TRUE(q.isApprox(expected, 1e-15)) << q;
+  // Without the head the output is Q itself.
+  EXPECT_EQ(ag::rl::q_values(tape.constant(out), false).value(), out);
+  EXPECT_THROW(ag::rl::q_values(tape.constant(Mat<double>::Ones(2, 1)), true), std::invalid_argument);
+}
 
 TEST(DqnTdLoss, HuberProblemHasResidualsOnBothSidesOfDelta) {
   // Guards the Huber check above: it exercises both branches only if some
@@ -189,7 +223,25 @@ TEST(DqnConfigTest, PaperIsTable4) {
   EXPECT_EQ(agent.q_network().num_parameters(), 22171);
 }
 
+TEST(DqnConfigTest, PaperLeavesEveryExtraOff) {
+  const DqnConfig c = DqnConfig::paper();
+  EXPECT_EQ(c.action_repeat, 1);
+  EXPECT_EQ(c.n_step, 1);
+  EXPECT_TRUE(c.obs_scale.empty());
+  EXPECT_FALSE(c.dueling);
+  EXPECT_FALSE(c.double_dqn);
+  EXPECT_EQ(c.init, ag::nn::Init::he);
+}
+
 TEST(DqnConfigTest, BadFieldsThrow) {
+  for (auto bad : std::vector<void (*)(DqnConfig&)>{[](DqnConfig& c) { c.action_repeat = 0; },
+                                                    [](DqnConfig& c) { c.n_step = 0; },
+                                                    [](DqnConfig& c) { c.obs_scale = {1.0, 2.0}; },
+                                                    [](DqnConfig& c) { c.obs_scale.assign(16, 1.0); c.obs_scale[3] = 0; }}) {
+    DqnConfig c = DqnConfig::paper();
+    bad(c);
+    EXPECT_THROW(c.validate(), std::invalid_argument);
+  }
   DqnConfig c = DqnConfig::paper();
   c.gamma = 1.5;
   EXPECT_THROW(c.validate(), std::invalid_argument);
@@ -225,6 +277,43 @@ TEST(DqnActions, GreedyActionIsArgmaxOfQMappedByDiscreteAction) {
     EXPECT_EQ(agent.greedy_action(obs), best);
     EXPECT_EQ(agent.act_deterministic(obs), ag::env::discrete_action(static_cast<int>(best)));
   }
+}
+
+TEST(DqnActions, DuelingGreedyActionIsArgmaxOfItsQValues) {
+  DqnConfig c = DqnConfig::paper();
+  c.dueling = true;
+  DqnAgent agent(c, 4);
+  EXPECT_EQ(agent.q_network().sizes().back(), ag::env::kNumDiscreteActions + 1);
+  Rng rng(12);
+  for (int trial = 0; trial < 20; ++trial) {
+    ag::env::Observation obs;
+    for (int k = 0; k < ag::env::kObsDim; ++k) obs(k) = rng.uniform(-1, 1);
+    ag::Tape<float> tape;
+    const Mat<float> q =
+        ag::rl::q_values(agent.q_network().forward(tape, tape.constant(ag::rl::to_row(obs))), true).value();
+    Eigen::Index best = 0;
+    q.row(0).maxCoeff(&best);
+    EXPECT_EQ(agent.greedy_action(obs), best);
+  }
+}
+
+TEST(DqnActions, ObsScaleActsLikeScaledObservations) {
+  // An agent with obs_scale s sees obs * s: its greedy action at obs is the
+  // unscaled twin's (same seed, same weights) at obs * s.
+  DqnConfig scaled = DqnConfig::paper();
+  scaled.obs_scale = ag::rl::ObsScale::goal_scaled(5.0);
+  DqnAgent a(scaled, 8), b(DqnConfig::paper(), 8);
+  Rng rng(13);
+  int differs_from_unscaled = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    ag::env::Observation obs;
+    for (int k = 0; k < ag::env::kObsDim; ++k) obs(k) = rng.uniform(-0.3, 0.3);
+    ag::env::Observation seen = obs;
+    for (int k : {0, 1, 2, 7}) seen(k) *= 5.0;
+    EXPECT_EQ(a.greedy_action(obs), b.greedy_action(seen));
+    differs_from_unscaled += a.greedy_action(obs) != b.greedy_action(obs);
+  }
+  EXPECT_GT(differs_from_unscaled, 0);  // the scale matters, so the check above can fail
 }
 
 ag::env::EnvConfig open_arena() {
@@ -266,6 +355,49 @@ TEST(DqnAgentTest, TargetIsHardCopiedOnTheInterval) {
   agent.train(env, 1, {});
   EXPECT_FALSE(same());
 }
+
+// With action_repeat k and n_step n, the buffer holds one transition per
+// decision of k steps, joined n at a time: replayed on a twin environment,
+// each slot's action index was held for its k steps and its reward is the
+// discounted sum of the (n k) scaled step rewards, its discount gamma^(n k).
+void check_multi_step_transitions(int action_repeat, int n_step) {
+  DqnConfig c = DqnConfig::paper();
+  c.action_repeat = action_repeat;
+  c.n_step = n_step;
+  c.reward_scale = 0.1;
+  c.warmup_steps = 1'000'000;  // no update, so the (random) actions come from epsilon = 1
+  DqnAgent agent(c, 21);
+  ag::env::EnvConfig arena = open_arena();
+  arena.max_steps = 1000;  // one episode: no end inside the window
+  ag::env::DroneEnv env(arena, 21), twin(arena, 21);
+  constexpr int kDecisions = 12;
+  agent.train(env, static_cast<long>(kDecisions) * action_repeat, {});
+  ASSERT_FALSE(env.episode_over());
+  twin.reset();
+  const auto& buffer = agent.replay();
+  // Decisions still pending in the n-step ring are not stored yet.
+  ASSERT_EQ(buffer.size(), kDecisions - (n_step - 1));
+  // Replay the stored decisions (slot d holds decision d's action); the
+  // last n - 1 decisions are still pending and not needed for the sums below.
+  std::vector<double> rewards;
+  for (Eigen::Index d = 0; d < buffer.size(); ++d)
+    for (int k = 0; k < action_repeat; ++k)
+      rewards.push_back(c.reward_scale *
+                        twin.step(ag::env::discrete_action(buffer.action_index()[static_cast<std::size_t>(d)])).reward);
+  for (Eigen::Index slot = 0; slot + n_step <= buffer.size(); ++slot) {
+    double sum = 0, discount = 1;
+    for (int j = 0; j < n_step * action_repeat; ++j) {
+      sum += discount * rewards[static_cast<std::size_t>(slot * action_repeat + j)];
+      discount *= c.gamma;
+    }
+    EXPECT_NEAR(buffer.reward()(slot), sum, 1e-4 * (1 + std::abs(sum))) << "slot " << slot;
+    EXPECT_NEAR(agent.slot_discount(slot), discount, 1e-6) << "slot " << slot;
+  }
+}
+
+TEST(DqnAgentTest, HeldActionsBecomeOneTransitionPerDecision) { check_multi_step_transitions(5, 1); }
+TEST(DqnAgentTest, NStepTransitionsSumTheNextDecisions) { check_multi_step_transitions(1, 3); }
+TEST(DqnAgentTest, HeldNStepTransitions) { check_multi_step_transitions(4, 2); }
 
 TEST(DqnAgentTest, SameSeedSameParameters) {
   DqnConfig c = DqnConfig::paper();

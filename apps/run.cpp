@@ -258,7 +258,8 @@ namespace {
 constexpr const char* kCheckpointFile = "checkpoint.agck";
 constexpr const char* kEpisodesHeader =
     "episode,end_step,return,length,success,crash,out_of_bounds,depleted,truncated,battery_used";
-constexpr const char* kCurveHeader = "step,success_rate,battery_used,mean_return,crash_rate,mean_length";
+constexpr const char* kCurveHeader =
+    "step,success_rate,battery_used,mean_return,crash_rate,mean_length,out_of_bounds_rate,truncation_rate";
 
 // The state of a training run between two chunks: the agent, its training
 // environment and how far the two logs had been written.
@@ -413,7 +414,11 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
       fs::remove(checkpoint);
     }
     CsvLog episodes(dir / "episodes.csv", kEpisodesHeader, /*append=*/resumed.has_value());
-    CsvLog curve(dir / "curve.csv", kCurveHeader, /*append=*/resumed.has_value());
+    // The curve's columns: the evaluation's, then the agent's diagnostics
+    // (rl/diagnostics.hpp; their names do not depend on its state).
+    std::string curve_header = kCurveHeader;
+    for (const auto& d : agent->diagnostics()) curve_header += "," + d.name;
+    CsvLog curve(dir / "curve.csv", curve_header, /*append=*/resumed.has_value());
     Progress progress(label, spec.steps);
     std::deque<bool> recent;  // the last 20 episodes' success, for progress
     long n_episodes = 0;
@@ -434,8 +439,14 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
     auto curve_point = [&](long step) {
       const auto s = rl::summarize(rl::evaluate_policy(rl::deterministic_policy(*agent), spec.eval_env, spec.eval_seed(),
                                                spec.curve_episodes, 0));
-      curve.row(std::to_string(step) + "," + fmt(s.success_rate) + "," + fmt(s.battery_used) + "," +
-                fmt(s.mean_return) + "," + fmt(s.crash_rate) + "," + fmt(s.mean_length));
+      std::string row = std::to_string(step) + "," + fmt(s.success_rate) + "," + fmt(s.battery_used) + "," +
+                        fmt(s.mean_return) + "," + fmt(s.crash_rate) + "," + fmt(s.mean_length) + "," +
+                        fmt(s.out_of_bounds_rate) + "," + fmt(s.truncation_rate);
+      for (const auto& d : agent->diagnostics()) {
+        row += ',';
+        row += fmt(d.value);
+      }
+      curve.row(row);
     };
     // A boundary of `period` at `done` (period 0: never).
     auto at = [](long done, long period) { return period > 0 && done % period == 0; };

@@ -7,7 +7,8 @@
 //   config.json          the fully resolved configuration (+ version, commit; the
 //                        wall-clock timestamp is kept apart under "provenance")
 //   episodes.csv         one row per finished training episode
-//   curve.csv            periodic deterministic evaluations (the learning curve)
+//   curve.csv            periodic deterministic evaluations (the learning curve),
+//                        then the agent's diagnostics (rl/diagnostics.hpp)
 //   eval.json            the final evaluation: per-episode results and a summary
 //   trajectories.csv     positions of the first evaluation episodes (for plots)
 //   weights.safetensors  the trained networks

@@ -8,6 +8,7 @@
 // and checkpoints without the agent knowing about them.
 #include <autograd/tape.hpp>
 #include <env/drone_env.hpp>
+#include <rl/diagnostics.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -78,6 +79,10 @@ class Agent {
   // restoring a saved state into an agent built from the same config and
   // seed continues training bit for bit as if it had never stopped.
   virtual void visit_state(StateVisitor& v) = 0;
+  // How the networks see the states visited lately (rl/diagnostics.hpp),
+  // written beside each learning-curve point; must not change the agent's
+  // state or draw random numbers. Empty for an agent without a probe.
+  virtual Diagnostics diagnostics() { return {}; }
 };
 
 }  // namespace ag::rl

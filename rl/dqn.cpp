@@ -194,6 +194,16 @@ env::Vec3 DqnAgent::act_deterministic(const env::Observation& obs) {
   return env::discrete_action(greedy_action(obs));
 }
 
+Diagnostics DqnAgent::diagnostics() {
+  return probe_discrete(replay_, obs_scale_, [this](const Mat<float>& obs, Mat<float>& q) {
+    q_.infer(obs, q);
+    if (!config_.dueling) return;
+    const Mat<float> a = q.rightCols(env::kNumDiscreteActions);
+    const Eigen::VectorXf v = q.col(0) - a.rowwise().mean();
+    q = a.colwise() + v;
+  });
+}
+
 float DqnAgent::update() {
   replay_.sample(config_.batch_size, replay_rng_, batch_);
   obs_scale_.apply(batch_.obs);

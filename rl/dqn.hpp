@@ -123,6 +123,7 @@ class DqnAgent final : public Agent {
   long steps_done() const override { return steps_; }
   std::vector<Parameter<float>*> parameters() override;
   void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
+  Diagnostics diagnostics() override;           // probe_discrete on the online network
 
   // The index of the greedy action (argmax_a Q(obs, a)), tape-free.
   int greedy_action(const env::Observation& obs);

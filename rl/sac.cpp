@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -234,6 +235,32 @@ env::Vec3 SacAgent::act(const env::Observation& obs) {
     a(j) = std::tanh(static_cast<double>(actor_out_(0, j) + sigma * static_cast<float>(rng_.normal())));
   }
   return a;
+}
+
+Diagnostics SacAgent::diagnostics() {
+  const float lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
+  double sigma_sum = 0;
+  Eigen::Index sigma_count = 0;
+  ContinuousProbe probe;
+  probe.actor = [&](const Mat<float>& obs, Mat<float>& actions) {
+    Mat<float> out;
+    actor_.infer(obs, out);
+    actions = out.leftCols(env::kActDim).array().tanh();
+    sigma_sum = out.rightCols(env::kActDim).array().max(lo).min(hi).exp().cast<double>().sum();
+    sigma_count = out.rows() * env::kActDim;
+  };
+  probe.critic = [this](const Mat<float>& obs, const Mat<float>& actions, Mat<float>& q) {
+    Mat<float> sa(obs.rows(), obs.cols() + actions.cols()), q2;
+    sa << obs, actions;
+    q1_.infer(sa, q);
+    q2_.infer(sa, q2);
+    q = q.cwiseMin(q2);
+  };
+  Diagnostics d = probe_continuous(buffer_, obs_scale_, probe, 0);
+  d.push_back({"policy_sigma", sigma_count > 0 ? sigma_sum / static_cast<double>(sigma_count)
+                                               : std::numeric_limits<double>::quiet_NaN()});
+  d.push_back({"alpha", alpha_});
+  return d;
 }
 
 // One update: critics on the TD target, then the actor against the freshly

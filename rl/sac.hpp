@@ -148,6 +148,9 @@ class SacAgent : public Agent {
   long steps_done() const override { return steps_done_; }
   std::vector<Parameter<float>*> parameters() override;
   void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
+  // probe_continuous at tanh(mean), plus policy_sigma (the mean sigma of the
+  // pre-tanh Gaussian over the probed states) and alpha.
+  Diagnostics diagnostics() override;
 
   // One gradient update from a minibatch of the buffer (critics, actor,
   // temperature, targets); train() calls it once warm. Throws

@@ -194,6 +194,19 @@ env::Vec3 Td3Agent::act(const env::Observation& obs) {
   return a;
 }
 
+Diagnostics Td3Agent::diagnostics() {
+  ContinuousProbe probe;
+  probe.actor = [this](const Mat<float>& obs, Mat<float>& actions) { actor_.infer(obs, actions); };
+  probe.critic = [this](const Mat<float>& obs, const Mat<float>& actions, Mat<float>& q) {
+    Mat<float> sa(obs.rows(), obs.cols() + actions.cols()), q2;
+    sa << obs, actions;
+    q1_.infer(sa, q);
+    q2_.infer(sa, q2);
+    q = q.cwiseMin(q2);
+  };
+  return probe_continuous(buffer_, obs_scale_, probe, config_.exploration_sigma);
+}
+
 // Critics every update; actor and all three targets every policy_delay-th,
 // the actor recorded after the critic step so it reads the new critic.
 void Td3Agent::update() {

@@ -104,6 +104,7 @@ class Td3Agent : public Agent {
   long steps_done() const override { return steps_done_; }
   std::vector<Parameter<float>*> parameters() override;
   void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
+  Diagnostics diagnostics() override;           // probe_continuous, with the exploration sigma
 
   // One critic update; every policy_delay-th also steps the actor and the
   // three targets. Throws std::logic_error if the buffer is empty.

@@ -20,19 +20,19 @@ NLOHMANN_JSON_SERIALIZE_ENUM(TdLossKind, {{TdLossKind::mse, "mse"}, {TdLossKind:
 NLOHMANN_JSON_SERIALIZE_ENUM(EpsilonSchedule,
                              {{EpsilonSchedule::multiplicative, "multiplicative"}, {EpsilonSchedule::linear, "linear"}})
 
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SacConfig, hidden, buffer_capacity, batch_size, warmup, gamma, tau, actor_lr,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SacConfig, hidden, replay_capacity, batch_size, warmup, gamma, tau, actor_lr,
                                    critic_lr, alpha_lr, alpha, auto_alpha, target_entropy, log_std_min, log_std_max,
                                    updates_per_step, random_warmup_actions, actor_head_scale, reward_scale,
                                    grad_clip_norm, n_step, action_repeat, critic_huber_delta, obs_scale, init)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DqnConfig, hidden, replay_capacity, batch_size, warmup_steps,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DqnConfig, hidden, replay_capacity, batch_size, warmup,
                                    target_update_interval, update_every, gamma, lr, loss, huber_delta, double_dqn,
-                                   max_grad_norm, reward_scale, epsilon_schedule, epsilon_start, epsilon_end, epsilon_decay,
+                                   grad_clip_norm, reward_scale, epsilon_schedule, epsilon_start, epsilon_end, epsilon_decay,
                                    total_steps, exploration_fraction, action_repeat, n_step, obs_scale, dueling,
                                    init)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PpoConfig, hidden, n_steps, epochs, minibatch_size, gamma, gae_lambda, clip_range,
-                                   entropy_coef, value_coef, max_grad_norm, lr, normalize_advantages, log_std_init,
+                                   entropy_coef, value_coef, grad_clip_norm, lr, normalize_advantages, log_std_init,
                                    learn_log_std, init, reward_scale)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Td3Config, hidden, buffer_capacity, batch_size, warmup, gamma, tau, actor_lr,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Td3Config, hidden, replay_capacity, batch_size, warmup, gamma, tau, actor_lr,
                                    critic_lr, exploration_sigma, target_noise_sigma, target_noise_clip, policy_delay,
                                    updates_per_step, random_warmup_actions, actor_head_scale, reward_scale,
                                    grad_clip_norm, action_repeat, n_step, critic_huber_delta, obs_scale, init)
@@ -76,8 +76,23 @@ void check_integer_fields(const nlohmann::json& j, const nlohmann::json& default
   }
 }
 
+// Hyperparameters that had another name in one agent: one name per concept
+// now, and the old one refused with the new one named.
+const std::map<std::string, std::string>& renamed_keys() {
+  static const std::map<std::string, std::string> renamed = {
+      {"buffer_capacity", "replay_capacity"}, {"warmup_steps", "warmup"}, {"max_grad_norm", "grad_clip_norm"}};
+  return renamed;
+}
+
+void refuse_renamed(const std::string& key, const std::string& where) {
+  const auto r = renamed_keys().find(key);
+  if (r != renamed_keys().end())
+    throw std::invalid_argument(where + "'" + key + "' is now called '" + r->second + "'");
+}
+
 template <class Config>
 Config parse_config(const nlohmann::json& j, const char* algo) {
+  for (const auto& [key, value] : j.items()) refuse_renamed(key, std::string(algo) + " configuration: ");
   check_integer_fields(j, nlohmann::json(Config{}), algo);
   Config c;
   try {
@@ -151,6 +166,7 @@ void apply_override(nlohmann::json& config, const std::string& key_value) {
   const std::string key = key_value.substr(0, eq);
   const std::string text = key_value.substr(eq + 1);
   if (!config.contains(key)) {
+    refuse_renamed(key, "hyperparameter ");
     std::vector<std::string> keys;
     for (const auto& [k, v] : config.items()) keys.push_back(k);
     throw std::invalid_argument("unknown hyperparameter '" + key + "' (allowed: " + joined(keys) + ")");

@@ -39,13 +39,13 @@ void DqnConfig::validate() const {
   check.hidden_layers(hidden);
   check.require(replay_capacity > 0, "replay_capacity", replay_capacity, "must be > 0");
   check.require(batch_size > 0, "batch_size", batch_size, "must be > 0");
-  check.require(warmup_steps >= 1, "warmup_steps", warmup_steps, "must be >= 1");
+  check.require(warmup >= 1, "warmup", warmup, "must be >= 1");
   check.require(target_update_interval > 0, "target_update_interval", target_update_interval, "must be > 0");
   check.require(update_every > 0, "update_every", update_every, "must be > 0");
   check.require(gamma >= 0 && gamma <= 1, "gamma", gamma, "must be in [0, 1]");
   check.require(lr > 0 && std::isfinite(lr), "lr", lr, "must be > 0 and finite");
   check.require(huber_delta > 0, "huber_delta", huber_delta, "must be > 0");
-  check.require(max_grad_norm >= 0 && std::isfinite(max_grad_norm), "max_grad_norm", max_grad_norm,
+  check.require(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm), "grad_clip_norm", grad_clip_norm,
                 "must be >= 0 (0 = off) and finite");
   check.require(reward_scale > 0 && std::isfinite(reward_scale), "reward_scale", reward_scale,
                 "must be > 0 and finite");
@@ -220,7 +220,7 @@ float DqnAgent::update() {
                   multi_step ? bootstrap_terminated_ : batch_.terminated, options);
   require_finite_loss(loss.item(), "DQN TD loss", steps_);
   tape_.backward(loss);  // the gradients are zero: every update leaves them so
-  if (config_.max_grad_norm > 0) nn::clip_grad_norm(adam_.parameters(), static_cast<float>(config_.max_grad_norm));
+  if (config_.grad_clip_norm > 0) nn::clip_grad_norm(adam_.parameters(), static_cast<float>(config_.grad_clip_norm));
   adam_.step_and_zero_grad();
   ++updates_;
   return loss.item();
@@ -245,7 +245,7 @@ void DqnAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
     assembly_.record(r, replay_, slot_discount_);
     ++steps_;
 
-    if (steps_ >= config_.warmup_steps) {
+    if (replay_.size() >= config_.warmup) {
       if (steps_ % config_.update_every == 0) update();
       if (steps_ % config_.target_update_interval == 0) nn::hard_update(q_target_.parameters(), q_.parameters());
     }

@@ -37,7 +37,7 @@ struct DqnConfig {
   std::vector<int> hidden = {128, 128};  // Q network 16 -> hidden... -> 27, ReLU
   long replay_capacity = 40'000;
   int batch_size = 64;
-  long warmup_steps = 1'000;            // environment steps before the first update
+  long warmup = 1'000;             // updates start once the replay holds this many transitions
   long target_update_interval = 400;    // environment steps between hard target updates
   int update_every = 1;                 // environment steps per gradient update
   double gamma = 0.99;
@@ -45,7 +45,7 @@ struct DqnConfig {
   TdLossKind loss = TdLossKind::mse;
   double huber_delta = 1.0;
   bool double_dqn = false;
-  double max_grad_norm = 0;  // 0: no clipping
+  double grad_clip_norm = 0;  // 0: no clipping
   // Multiplies every reward as it enters the replay (1: the paper's scale).
   double reward_scale = 1.0;
 

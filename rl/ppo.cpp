@@ -53,7 +53,7 @@ void PpoConfig::validate() const {
   check.require(entropy_coef >= 0 && std::isfinite(entropy_coef), "entropy_coef", entropy_coef,
                 "must be >= 0 and finite");
   check.require(value_coef >= 0 && std::isfinite(value_coef), "value_coef", value_coef, "must be >= 0 and finite");
-  check.require(max_grad_norm >= 0 && std::isfinite(max_grad_norm), "max_grad_norm", max_grad_norm,
+  check.require(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm), "grad_clip_norm", grad_clip_norm,
                 "must be >= 0 (0 = off) and finite");
   check.require(lr > 0 && std::isfinite(lr), "lr", lr, "must be > 0 and finite");
   check.require(reward_scale > 0 && std::isfinite(reward_scale), "reward_scale", reward_scale,
@@ -338,7 +338,7 @@ float PpoAgent::update_minibatch(std::span<const int> rows) {
                                        mb_ret_, loss_options_);
   require_finite_loss(loss.total.item(), "PPO loss", steps_);
   tape_.backward(loss.total);  // the gradients are zero: every update leaves them so
-  if (config_.max_grad_norm > 0) nn::clip_grad_norm(trained_, static_cast<float>(config_.max_grad_norm));
+  if (config_.grad_clip_norm > 0) nn::clip_grad_norm(trained_, static_cast<float>(config_.grad_clip_norm));
   adam_.step_and_zero_grad();
 
   const Mat<float>& rho = loss.ratio.value();

@@ -37,7 +37,7 @@ struct PpoConfig {
   double clip_range = 0.2;
   double entropy_coef = 0.01;
   double value_coef = 0.5;               // (decided)
-  double max_grad_norm = 0.5;            // (decided); 0: no clipping
+  double grad_clip_norm = 0.5;            // (decided); 0: no clipping
   double lr = 3e-4;
   bool normalize_advantages = true;      // per minibatch (decided)
   // Multiplies every reward before GAE. The terminal rewards (+-100..300)

@@ -43,7 +43,7 @@ SacConfig SacConfig::tuned() {
 void SacConfig::validate() const {
   const FieldCheck check("SacConfig");
   check.hidden_layers(hidden);
-  if (buffer_capacity <= 0) check.fail("buffer_capacity", std::to_string(buffer_capacity), "must be > 0");
+  if (replay_capacity <= 0) check.fail("replay_capacity", std::to_string(replay_capacity), "must be > 0");
   if (batch_size <= 0) check.fail("batch_size", std::to_string(batch_size), "must be > 0");
   if (warmup < 0) check.fail("warmup", std::to_string(warmup), "must be >= 0");
   if (!(gamma >= 0 && gamma <= 1)) check.fail("gamma", std::to_string(gamma), "must lie in [0, 1]");
@@ -178,7 +178,7 @@ SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
                  nn::Activation::none, "q2_target", rng_, config_.init),
       log_alpha_("log_alpha", Mat<float>::Constant(1, 1, static_cast<float>(std::log(config_.alpha)))),
       alpha_(static_cast<float>(config_.alpha)),
-      buffer_(config_.buffer_capacity, env::kObsDim, env::kActDim),
+      buffer_(config_.replay_capacity, env::kObsDim, env::kActDim),
       batch_(buffer_.make_batch(config_.batch_size)),
       noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
       next_noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
@@ -188,7 +188,7 @@ SacAgent::SacAgent(const SacConfig& config, std::uint64_t seed)
       obs_scale_(config_.obs_scale),
       unit_seed_(Mat<float>::Ones(1, 1)),
       assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale),
-      slot_discount_(assembly_.make_slot_discounts(config_.buffer_capacity)) {
+      slot_discount_(assembly_.make_slot_discounts(config_.replay_capacity)) {
   if (variable_discount()) bootstrap_terminated_.setZero(config_.batch_size, 1);
   if (config_.actor_head_scale != 1.0) {
     Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;

@@ -26,7 +26,7 @@ namespace ag::rl {
 
 struct SacConfig {
   std::vector<int> hidden = {128, 128};  // ReLU hidden layers of actor and critics
-  long buffer_capacity = 40'000;
+  long replay_capacity = 40'000;
   int batch_size = 64;
   long warmup = 1'500;          // updates start once the buffer holds this many transitions
   double gamma = 0.99;

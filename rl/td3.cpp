@@ -41,7 +41,7 @@ Td3Config Td3Config::tuned() {
 void Td3Config::validate() const {
   const FieldCheck check("Td3Config");
   check.hidden_layers(hidden);
-  if (buffer_capacity <= 0) check.fail("buffer_capacity", std::to_string(buffer_capacity), "must be > 0");
+  if (replay_capacity <= 0) check.fail("replay_capacity", std::to_string(replay_capacity), "must be > 0");
   if (batch_size <= 0) check.fail("batch_size", std::to_string(batch_size), "must be > 0");
   if (warmup < 0) check.fail("warmup", std::to_string(warmup), "must be >= 0");
   if (!(gamma >= 0 && gamma <= 1)) check.fail("gamma", std::to_string(gamma), "must lie in [0, 1]");
@@ -148,7 +148,7 @@ Td3Agent::Td3Agent(const Td3Config& config, std::uint64_t seed)
       q2_(make_critic(config_, "q2", rng_)),
       q1_target_(make_critic(config_, "q1_target", rng_)),
       q2_target_(make_critic(config_, "q2_target", rng_)),
-      buffer_(config_.buffer_capacity, env::kObsDim, env::kActDim),
+      buffer_(config_.replay_capacity, env::kObsDim, env::kActDim),
       batch_(buffer_.make_batch(config_.batch_size)),
       smoothing_noise_(Mat<float>::Zero(config_.batch_size, env::kActDim)),
       obs_row_(Mat<float>::Zero(1, env::kObsDim)),
@@ -156,7 +156,7 @@ Td3Agent::Td3Agent(const Td3Config& config, std::uint64_t seed)
       obs_scale_(config_.obs_scale),
       unit_seed_(Mat<float>::Ones(1, 1)),
       assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale),
-      slot_discount_(assembly_.make_slot_discounts(config_.buffer_capacity)) {
+      slot_discount_(assembly_.make_slot_discounts(config_.replay_capacity)) {
   if (assembly_.variable_discount()) bootstrap_terminated_.setZero(config_.batch_size, 1);
   if (config_.actor_head_scale != 1.0) {
     Parameter<float>& head = actor_.layer(actor_.num_layers() - 1).weight;

@@ -23,7 +23,7 @@ namespace ag::rl {
 
 struct Td3Config {
   std::vector<int> hidden = {128, 128};
-  long buffer_capacity = 40'000;
+  long replay_capacity = 40'000;
   int batch_size = 64;
   long warmup = 1'500;             // updates start once the buffer holds this many transitions
   double gamma = 0.99;

@@ -32,7 +32,7 @@ struct TapeUpdate {
 
   static ag::rl::DqnConfig config() {
     ag::rl::DqnConfig c = ag::rl::DqnConfig::paper();
-    c.warmup_steps = 1'000'000;
+    c.warmup = 1'000'000;
     return c;
   }
   TapeUpdate() : agent(config(), 1), env(ag::env::EnvConfig{}, 1) { agent.train(env, 5'000, {}); }

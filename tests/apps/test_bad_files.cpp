@@ -367,6 +367,9 @@ INSTANTIATE_TEST_SUITE_P(
                 {"spec.json", "batch_size", "> 0"}},
         BadFile{"spec_unknown_hyperparameter", spec_with([](json& j) { j["algo_config"]["gamma_"] = 0.9; }),
                 kRunSpec, {"spec.json", "gamma_"}},
+        BadFile{"spec_renamed_hyperparameter",
+                spec_with([](json& j) { j["algo_config"]["max_grad_norm"] = j["algo_config"]["grad_clip_norm"]; }),
+                kRunSpec, {"spec.json", "max_grad_norm", "grad_clip_norm"}},
         BadFile{"spec_number_overflow",
                 [](const fs::path& inputs) {
                   // 1e999 is valid JSON syntax but no double: what a writer of
@@ -391,8 +394,8 @@ INSTANTIATE_TEST_SUITE_P(
                 {"hp.json", "gamma", "1.5", "[0, 1]"}},
         BadFile{"config_zero_batch_size", file_text("hp.json", R"({"batch_size": 0})"), kTrainConfig,
                 {"hp.json", "batch_size", "> 0"}},
-        BadFile{"config_negative_warmup", file_text("hp.json", R"({"warmup_steps": -100})"), kTrainConfig,
-                {"hp.json", "warmup_steps", "-100", ">= 1"}},
+        BadFile{"config_negative_warmup", file_text("hp.json", R"({"warmup": -100})"), kTrainConfig,
+                {"hp.json", "warmup", "-100", ">= 1"}},
         BadFile{"config_no_hidden_layer", file_text("hp.json", R"({"hidden": []})"), kTrainConfig,
                 {"hp.json", "hidden"}},
 

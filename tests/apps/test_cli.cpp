@@ -84,6 +84,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"train_unknown_preset", train({"--algo", "dqn", "--preset", "fancy"}), {"fancy", "paper"}},
         BadInput{"train_unknown_hyperparameter", train({"--algo", "dqn", "--set", "nosuchkey=1"}),
                  {"nosuchkey", "gamma"}},
+        BadInput{"train_renamed_hyperparameter", train({"--algo", "sac", "--set", "buffer_capacity=100"}),
+                 {"buffer_capacity", "replay_capacity"}},
+        BadInput{"train_renamed_hyperparameter_dqn", train({"--algo", "dqn", "--set", "warmup_steps=100"}),
+                 {"warmup_steps", "warmup"}},
         BadInput{"train_hyperparameter_not_a_number", train({"--algo", "dqn", "--set", "gamma=abc"}),
                  {"gamma", "abc", "number"}},
         BadInput{"train_hyperparameter_not_an_integer", train({"--algo", "dqn", "--set", "batch_size=1.5"}),
@@ -191,7 +195,7 @@ const std::vector<std::string> kRunFiles = {"config.json", "episodes.csv", "curv
 std::vector<std::string> tiny_dqn(std::uint64_t seed, const std::string& out) {
   return {"train", "--algo", "dqn", "--seed", std::to_string(seed), "--steps", "300", "--eval-every", "100",
           "--curve-episodes", "1", "--eval-episodes", "2", "--trajectories", "1", "--max-steps", "100",
-          "--set", "warmup_steps=50", "--set", "batch_size=16", "--out", out, "--quiet"};
+          "--set", "warmup=50", "--set", "batch_size=16", "--out", out, "--quiet"};
 }
 
 TEST(Cli, TrainWritesTheWholeRunDirectoryAndSkipsItWhenComplete) {
@@ -212,7 +216,7 @@ TEST(Cli, TrainWritesTheWholeRunDirectoryAndSkipsItWhenComplete) {
   EXPECT_FALSE(config.at("version").get<std::string>().empty());
   EXPECT_FALSE(config.at("commit").get<std::string>().empty());
   const json& hp = config.at("algo_config");
-  EXPECT_EQ(hp.at("warmup_steps"), 50);              // --set
+  EXPECT_EQ(hp.at("warmup"), 50);              // --set
   EXPECT_EQ(hp.at("batch_size"), 16);                // --set
   EXPECT_EQ(hp.at("gamma"), 0.95);                   // --config
   EXPECT_EQ(hp.at("target_update_interval"), 50);    // --config

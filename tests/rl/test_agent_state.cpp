@@ -27,7 +27,7 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
   // SAC and TD3 name these fields alike.
   auto off_policy = [&](auto c) {
     c.hidden = hidden;
-    c.buffer_capacity = 700;  // wraps within the test
+    c.replay_capacity = 700;  // wraps within the test
     c.warmup = 200;
     c.batch_size = 16;
     return c;
@@ -43,7 +43,7 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     DqnConfig c = DqnConfig::paper();
     c.hidden = hidden;
     c.replay_capacity = 700;
-    c.warmup_steps = 200;
+    c.warmup = 200;
     c.batch_size = 16;
     if (algo == "dqn_assembly") {  // a hold of 5 steps, 3-step returns, the dueling head, the goal scale
       c.action_repeat = 5;
@@ -177,7 +177,7 @@ TEST(EnvState, ImpossibleStateIsRefusedAndLeavesTheEnvironmentUnchanged) {
 TEST(NonFiniteGuard, NanParameterStopsTheNextUpdateNamingTheStepAndTheLoss) {
   DqnConfig c = DqnConfig::paper();
   c.hidden = {8, 8};
-  c.warmup_steps = 100;
+  c.warmup = 100;
   c.batch_size = 8;
   DqnAgent agent(c, 1);
   env::DroneEnv env(env::EnvConfig{}, 1);

@@ -36,7 +36,7 @@ auto config_for(int action_repeat, int n_step) {
   using Config = std::decay_t<decltype(std::declval<const Agent&>().config())>;
   Config c = Config::paper();
   c.hidden = {32, 32};
-  c.buffer_capacity = 1000;
+  c.replay_capacity = 1000;
   c.action_repeat = action_repeat;
   c.n_step = n_step;
   c.gamma = 0.9;  // far from 1 so a wrong power shows
@@ -178,7 +178,7 @@ TEST(DecisionAssembly, FoldedMaskCarriesEachSlotsDiscount) {
 ag::rl::Td3Config td3_with_hold(int action_repeat) {
   ag::rl::Td3Config c = ag::rl::Td3Config::paper();
   c.hidden = {16, 16};
-  c.buffer_capacity = 300;  // wraps within the test
+  c.replay_capacity = 300;  // wraps within the test
   c.warmup = 100;
   c.batch_size = 16;
   c.random_warmup_actions = true;

@@ -148,7 +148,7 @@ TEST(AgentDiagnostics, ProbingLeavesTrainingBitForBitTheSame) {
   check_probe_leaves_training_alone<Td3Agent>(td3, "td3");
   DqnConfig dqn = DqnConfig::paper();
   dqn.hidden = {16, 16};
-  dqn.warmup_steps = 100;
+  dqn.warmup = 100;
   dqn.dueling = true;
   check_probe_leaves_training_alone<DqnAgent>(dqn, "dqn");
 }

@@ -211,7 +211,7 @@ TEST(DqnConfigTest, PaperIsTable4) {
   EXPECT_EQ(c.hidden, (std::vector<int>{128, 128}));
   EXPECT_EQ(c.replay_capacity, 40'000);
   EXPECT_EQ(c.batch_size, 64);
-  EXPECT_EQ(c.warmup_steps, 1'000);
+  EXPECT_EQ(c.warmup, 1'000);
   EXPECT_EQ(c.target_update_interval, 400);
   EXPECT_DOUBLE_EQ(c.gamma, 0.99);
   EXPECT_DOUBLE_EQ(c.lr, 3e-4);
@@ -324,7 +324,7 @@ ag::env::EnvConfig open_arena() {
 
 TEST(DqnAgentTest, UpdatesStartAfterWarmupAndEpsilonFollows) {
   DqnConfig c = DqnConfig::paper();
-  c.warmup_steps = 10;
+  c.warmup = 10;
   DqnAgent agent(c, 5);
   ag::env::DroneEnv env(open_arena(), 5);
   agent.train(env, 60, {});
@@ -337,7 +337,7 @@ TEST(DqnAgentTest, UpdatesStartAfterWarmupAndEpsilonFollows) {
 
 TEST(DqnAgentTest, TargetIsHardCopiedOnTheInterval) {
   DqnConfig c = DqnConfig::paper();
-  c.warmup_steps = 10;
+  c.warmup = 10;
   c.target_update_interval = 20;
   DqnAgent agent(c, 6);
   ag::env::DroneEnv env(open_arena(), 6);
@@ -365,7 +365,7 @@ void check_multi_step_transitions(int action_repeat, int n_step) {
   c.action_repeat = action_repeat;
   c.n_step = n_step;
   c.reward_scale = 0.1;
-  c.warmup_steps = 1'000'000;  // no update, so the (random) actions come from epsilon = 1
+  c.warmup = 1'000'000;  // no update, so the (random) actions come from epsilon = 1
   DqnAgent agent(c, 21);
   ag::env::EnvConfig arena = open_arena();
   arena.max_steps = 1000;  // one episode: no end inside the window
@@ -401,7 +401,7 @@ TEST(DqnAgentTest, HeldNStepTransitions) { check_multi_step_transitions(4, 2); }
 
 TEST(DqnAgentTest, SameSeedSameParameters) {
   DqnConfig c = DqnConfig::paper();
-  c.warmup_steps = 50;
+  c.warmup = 50;
   DqnAgent a(c, 9), b(c, 9);
   ag::env::DroneEnv ea(open_arena(), 9), eb(open_arena(), 9);
   a.train(ea, 200, {});

@@ -32,7 +32,7 @@ TEST(LearnDqn, ReachesHalfSuccessInTheOpenArenaWithin30kSteps) {
   for (const std::uint64_t seed : {1ull, 2ull, 3ull}) {
     ag::rl::DqnConfig c = ag::rl::DqnConfig::paper();
     c.loss = ag::rl::TdLossKind::huber;
-    c.max_grad_norm = 10;
+    c.grad_clip_norm = 10;
     c.epsilon_schedule = ag::rl::EpsilonSchedule::linear;
     c.total_steps = kBudget;
     c.exploration_fraction = 0.3;

@@ -197,7 +197,7 @@ TEST(PpoConfigTest, PaperValuesAndDecidedValues) {
   EXPECT_EQ(c.epochs, 10);
   EXPECT_EQ(c.minibatch_size, 64);
   EXPECT_DOUBLE_EQ(c.value_coef, 0.5);
-  EXPECT_DOUBLE_EQ(c.max_grad_norm, 0.5);
+  EXPECT_DOUBLE_EQ(c.grad_clip_norm, 0.5);
   PpoAgent agent(c, 1);
   // actor 16*128+128 + 128*128+128 + 128*3+3 = 2176 + 16512 + 387 = 19075;
   // critic ... + 128*1+1 = 2176 + 16512 + 129 = 18817.

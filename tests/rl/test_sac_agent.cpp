@@ -22,7 +22,7 @@ SacConfig small_config() {
   SacConfig c = SacConfig::paper();
   c.hidden = {32, 32};
   c.warmup = 100;
-  c.buffer_capacity = 1000;
+  c.replay_capacity = 1000;
   return c;
 }
 
@@ -280,7 +280,7 @@ TEST(Evaluate, SameSeedSameEpisodesAndSummaryFromThem) {
 TEST(SacConfigPresets, PaperTable4) {
   const SacConfig p = SacConfig::paper();
   EXPECT_EQ(p.hidden, (std::vector<int>{128, 128}));
-  EXPECT_EQ(p.buffer_capacity, 40'000);
+  EXPECT_EQ(p.replay_capacity, 40'000);
   EXPECT_EQ(p.batch_size, 64);
   EXPECT_EQ(p.warmup, 1'500);
   EXPECT_DOUBLE_EQ(p.gamma, 0.99);

@@ -200,7 +200,7 @@ ag::rl::Td3Config small_config() {
   ag::rl::Td3Config c = ag::rl::Td3Config::paper();
   c.hidden = {32, 32};
   c.warmup = 100;
-  c.buffer_capacity = 1000;
+  c.replay_capacity = 1000;
   return c;
 }
 

@@ -20,19 +20,22 @@ NLOHMANN_JSON_SERIALIZE_ENUM(TdLossKind, {{TdLossKind::mse, "mse"}, {TdLossKind:
 NLOHMANN_JSON_SERIALIZE_ENUM(EpsilonSchedule,
                              {{EpsilonSchedule::multiplicative, "multiplicative"}, {EpsilonSchedule::linear, "linear"}})
 
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SacConfig, hidden, replay_capacity, batch_size, warmup, gamma, tau, actor_lr,
+// A key missing from a configuration takes its default, i.e. the paper
+// preset's value: every option added later is off by default, so a
+// config.json written before an option existed reads as the run was made.
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(SacConfig, hidden, replay_capacity, batch_size, warmup, gamma, tau, actor_lr,
                                    critic_lr, alpha_lr, alpha, auto_alpha, target_entropy, log_std_min, log_std_max,
                                    updates_per_step, random_warmup_actions, actor_head_scale, reward_scale,
                                    grad_clip_norm, n_step, action_repeat, critic_huber_delta, obs_scale, init)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DqnConfig, hidden, replay_capacity, batch_size, warmup,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(DqnConfig, hidden, replay_capacity, batch_size, warmup,
                                    target_update_interval, update_every, gamma, lr, loss, huber_delta, double_dqn,
                                    grad_clip_norm, reward_scale, epsilon_schedule, epsilon_start, epsilon_end, epsilon_decay,
                                    total_steps, exploration_fraction, action_repeat, n_step, obs_scale, dueling,
                                    init)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PpoConfig, hidden, n_steps, epochs, minibatch_size, gamma, gae_lambda, clip_range,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(PpoConfig, hidden, n_steps, epochs, minibatch_size, gamma, gae_lambda, clip_range,
                                    entropy_coef, value_coef, grad_clip_norm, lr, normalize_advantages, log_std_init,
                                    learn_log_std, init, reward_scale)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Td3Config, hidden, replay_capacity, batch_size, warmup, gamma, tau, actor_lr,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Td3Config, hidden, replay_capacity, batch_size, warmup, gamma, tau, actor_lr,
                                    critic_lr, exploration_sigma, target_noise_sigma, target_noise_clip, policy_delay,
                                    updates_per_step, random_warmup_actions, actor_head_scale, reward_scale,
                                    grad_clip_norm, action_repeat, n_step, critic_huber_delta, obs_scale, init)

@@ -26,12 +26,24 @@ namespace ag::rl {
 DqnConfig DqnConfig::paper() { return DqnConfig{}; }
 
 DqnConfig DqnConfig::tuned() {
-  // No better setting found yet, so the paper's. The one that learns the open
-  // arena (Huber loss, norm clip 10, linear epsilon over 30%; the learning
-  // test) flew out of bounds or into an obstacle in 95-100% of the evaluation
-  // episodes on the 8-obstacle arena: 0% success on seeds 1-3 against the
-  // paper preset's 2.5% (docs/tuning.md).
-  return paper();
+  // docs/tuning.md, one step at a time on the 8-obstacle arena, seeds 1-3,
+  // 200,000 steps: the open-arena setting (Huber loss, norm clip 10, linear
+  // epsilon over 30%) flies out of bounds (0%); the goal-vector scale makes
+  // it learn (44%: 60, 0, 72.5) but Q then runs away and the policy
+  // collapses; a target network copied every 2,000 steps instead of 400
+  // keeps it (89%), and 5-step returns on top give 95.8% (97.5, 92.5, 97.5)
+  // at 19.4% battery. The action hold and the reward scale that helped SAC
+  // made DQN worse here (7%, 0%).
+  DqnConfig c = paper();
+  c.loss = TdLossKind::huber;
+  c.huber_delta = 1;
+  c.grad_clip_norm = 10;
+  c.epsilon_schedule = EpsilonSchedule::linear;
+  c.exploration_fraction = 0.3;
+  c.obs_scale = ObsScale::goal_scaled(5.0);
+  c.target_update_interval = 2'000;
+  c.n_step = 5;
+  return c;
 }
 
 void DqnConfig::validate() const {

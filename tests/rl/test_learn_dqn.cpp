@@ -1,42 +1,36 @@
-// DQN learns to fly to the goal in the open arena (n_obstacles = 0).
+// DQN learns to fly to the goal in an arena without obstacles: deterministic
+// evaluation on 20 episodes (evaluation seed = training seed + 9999) every
+// 5,000 steps (tests/support/learning.hpp); a seed passes when any
+// evaluation within 45,000 training steps reaches 80% success. At least 2
+// of seeds 1, 2, 3 must pass.
 //
-// Config: the paper's network, replay, batch, warm-up, target interval, gamma
-// and lr, with three non-paper choices (the paper's MSE without clipping
-// oscillated without reaching 10% success in 40,000 steps on seeds 1-3):
-// Huber loss (delta 1), gradient-norm clip 10, and epsilon decaying linearly
-// over the first 30% of the 30,000-step budget.
+// Config: DqnConfig::tuned() (docs/tuning.md: the paper's network, replay,
+// batch, warm-up, gamma and lr; Huber loss, gradient-norm clip 10, epsilon
+// decaying linearly over the first 60,000 steps, the goal vector and
+// distance x 5, a target network copied every 2,000 steps and 5-step returns).
 //
-// Criterion: deterministic evaluation on DroneEnv(config, seed + 9999), 20
-// consecutive resets, every 5,000 steps; a seed passes when any evaluation
-// within the budget reaches 50% success. At least 2 of 3 seeds must pass.
-// Measured (best evaluation, step): seed 1: 80% (25,000); seed 2: 60% (25,000);
-// seed 3: 80% (20,000). The binary stops each seed at its first pass and
-// used 16 s of CPU (74 s wall on the loaded shared machine).
+// Measured (the same evaluations through aerograd train, -march=x86-64-v3):
+// seed 1 first reaches 80% at 30k, seed 2 90% at 35k, seed 3 85% at 30k,
+// and all three stay at 75-100% to 45k-60k. The 45k budget is the last first
+// pass plus two evaluations. The paper preset stays under 10% in 40,000
+// steps on these seeds (docs/tuning.md).
 #include <rl/dqn.hpp>
 #include <support/learning.hpp>
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
-
 namespace {
 
-TEST(LearnDqn, ReachesHalfSuccessInTheOpenArenaWithin30kSteps) {
-  constexpr long kBudget = 30'000, kEvalEvery = 5'000;
+TEST(LearnDqn, ReachesEightyPercentSuccessInTheOpenArenaWithin45kSteps) {
+  constexpr long kBudget = 45'000, kEvalEvery = 5'000;
   constexpr int kEvalEpisodes = 20;
-  constexpr double kTarget = 0.5;
+  constexpr double kTarget = 0.8;
   ag::env::EnvConfig arena;
   arena.n_obstacles = 0;
 
   int passed = 0;
   for (const std::uint64_t seed : {1ull, 2ull, 3ull}) {
-    ag::rl::DqnConfig c = ag::rl::DqnConfig::paper();
-    c.loss = ag::rl::TdLossKind::huber;
-    c.grad_clip_norm = 10;
-    c.epsilon_schedule = ag::rl::EpsilonSchedule::linear;
-    c.total_steps = kBudget;
-    c.exploration_fraction = 0.3;
-    ag::rl::DqnAgent agent(c, seed);
+    ag::rl::DqnAgent agent(ag::rl::DqnConfig::tuned(), seed);
     const auto outcome =
         ag::test::train_until_success("dqn", agent, arena, seed, kBudget, kEvalEvery, kEvalEpisodes, kTarget);
     if (outcome.best_success >= kTarget) ++passed;

@@ -62,6 +62,39 @@ double two_sided_t_p(double t, double df) {
   return 2.0 * boost::math::cdf(boost::math::complement(boost::math::students_t(df), std::fabs(t)));
 }
 
+double upper_t_p(double t, double df) {
+  if (std::isnan(t) || !(df > 0.0) || !std::isfinite(df)) {
+    std::ostringstream msg;
+    msg << "ag::stats::upper_t_p: t = " << t << ", df = " << df
+        << " is not allowed; t must not be NaN and df must be finite and > 0";
+    throw std::invalid_argument(msg.str());
+  }
+  if (std::isinf(t)) return t > 0 ? 0.0 : 1.0;
+  const boost::math::students_t dist(df);
+  // Each tail from its own side, so that tiny p-values keep their precision.
+  return t >= 0 ? boost::math::cdf(boost::math::complement(dist, t)) : 1.0 - boost::math::cdf(dist, t);
+}
+
+TTest welch_t_test_from_summary(double mean1, double sd1, double n1, double mean2, double sd2, double n2) {
+  constexpr const char* where = "ag::stats::welch_t_test_from_summary";
+  auto check = [&](double mean, double sd, double n, const char* which) {
+    if (!std::isfinite(mean) || !std::isfinite(sd) || !(sd >= 0.0) || !std::isfinite(n) || !(n >= 2.0)) {
+      std::ostringstream msg;
+      msg << where << ": " << which << " sample has mean " << mean << ", sd " << sd << ", n " << n
+          << "; need a finite mean, a finite sd >= 0 and n >= 2";
+      throw std::invalid_argument(msg.str());
+    }
+  };
+  check(mean1, sd1, n1, "first");
+  check(mean2, sd2, n2, "second");
+  const double va = sd1 * sd1 / n1;
+  const double vb = sd2 * sd2 / n2;
+  if (!(va + vb > 0.0)) throw_zero_variance(where, "the variance of the mean difference");
+  const double t = (mean1 - mean2) / std::sqrt(va + vb);
+  const double df = (va + vb) * (va + vb) / (va * va / (n1 - 1.0) + vb * vb / (n2 - 1.0));
+  return {t, df, two_sided_t_p(t, df)};
+}
+
 TTest student_t_test(std::span<const double> x, std::span<const double> y) {
   constexpr const char* where = "ag::stats::student_t_test";
   const auto [a, b] = checked_pair(x, y, where);

@@ -17,6 +17,11 @@ struct TTest {
 // Two-sided p-value of a t statistic with df degrees of freedom.
 double two_sided_t_p(double t, double df);
 
+// One-sided (upper-tail) p-value P(T >= t) with df degrees of freedom: the p
+// of the alternative "first mean > second mean" for a t of first minus second
+// (pass -t for "first < second"). t may be infinite (p = 0 or 1).
+double upper_t_p(double t, double df);
+
 // Student's t-test with pooled variance, df = n1 + n2 - 2 (scipy's
 // ttest_ind default). Needs >= 2 values per sample and a pooled variance > 0.
 TTest student_t_test(std::span<const double> x, std::span<const double> y);
@@ -25,6 +30,12 @@ TTest student_t_test(std::span<const double> x, std::span<const double> y);
 //   df = (v1 + v2)^2 / (v1^2/(n1-1) + v2^2/(n2-1)),  vi = si^2 / ni.
 // Needs >= 2 values per sample and v1 + v2 > 0.
 TTest welch_t_test(std::span<const double> x, std::span<const double> y);
+
+// Welch's t-test from summary statistics (mean, sample sd, n of each
+// sample), e.g. a paper's "mean ± sd over 5 seeds" against measured runs.
+// Same formulas as welch_t_test; needs n >= 2 on each side, finite means,
+// sds >= 0 and v1 + v2 > 0.
+TTest welch_t_test_from_summary(double mean1, double sd1, double n1, double mean2, double sd2, double n2);
 
 // sqrt(((n1-1) s1^2 + (n2-1) s2^2) / (n1 + n2 - 2)) with sample variances.
 double pooled_sd(std::span<const double> x, std::span<const double> y);

@@ -67,6 +67,31 @@ TEST(WelchT, OneConstantSampleGivesDfOneAndACauchyP) {
   EXPECT_NEAR(test.p, 1.0 - 2.0 * std::atan(0.5) / std::numbers::pi, 1e-12);
 }
 
+TEST(WelchT, FromSummaryStatisticsEqualsTheTestOnTheValues) {
+  // The hand example above as mean, sample sd and n: x mean 3, sd sqrt(2.5), n 5; y mean 4, sd 2, n 3.
+  const auto s = ag::stats::welch_t_test_from_summary(3.0, std::sqrt(2.5), 5, 4.0, 2.0, 3);
+  const auto v = ag::stats::welch_t_test(std::vector<double>{1, 2, 3, 4, 5}, std::vector<double>{2, 4, 6});
+  EXPECT_NEAR(s.t, -1.0 / std::sqrt(11.0 / 6.0), 1e-14);
+  EXPECT_NEAR(s.df, 484.0 / 137.0, 1e-12);
+  EXPECT_NEAR(s.p, v.p, 1e-14);
+  // One side without spread: df = n - 1 of the other, as with the values.
+  const auto c = ag::stats::welch_t_test_from_summary(1.0, 0.0, 2, 2.0, std::sqrt(8.0), 2);
+  EXPECT_NEAR(c.df, 1.0, 1e-14);
+  EXPECT_NEAR(c.p, 1.0 - 2.0 * std::atan(0.5) / std::numbers::pi, 1e-12);
+}
+
+TEST(UpperTP, IsHalfTheTwoSidedPInTheDirectionOfTAndItsComplementAgainst) {
+  // Cauchy (df = 1): P(T >= 1) = 1/2 - atan(1)/π = 1/4.
+  EXPECT_NEAR(ag::stats::upper_t_p(1.0, 1.0), 0.25, 1e-15);
+  EXPECT_NEAR(ag::stats::upper_t_p(-1.0, 1.0), 0.75, 1e-15);
+  EXPECT_NEAR(ag::stats::upper_t_p(2.5, 7.0), ag::stats::two_sided_t_p(2.5, 7.0) / 2, 1e-15);
+  EXPECT_DOUBLE_EQ(ag::stats::upper_t_p(0.0, 4.0), 0.5);
+  // Far tail: 1/(π t) for large t with df = 1, not rounded to zero.
+  EXPECT_NEAR(ag::stats::upper_t_p(1e8, 1.0), std::atan(1e-8) / std::numbers::pi, 1e-22);
+  EXPECT_EQ(ag::stats::upper_t_p(std::numeric_limits<double>::infinity(), 3.0), 0.0);
+  EXPECT_EQ(ag::stats::upper_t_p(-std::numeric_limits<double>::infinity(), 3.0), 1.0);
+}
+
 TEST(TwoSidedP, FarTailKeepsPrecision) {
   // Cauchy tail: P(|T| > t) = 1 - 2 atan(t)/π = 2 atan(1/t)/π ≈ 2/(π t) for large t.
   const double t = 1e8;
@@ -133,6 +158,10 @@ TEST(HypothesisBadInput, TooFewValuesZeroVarianceNanAndGroups) {
   expect_invalid([&] { ag::stats::student_t_test(with_nan, two); }, "NaN");
   expect_invalid([&] { ag::stats::effect_size_category(std::nan("")); }, "NaN");
   expect_invalid([&] { ag::stats::two_sided_t_p(1.0, 0.0); }, "df");
+  expect_invalid([&] { ag::stats::upper_t_p(std::nan(""), 3.0); }, "NaN");
+  expect_invalid([&] { ag::stats::welch_t_test_from_summary(1, 1, 1, 2, 1, 5); }, "first sample has mean 1, sd 1, n 1");
+  expect_invalid([&] { ag::stats::welch_t_test_from_summary(1, 1, 5, 2, -1, 5); }, "second sample");
+  expect_invalid([&] { ag::stats::welch_t_test_from_summary(1, 0, 5, 2, 0, 5); }, "zero");
   expect_invalid([&] { ag::stats::one_way_anova({two}); }, "at least 2");
   expect_invalid([&] { ag::stats::one_way_anova({two, {}}); }, "group 1 has 0 values");
   expect_invalid([&] { ag::stats::one_way_anova({{1.0}, {2.0}}); }, "degrees of freedom");

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   ag::apps::register_baseline(app);
   ag::apps::register_experiment(app);
   ag::apps::register_report(app);
+  ag::apps::register_archive(app);
   ag::apps::register_replay(app);
   if (argc > 1 && argv[1][0] != '-') {
     const std::string message = unknown_command_message(app, argv[1]);

@@ -53,7 +53,7 @@ std::string self_exe() {
 }
 
 struct ExperimentOptions {
-  std::string name, out = "runs/study", seeds, algos, emit;
+  std::string name, out = "runs/study", seeds, algos, presets = "paper", emit;
   StudyOptions study;
   int jobs = 1;
   long checkpoint_every = 10'000;
@@ -62,6 +62,11 @@ struct ExperimentOptions {
 void run_experiment(ExperimentOptions& o) {
   if (!o.seeds.empty()) o.study.seeds = parse_seed_list(o.seeds);
   if (!o.algos.empty()) o.study.algos = parse_list(o.algos);
+  o.study.presets = parse_list(o.presets);
+  const bool empty_item = o.presets.empty() || o.presets.front() == ',' || o.presets.back() == ',' ||
+                          o.presets.find(",,") != std::string::npos;
+  if (empty_item)
+    throw std::invalid_argument("--preset '" + o.presets + "': an empty preset in the list (allowed: paper, tuned)");
   const std::vector<PlannedRun> runs = plan_experiment(o.name, o.study);  // validates everything first
   for (const auto& r : runs) r.spec.validate();
 
@@ -136,9 +141,10 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("--out", o->out, "Root directory of the study's runs")->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "Comma-separated seeds (default: the paper's 42,123,456,789,1011)");
   cmd->add_option("--steps", o->study.steps, "Training steps per run")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--preset", o->study.preset, "Hyperparameter preset")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"paper", "tuned"}));
+  cmd->add_option("--preset", o->presets,
+                  "Hyperparameter preset, or a comma list (paper,tuned): every learned run once per preset, "
+                  "its id then carrying the preset (main/sac-tuned_s42; A*+P once)")
+      ->capture_default_str();
   cmd->add_option("--algos", o->algos, "Comma-separated learned agents of the main comparison (default sac,td3,ppo,dqn)");
   cmd->add_option("--set", o->study.overrides,
                   "Override a hyperparameter of one algorithm: algo.key=value, e.g. sac.auto_alpha=true (repeatable)");

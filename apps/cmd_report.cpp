@@ -9,7 +9,7 @@ namespace ag::apps {
 
 void register_report(CLI::App& app) {
   struct Options {
-    std::string root, out;
+    std::string root, out, compare;
     bool no_figures = false;
     std::size_t resamples = 50000;
   };
@@ -17,6 +17,9 @@ void register_report(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("report", "Write the study report (Markdown, JSON, gnuplot figures) of a study root");
   cmd->add_option("root", o->root, "Root directory of the study's runs")->required();
   cmd->add_option("--out", o->out, "Report directory (default ROOT/report)");
+  cmd->add_option("--compare", o->compare,
+                  "Another study root whose claims go beside this one's in the claims table (e.g. the paper-preset "
+                  "study beside the tuned one)");
   cmd->add_flag("--no-figures", o->no_figures, "Write the figures' data and scripts but do not run gnuplot");
   cmd->add_option("--resamples", o->resamples, "Bootstrap resamples of the interval estimates")
       ->capture_default_str()
@@ -27,10 +30,17 @@ void register_report(CLI::App& app) {
     options.out = o->out;
     options.draw_figures = !o->no_figures;
     options.bootstrap_resamples = o->resamples;
+    options.compare = o->compare;
     const ReportOutput r = write_report(options);
     std::printf("%s\n", r.markdown.string().c_str());
     std::printf("main comparison (mean ± sd over runs):\n%s", r.summary.c_str());
     std::printf("%zu figures in %s\n", r.figures.size(), (r.markdown.parent_path() / "figures").string().c_str());
+    if (!r.figures_not_drawn.empty()) {
+      std::string names;
+      for (const auto& n : r.figures_not_drawn) names += " " + n;
+      std::printf("not drawn (no gnuplot, --no-figures, or gnuplot failed; see figures/gnuplot.log):%s\n", names.c_str());
+    }
+    std::printf("claims, short form: %s\n", r.claims.string().c_str());
   });
 }
 

@@ -9,7 +9,7 @@
 namespace ag::apps {
 namespace {
 
-RunSpec base_spec(const std::string& algo, std::uint64_t seed, const StudyOptions& o) {
+RunSpec base_spec(const std::string& algo, const std::string& preset, std::uint64_t seed, const StudyOptions& o) {
   RunSpec s;
   s.algo = algo;
   s.seed = seed;
@@ -21,16 +21,29 @@ RunSpec base_spec(const std::string& algo, std::uint64_t seed, const StudyOption
     s.steps = 0;
     s.preset = "none";
   } else {
-    s.preset = o.preset;
+    s.preset = preset;
     s.steps = o.steps;
-    s.algo_config = preset_config(algo, o.preset);
+    s.algo_config = preset_config(algo, preset);
     for (const auto& ov : o.overrides)
       if (ov.rfind(algo + ".", 0) == 0) apply_override(s.algo_config, ov.substr(algo.size() + 1));
   }
   return s;
 }
 
-std::string sid(std::uint64_t seed) { return "_s" + std::to_string(seed); }
+// The id of a run: the preset in it only when the study has several.
+RunId make_id(RunGroup group, const std::string& algo, const std::string& preset, std::uint64_t seed,
+              const StudyOptions& o, const std::string& variant = "", int obstacles = 8) {
+  RunId r;
+  r.group = group;
+  r.algo = algo;
+  r.preset = (o.presets.size() > 1 || o.preset_in_ids) && algo != "astar" && algo != "random" ? preset : "";
+  r.variant = variant;
+  r.obstacles = obstacles;
+  r.seed = seed;
+  return r;
+}
+
+void add(std::vector<PlannedRun>& out, const RunId& id, const RunSpec& spec) { out.push_back({id, id.str(), spec}); }
 
 // A learned agent's main run also evaluates under every robustness condition.
 void add_robustness_evals(RunSpec& s) {
@@ -43,45 +56,53 @@ void add_robustness_evals(RunSpec& s) {
 }
 
 void plan_main(const StudyOptions& o, std::vector<PlannedRun>& out) {
-  for (const auto& algo : o.algos)
-    for (auto seed : o.seeds) {
-      RunSpec s = base_spec(algo, seed, o);
-      add_robustness_evals(s);
-      out.push_back({"main/" + algo + sid(seed), s});
-    }
-  for (auto seed : o.seeds) out.push_back({"main/astar" + sid(seed), base_spec("astar", seed, o)});
+  for (const auto& preset : o.presets)
+    for (const auto& algo : o.algos)
+      for (auto seed : o.seeds) {
+        RunSpec s = base_spec(algo, preset, seed, o);
+        add_robustness_evals(s);
+        add(out, make_id(RunGroup::main, algo, preset, seed, o), s);
+      }
+  for (auto seed : o.seeds) add(out, make_id(RunGroup::main, "astar", "", seed, o), base_spec("astar", "", seed, o));
 }
 
 void plan_ablation(const StudyOptions& o, std::vector<PlannedRun>& out) {
-  for (const char* mode : {"no_energy", "no_bat_scale", "standard"})
-    for (auto seed : o.seeds) {
-      RunSpec s = base_spec("sac", seed, o);
-      s.train_env.reward_mode = s.eval_env.reward_mode = env::parse_reward_mode(mode);
-      out.push_back({std::string("ablation/sac_") + mode + sid(seed), s});
-    }
+  for (const auto& preset : o.presets)
+    for (const auto& mode : ablation_modes())
+      for (auto seed : o.seeds) {
+        RunSpec s = base_spec("sac", preset, seed, o);
+        s.train_env.reward_mode = s.eval_env.reward_mode = env::parse_reward_mode(mode);
+        add(out, make_id(RunGroup::ablation, "sac", preset, seed, o, mode), s);
+      }
 }
 
 void plan_robustness(const StudyOptions& o, std::vector<PlannedRun>& out) {
   const auto n = std::min<std::size_t>(o.seeds.size(), static_cast<std::size_t>(o.robustness_seeds));
-  for (const auto& c : robustness_conditions())
-    for (std::size_t i = 0; i < n; ++i) {
-      RunSpec s = base_spec("sac", o.seeds[i], o);
-      s.train_env.sensor_noise = s.eval_env.sensor_noise = c.noise;
-      s.train_env.wind_sigma = s.eval_env.wind_sigma = c.wind;
-      out.push_back({"robustness/sac_" + c.name + sid(o.seeds[i]), s});
-    }
+  for (const auto& preset : o.presets)
+    for (const auto& c : robustness_conditions())
+      for (std::size_t i = 0; i < n; ++i) {
+        RunSpec s = base_spec("sac", preset, o.seeds[i], o);
+        s.train_env.sensor_noise = s.eval_env.sensor_noise = c.noise;
+        s.train_env.wind_sigma = s.eval_env.wind_sigma = c.wind;
+        add(out, make_id(RunGroup::robustness, "sac", preset, o.seeds[i], o, c.name), s);
+      }
 }
 
 void plan_density(const StudyOptions& o, std::vector<PlannedRun>& out) {
   const auto n = std::min<std::size_t>(o.seeds.size(), static_cast<std::size_t>(o.density_seeds));
   for (int k : density_levels()) {
     if (k == 8) continue;  // the main runs
-    for (const char* algo : {"sac", "dqn", "astar"})
-      for (std::size_t i = 0; i < n; ++i) {
-        RunSpec s = base_spec(algo, o.seeds[i], o);
-        s.train_env.n_obstacles = s.eval_env.n_obstacles = k;
-        out.push_back({std::string("density/") + algo + "_o" + std::to_string(k) + sid(o.seeds[i]), s});
-      }
+    for (const char* algo : {"sac", "dqn", "astar"}) {
+      // A*+P once, the learned agents once per preset.
+      const std::vector<std::string> presets =
+          std::string(algo) == "astar" ? std::vector<std::string>{""} : o.presets;
+      for (const auto& preset : presets)
+        for (std::size_t i = 0; i < n; ++i) {
+          RunSpec s = base_spec(algo, preset, o.seeds[i], o);
+          s.train_env.n_obstacles = s.eval_env.n_obstacles = k;
+          add(out, make_id(RunGroup::density, algo, preset, o.seeds[i], o, "", k), s);
+        }
+    }
   }
 }
 
@@ -95,7 +116,12 @@ void StudyOptions::validate() const {
       throw std::invalid_argument("seeds: seed " + std::to_string(seed) + " is listed twice");
   if (steps < 1) throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be >= 1");
   if (robustness_seeds < 1 || density_seeds < 1) throw std::invalid_argument("seed counts must be >= 1");
-  check_preset(preset);
+  if (presets.empty()) throw std::invalid_argument("presets: need at least one preset (allowed: paper, tuned)");
+  std::set<std::string> seen_presets;
+  for (const auto& p : presets) {
+    check_preset(p);
+    if (!seen_presets.insert(p).second) throw std::invalid_argument("presets: preset '" + p + "' is listed twice");
+  }
   for (const auto& a : algos) check_algorithm(a);
   for (const auto& ov : overrides) {
     const auto dot = ov.substr(0, ov.find('=')).find('.');  // the dot of the key, not of the value
@@ -103,8 +129,10 @@ void StudyOptions::validate() const {
       throw std::invalid_argument("--set '" + ov + "': expected algo.key=value, e.g. sac.auto_alpha=true");
     const std::string algo = ov.substr(0, dot);
     check_algorithm(algo);
-    nlohmann::json probe = preset_config(algo, preset);
-    apply_override(probe, ov.substr(dot + 1));  // refuses unknown keys and wrong kinds now
+    for (const auto& p : presets) {
+      nlohmann::json probe = preset_config(algo, p);
+      apply_override(probe, ov.substr(dot + 1));  // refuses unknown keys and wrong kinds now
+    }
   }
 }
 
@@ -117,6 +145,11 @@ const std::vector<Condition>& robustness_conditions() {
   static const std::vector<Condition> c = {
       {"noise5", 0.05, 0.0}, {"noise10", 0.10, 0.0}, {"wind05", 0.0, 0.5}, {"noise5_wind03", 0.05, 0.3}};
   return c;
+}
+
+const std::vector<std::string>& ablation_modes() {
+  static const std::vector<std::string> modes = {"no_energy", "no_bat_scale", "standard"};
+  return modes;
 }
 
 const std::vector<int>& density_levels() {
@@ -142,9 +175,7 @@ std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOpti
   if (name == "density" || name == "all") plan_density(o, runs);
   if (name == "ablation" || name == "robustness") {
     // only SAC's main runs are needed there
-    std::erase_if(runs, [](const PlannedRun& r) {
-      return r.id.rfind("main/", 0) == 0 && r.id.rfind("main/sac_", 0) != 0;
-    });
+    std::erase_if(runs, [](const PlannedRun& r) { return r.run.group == RunGroup::main && r.run.algo != "sac"; });
   }
   return runs;
 }

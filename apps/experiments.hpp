@@ -1,16 +1,22 @@
 #pragma once
 // The paper's study as lists of runs (section 2.6 and sections 3.1-3.6).
 //
-// Every run has an id that is its directory under the study's root:
+// Every run has an id that is its directory under the study's root (RunId,
+// run_id.hpp, builds and parses it):
 //   main/<algo>_s<seed>            sac, td3, ppo, dqn trained; astar evaluated (Tables 5-7, 10)
 //   ablation/sac_<mode>_s<seed>    SAC under each reward mode (Table 8); "full" is main/sac_s<seed>
 //   robustness/sac_<cond>_s<seed>  SAC retrained under a condition (Table 9)
 //                                  (the clean-trained main runs also evaluate under every
 //                                  condition without retraining: eval_<cond>.json)
 //   density/<algo>_o<k>_s<seed>    SAC, DQN and A*+P with k obstacles (Figure 5b); k = 8 is main
+// With several presets (StudyOptions::presets = paper, tuned) every learned
+// run is planned once per preset and its id carries the preset after the
+// algorithm: main/sac-tuned_s42, ablation/sac-paper_no_energy_s42,
+// density/dqn-tuned_o4_s42. A*+P has no preset: main/astar_s42 once.
 // Runs shared by two experiments (main/sac_s42 is also ablation's "full")
 // appear once.
 #include "run.hpp"
+#include "run_id.hpp"
 
 #include <string>
 #include <vector>
@@ -22,7 +28,9 @@ struct StudyOptions {
   int robustness_seeds = 3;   // the first this many seeds (paper: 3)
   int density_seeds = 3;      // (paper: 3)
   long steps = 200'000;
-  std::string preset = "paper";
+  // The learned agents' presets; one: today's ids, several: ids with the preset.
+  std::vector<std::string> presets = {"paper"};
+  bool preset_in_ids = false;  // ids carry the preset even with one (the report's plan of a partial study)
   long eval_every = 10'000;
   int curve_episodes = 10;
   int eval_episodes = 40;
@@ -34,7 +42,8 @@ struct StudyOptions {
 };
 
 struct PlannedRun {
-  std::string id;  // relative run directory
+  RunId run;
+  std::string id;  // run.str(): the relative run directory
   RunSpec spec;
 };
 
@@ -47,6 +56,8 @@ struct Condition {
 };
 const std::vector<Condition>& robustness_conditions();
 const std::vector<int>& density_levels();
+// The reward modes of the ablation besides "full" (Table 8).
+const std::vector<std::string>& ablation_modes();  // no_energy no_bat_scale standard
 
 // Throws std::invalid_argument for an unknown name (naming the allowed ones).
 std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOptions& options);

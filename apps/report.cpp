@@ -1,6 +1,11 @@
 #include "report.hpp"
 
+#include "algorithms.hpp"
 #include "experiments.hpp"
+#include "report_claims.hpp"
+#include "report_paper.hpp"
+#include "report_study.hpp"
+#include "run_id.hpp"
 #include "run_files.hpp"
 
 #include <stats/corrections.hpp>
@@ -11,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -19,7 +25,6 @@
 #include <functional>
 #include <limits>
 #include <map>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -120,257 +125,16 @@ std::vector<CurvePoint> read_curve_csv(const fs::path& file) {
   return curve;
 }
 
-// ---------------------------------------------------------------- the runs
-
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// One run's evaluation averaged over its episodes: the unit of replication.
-struct Score {
-  int episodes = 0;
-  double success = kNaN;  // % of episodes
-  double battery = kNaN;  // % of the battery used, mean over all episodes
-  double ret = kNaN;      // mean episode return
-};
-
-struct Run {
-  std::string id;     // path relative to the root
-  std::string group;  // main | ablation | robustness | density
-  std::string algo;
-  std::string variant;  // ablation: reward mode; robustness: condition
-  int obstacles = 8;
-  std::uint64_t seed = 0;
-  fs::path dir;
-  Score eval;
-  std::map<std::string, Score> conditions;  // eval_<cond>.json
-  std::vector<CurvePoint> curve;
-};
-
-struct Ignored {
-  std::string id, reason;
-};
-
-struct Study {
-  std::vector<Run> runs;  // sorted by id
-  std::vector<Ignored> ignored;
-  std::vector<std::string> incomplete;  // a config.json but no COMPLETE
-};
-
-Score read_score(const fs::path& file) {
-  const json j = read_json(file);
-  if (!j.contains("episodes") || !j.at("episodes").is_array() || j.at("episodes").empty())
-    throw std::runtime_error(file.string() + ": needs a non-empty 'episodes' array");
-  std::vector<double> success, battery, ret;
-  std::size_t i = 0;
-  for (const auto& e : j.at("episodes")) {
-    auto bad = [&](const char* key, const char* want) {
-      return std::runtime_error(file.string() + ": episodes[" + std::to_string(i) + "]." + key + " must be " + want);
-    };
-    if (!e.is_object() || !e.contains("success") || !e.at("success").is_boolean()) throw bad("success", "a boolean");
-    if (!e.contains("battery_used") || !e.at("battery_used").is_number()) throw bad("battery_used", "a number");
-    if (!e.contains("return") || !e.at("return").is_number()) throw bad("return", "a number");
-    success.push_back(e.at("success").get<bool>() ? 100.0 : 0.0);
-    battery.push_back(e.at("battery_used").get<double>());
-    ret.push_back(e.at("return").get<double>());
-    ++i;
-  }
-  Score s;
-  s.episodes = static_cast<int>(success.size());
-  try {
-    s.success = stats::mean(success);
-    s.battery = stats::mean(battery);
-    s.ret = stats::mean(ret);
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(file.string() + ": " + e.what());
-  }
-  return s;
-}
-
-// The id patterns of experiments.hpp. Returns false (with a reason) for a
-// directory that is not one of the study's runs.
-bool classify(Run& run, std::string& reason) {
-  std::smatch m;
-  static const std::regex main_re("^main/([a-z0-9]+)_s([0-9]+)$");
-  static const std::regex ablation_re("^ablation/sac_(no_energy|no_bat_scale|standard)_s([0-9]+)$");
-  static const std::regex density_re("^density/(sac|dqn|astar)_o([0-9]+)_s([0-9]+)$");
-  std::string conditions;
-  for (const auto& c : robustness_conditions()) conditions += (conditions.empty() ? "" : "|") + c.name;
-  const std::regex robustness_re("^robustness/sac_(" + conditions + ")_s([0-9]+)$");
-  std::string seed_text;
-  if (std::regex_match(run.id, m, main_re)) {
-    run.group = "main";
-    run.algo = m[1];
-    seed_text = m[2];
-  } else if (std::regex_match(run.id, m, ablation_re)) {
-    run.group = "ablation";
-    run.algo = "sac";
-    run.variant = m[1];
-    seed_text = m[2];
-  } else if (std::regex_match(run.id, m, robustness_re)) {
-    run.group = "robustness";
-    run.algo = "sac";
-    run.variant = m[1];
-    seed_text = m[2];
-  } else if (std::regex_match(run.id, m, density_re)) {
-    run.group = "density";
-    run.algo = m[1];
-    run.obstacles = std::stoi(m[2]);
-    seed_text = m[3];
-  } else {
-    reason = "not a run id of the study (main/ALGO_sSEED, ablation/sac_MODE_sSEED, robustness/sac_COND_sSEED, "
-             "density/ALGO_oK_sSEED)";
-    return false;
-  }
-  run.seed = std::stoull(seed_text);
-  const json config = read_json(run.dir / "config.json");
-  const std::string algo = config.value("algo", std::string());
-  if (algo != run.algo) {
-    reason = "config.json says algo '" + algo + "', the id says '" + run.algo + "'";
-    return false;
-  }
-  if (!config.contains("seed") || !config.at("seed").is_number_unsigned() ||
-      config.at("seed").get<std::uint64_t>() != run.seed) {
-    reason = "config.json's seed " + (config.contains("seed") ? config.at("seed").dump() : std::string("(none)")) +
-             " differs from the id's " + seed_text;
-    return false;
-  }
-  return true;
-}
-
-Study load_study(const fs::path& root) {
-  if (!fs::exists(root)) throw std::runtime_error("report: study root '" + root.string() + "' does not exist");
-  if (!fs::is_directory(root)) throw std::runtime_error("report: study root '" + root.string() + "' is not a directory");
-  std::vector<fs::path> complete;
-  std::set<std::string> incomplete;
-  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
-    if (!it->is_directory()) continue;
-    const fs::path dir = it->path();
-    if (run_is_complete(dir)) {
-      complete.push_back(dir);
-      it.disable_recursion_pending();
-    } else if (fs::exists(dir / "config.json")) {
-      incomplete.insert(dir.lexically_relative(root).generic_string());
-    }
-  }
-  if (complete.empty())
-    throw std::runtime_error("report: no complete run directory (one holding a " + std::string(kCompleteMarker) +
-                             " file) under '" + root.string() + "'");
-  Study study;
-  study.incomplete.assign(incomplete.begin(), incomplete.end());
-  for (const auto& dir : complete) {
-    Run run;
-    run.dir = dir;
-    run.id = dir.lexically_relative(root).generic_string();
-    std::string reason;
-    if (!classify(run, reason)) {
-      study.ignored.push_back({run.id, reason});
-      continue;
-    }
-    run.eval = read_score(dir / "eval.json");
-    for (const auto& c : robustness_conditions()) {
-      const fs::path f = dir / ("eval_" + c.name + ".json");
-      if (fs::exists(f)) run.conditions[c.name] = read_score(f);
-    }
-    if (fs::exists(dir / "curve.csv")) run.curve = read_curve_csv(dir / "curve.csv");
-    study.runs.push_back(std::move(run));
-  }
-  std::sort(study.runs.begin(), study.runs.end(), [](const Run& a, const Run& b) { return a.id < b.id; });
-  std::sort(study.ignored.begin(), study.ignored.end(), [](const Ignored& a, const Ignored& b) { return a.id < b.id; });
-  return study;
-}
-
-// ---------------------------------------------------------------- the paper's claims
-
-// The paper's numbers (paper.txt, Tables 5-10 and the conclusions), copied so
-// that every table sets the measured value beside the claimed one.
-namespace paper {
-
-struct MeanSd {
-  double mean, sd;
-};
-
-// Table 5: per-seed success % and battery %.
-const std::map<std::string, std::map<std::uint64_t, std::pair<double, double>>> kTable5PerSeed = {
-    {"sac", {{42, {84.2, 22.1}}, {123, {79.1, 26.4}}, {456, {85.8, 22.8}}, {789, {80.7, 25.7}}, {1011, {81.3, 23.9}}}},
-    {"ppo", {{42, {73.8, 27.1}}, {123, {68.1, 31.8}}, {456, {75.2, 28.4}}, {789, {72.4, 30.2}}, {1011, {68.9, 28.5}}}},
-    {"dqn", {{42, {60.1, 33.4}}, {123, {54.3, 39.1}}, {456, {60.8, 34.8}}, {789, {57.2, 37.2}}, {1011, {56.8, 35.9}}}},
-};
-
-// Tables 5 and 7: success %, battery %, return (mean ± sd over seeds).
-struct MethodClaim {
-  MeanSd success, battery, ret;
-};
-const std::map<std::string, MethodClaim> kTable7 = {
-    {"sac", {{82.2, 2.7}, {24.2, 1.8}, {186.2, 8.8}}},
-    {"ppo", {{71.7, 3.1}, {29.2, 1.8}, {153.8, 7.6}}},
-    {"dqn", {{57.8, 2.6}, {36.1, 2.2}, {107.4, 7.9}}},
-    {"astar", {{43.5, 5.2}, {48.9, 4.7}, {-12.3, 41.1}}},
-};
-
-// Table 6 (Student t, Bonferroni over 3 pairs at alpha 0.0167).
-struct PairClaim {
-  double delta, t, d;
-  const char* p;
-};
-const std::map<std::pair<std::string, std::string>, PairClaim> kTable6 = {
-    {{"sac", "ppo"}, {10.5, 5.734, 3.627, "< 0.001"}},
-    {{"sac", "dqn"}, {24.4, 14.376, 9.092, "< 0.001"}},
-    {{"ppo", "dqn"}, {13.9, 7.628, 4.824, "< 0.001"}},
-};
-constexpr double kAnovaF = 93.96;
-constexpr int kPaperPairs = 3;
-
-// Table 8: reward modes.
-struct AblationClaim {
-  MeanSd success, battery;
-  double delta_success, delta_battery;
-  const char* p;
-};
-const std::map<std::string, AblationClaim> kTable8 = {
-    {"full", {{82.2, 2.7}, {24.2, 1.8}, 0.0, 0.0, "—"}},
-    {"no_energy", {{79.1, 2.9}, {38.2, 1.6}, -3.1, 14.0, "< 0.05"}},
-    {"no_bat_scale", {{76.9, 2.7}, {31.3, 1.6}, -5.3, 7.1, "< 0.01"}},
-    {"standard", {{71.1, 3.0}, {42.7, 1.9}, -11.1, 18.5, "< 0.001"}},
-};
-
-// Table 9: SAC under each condition (3 seeds); battery without sd.
-struct RobustnessClaim {
-  MeanSd success;
-  double battery, drop;
-};
-const std::map<std::string, RobustnessClaim> kTable9 = {
-    {"clean", {{82.2, 2.7}, 24.2, 0.0}},         {"noise5", {{78.4, 3.2}, 25.9, -3.8}},
-    {"noise10", {{72.5, 3.9}, 27.5, -9.5}},      {"wind05", {{74.1, 3.6}, 28.4, -8.1}},
-    {"noise5_wind03", {{68.7, 4.3}, 30.2, -13.5}},
-};
-
-// Table 10: steps to 50% success, normalised AUC, speed-up vs DQN.
-struct EfficiencyClaim {
-  double steps, auc, relative;
-};
-const std::map<std::string, EfficiencyClaim> kTable10 = {
-    {"sac", {72000, 0.742, 2.06}}, {"ppo", {118000, 0.618, 1.25}}, {"dqn", {148000, 0.481, 1.0}}};
-
-// Conclusions / Figure 5b: success % at 16 obstacles.
-const std::map<std::string, std::map<int, double>> kDensity = {{"sac", {{16, 58.3}}}, {"dqn", {{16, 32.8}}}};
-
-}  // namespace paper
+using namespace report;
 
 // ---------------------------------------------------------------- statistics helpers
 
-const std::vector<std::string> kMethods = {"sac", "td3", "ppo", "dqn", "astar", "random"};
 // The methods of the pairwise comparisons (the random policy is a sanity check, not a contender).
 const std::vector<std::string> kCompared = {"sac", "td3", "ppo", "dqn", "astar"};
 const std::vector<std::string> kLearners = {"sac", "td3", "ppo", "dqn"};
 const std::vector<std::string> kModes = {"full", "no_energy", "no_bat_scale", "standard"};
-
-std::string display(const std::string& algo) {
-  static const std::map<std::string, std::string> names = {{"sac", "SAC"},     {"td3", "TD3"},     {"ppo", "PPO"},
-                                                           {"dqn", "DQN"},     {"astar", "A*+P"}, {"random", "Random"}};
-  const auto it = names.find(algo);
-  return it == names.end() ? algo : it->second;
-}
 
 std::string method_type(const std::string& algo) {
   if (algo == "sac" || algo == "td3") return "DRL (off-policy)";
@@ -465,8 +229,14 @@ class Report {
   Report(const Study& study, const ReportOptions& options, const fs::path& figures_dir)
       : study_(study), options_(options), figures_dir_(figures_dir) {}
 
+  void set_claims(ClaimsOutput claims, json compare) {
+    claims_ = std::move(claims);
+    compare_ = std::move(compare);
+  }
+
   void build() {
     section_header();
+    claims();
     table5();
     table6();
     table7();
@@ -481,6 +251,7 @@ class Report {
   std::string markdown() const { return md_; }
   json data() const { return json_; }
   const std::vector<fs::path>& figures_drawn() const { return drawn_; }
+  const std::vector<std::string>& figures_not_drawn() const { return not_drawn_; }
   std::string summary() const { return summary_; }
 
  private:
@@ -491,8 +262,43 @@ class Report {
       if (keep(r)) out.push_back(&r);
     return out;
   }
-  std::vector<const Run*> main_runs(const std::string& algo) const {
-    return select([&](const Run& r) { return r.group == "main" && r.algo == algo; });
+  // The main runs of a method (its key).
+  std::vector<const Run*> main_runs(const std::string& key) const {
+    return select([&](const Run& r) { return r.group == "main" && r.method == key; });
+  }
+  // The study's methods of these algorithms, in the study's order; an
+  // algorithm without a run gets a placeholder method (key = algo) when
+  // `placeholders` (so a table keeps the paper's column).
+  std::vector<Method> methods_of(const std::vector<std::string>& algos, bool placeholders = false) const {
+    std::vector<Method> out;
+    for (const auto& a : algos) {
+      bool found = false;
+      for (const auto& m : study_.methods)
+        if (m.algo == a) {
+          out.push_back(m);
+          found = true;
+        }
+      if (!found && placeholders) out.push_back({a, a, "", display(a)});
+    }
+    return out;
+  }
+  std::string label(const std::string& key) const {
+    for (const auto& m : study_.methods)
+      if (m.key == key) return m.label;
+    return display(key);
+  }
+  std::string algo_of(const std::string& key) const {
+    for (const auto& m : study_.methods)
+      if (m.key == key) return m.algo;
+    return key;
+  }
+  // The method of `algo` at the preset of method `like` (or the only one of that algorithm).
+  std::optional<Method> counterpart(const std::string& algo, const Method& like) const {
+    const auto ms = methods_of({algo});
+    for (const auto& m : ms)
+      if (m.preset == like.preset) return m;
+    if (ms.size() == 1) return ms.front();
+    return std::nullopt;
   }
   static std::vector<double> scores(const std::vector<const Run*>& runs, double Score::*field) {
     std::vector<double> v;
@@ -548,6 +354,11 @@ class Report {
     for (const auto& r : study_.runs) seeds.insert(r.seed);
     StudyOptions plan_options;
     plan_options.seeds.assign(seeds.begin(), seeds.end());
+    std::vector<std::string> presets;
+    for (const auto& p : study_.presets)
+      if (std::find(preset_names().begin(), preset_names().end(), p) != preset_names().end()) presets.push_back(p);
+    if (!presets.empty()) plan_options.presets = presets;
+    plan_options.preset_in_ids = study_.preset_in_ids;
     std::set<std::string> found_ids;
     for (const auto& r : study_.runs) found_ids.insert(r.id);
     std::vector<std::string> missing;
@@ -584,28 +395,43 @@ class Report {
     }
   }
 
+  // ---- the claims table
+  void claims() {
+    md_ += "\n## The paper's claims\n\n";
+    md_ += "Each claim of the paper beside what this study measured, the test, its p-value (Holm- or "
+           "Bonferroni-adjusted over the claim's comparisons where it has several) and a verdict: reproduced, not "
+           "reproduced, reversed or untestable (docs/report.md, \"The claims table\", gives the rules).";
+    if (compare_.is_object())
+      md_ += " The columns of the compared study (" + compare_.value("root", std::string()) +
+             ", relative to this study's root) come from its own runs.";
+    md_ += "\n\n" + claims_.markdown;
+    json j = claims_.json;
+    j["compare"] = compare_;
+    json_["claims"] = j;
+  }
+
   // ---- Table 5
   void table5() {
     md_ += "\n## Table 5: per-seed evaluation (main)\n\n";
     const auto seeds = seeds_of("main");
-    std::vector<std::string> methods = {"sac", "ppo", "dqn"};
-    for (const char* extra : {"td3", "astar"})
-      if (!main_runs(extra).empty()) methods.push_back(extra);
+    std::vector<Method> methods = methods_of({"sac", "ppo", "dqn"}, true);
+    for (const auto& m : methods_of({"td3", "astar"}))
+      if (!main_runs(m.key).empty()) methods.push_back(m);
     std::vector<std::string> header = {"Seed"};
     for (const auto& m : methods) {
-      header.push_back(display(m) + " SR %");
-      header.push_back(display(m) + " Bat %");
+      header.push_back(m.label + " SR %");
+      header.push_back(m.label + " Bat %");
     }
     MarkdownTable t(header);
     json methods_json = json::object();
     for (const auto& m : methods) {
-      const auto runs = main_runs(m);
+      const auto runs = main_runs(m.key);
       json per_seed = json::object();
       for (const Run* r : runs)
         per_seed[std::to_string(r->seed)] = {{"success", r->eval.success}, {"battery", r->eval.battery}};
-      methods_json[m] = {{"per_seed", per_seed},
-                         {"success", to_json(describe(scores(runs, &Score::success)))},
-                         {"battery", to_json(describe(scores(runs, &Score::battery)))}};
+      methods_json[m.key] = {{"per_seed", per_seed},
+                             {"success", to_json(describe(scores(runs, &Score::success)))},
+                             {"battery", to_json(describe(scores(runs, &Score::battery)))}};
     }
     std::set<std::uint64_t> all_seeds = seeds;
     for (const auto& [m, per] : paper::kTable5PerSeed)
@@ -614,12 +440,12 @@ class Report {
       std::vector<std::string> row = {std::to_string(seed)};
       for (const auto& m : methods) {
         std::string sr = kDash, bat = kDash, psr, pbat;
-        for (const Run* r : main_runs(m))
+        for (const Run* r : main_runs(m.key))
           if (r->seed == seed) {
             sr = f1(r->eval.success);
             bat = f1(r->eval.battery);
           }
-        const auto pm_it = paper::kTable5PerSeed.find(m);
+        const auto pm_it = paper::kTable5PerSeed.find(m.algo);
         if (pm_it != paper::kTable5PerSeed.end()) {
           const auto s_it = pm_it->second.find(seed);
           if (s_it != pm_it->second.end()) {
@@ -634,9 +460,9 @@ class Report {
     }
     std::vector<std::string> mean_row = {"Mean ± sd"};
     for (const auto& m : methods) {
-      const auto runs = main_runs(m);
-      const auto claim = paper::kTable7.find(m);
-      const bool has = claim != paper::kTable7.end() && m != "astar";
+      const auto runs = main_runs(m.key);
+      const auto claim = paper::kTable7.find(m.algo);
+      const bool has = claim != paper::kTable7.end() && m.algo != "astar";
       mean_row.push_back(with_paper(pm(describe(scores(runs, &Score::success))), has ? pm(claim->second.success) : ""));
       mean_row.push_back(with_paper(pm(describe(scores(runs, &Score::battery))), has ? pm(claim->second.battery) : ""));
     }
@@ -670,12 +496,12 @@ class Report {
     };
     std::vector<Group> groups;
     std::vector<std::string> too_few;
-    for (const auto& m : kCompared) {
-      const auto v = scores(main_runs(m), &Score::success);
+    for (const auto& m : methods_of(kCompared)) {
+      const auto v = scores(main_runs(m.key), &Score::success);
       if (v.size() >= 2)
-        groups.push_back({m, v});
+        groups.push_back({m.key, v});
       else if (!v.empty())
-        too_few.push_back(display(m));
+        too_few.push_back(m.label);
     }
     json t6 = json::object();
     struct Pair {
@@ -726,13 +552,13 @@ class Report {
                      "p Bonferroni", "p Holm", "Cohen's d", "Effect", "Paper (Δ, t, p, d)"});
     json pairs_json = json::array();
     for (const auto& p : pairs) {
-      const auto claim = paper::kTable6.find({p.a, p.b});
+      const auto claim = paper::kTable6.find({algo_of(p.a), algo_of(p.b)});
       std::string paper_cell;
       if (claim != paper::kTable6.end())
         paper_cell = f1(claim->second.delta) + ", " + f3(claim->second.t) + ", " + claim->second.p + ", " +
                      f3(claim->second.d);
       const std::string und = p.undefined.empty() ? "" : "undefined¹";
-      t.row({display(p.a) + " vs " + display(p.b), signed1(p.delta),
+      t.row({label(p.a) + " vs " + label(p.b), signed1(p.delta),
              p.undefined.empty() ? f3(p.t) + " (" + printf_string("%.0f", p.df) + ")" : und, p_text(p.p), f3(p.wt),
              std::isfinite(p.wdf) ? printf_string("%.2f", p.wdf) : kDash, p_text(p.wp), p_text(p.p_bonf),
              p_text(p.p_holm), f3(p.d), p.effect.empty() ? kDash : p.effect, paper_cell.empty() ? kDash : paper_cell});
@@ -765,7 +591,7 @@ class Report {
       for (const auto& p : pairs)
         if (!p.undefined.empty()) {
           auto& list = pairs_by_reason[p.undefined];
-          list += (list.empty() ? "" : ", ") + display(p.a) + " vs " + display(p.b);
+          list += (list.empty() ? "" : ", ") + label(p.a) + " vs " + label(p.b);
         }
       for (const auto& [reason, list] : pairs_by_reason) md_ += "\n¹ " + list + ": " + reason + "\n";
     }
@@ -782,7 +608,7 @@ class Report {
       for (const auto& grp : groups)
         if (std::find(names.begin(), names.end(), grp.name) != names.end()) {
           g.push_back(grp.values);
-          used += (used.empty() ? "" : ", ") + display(grp.name);
+          used += (used.empty() ? "" : ", ") + this->label(grp.name);
         }
       json a = {{"methods", used}};
       if (g.size() < 2) {
@@ -798,7 +624,7 @@ class Report {
         a["p"] = r.p;
         md_ += "- ANOVA (" + label + ": " + used + "): F(" + printf_string("%.0f", r.df_between) + ", " +
                printf_string("%.0f", r.df_within) + ") = " + printf_string("%.2f", r.f) + ", p = " + p_text(r.p) +
-               (label == "the paper's methods" ? " (paper: F = " + printf_string("%.2f", paper::kAnovaF) + ", p < 0.001)"
+               (label.rfind("the paper's methods", 0) == 0 ? " (paper: F = " + printf_string("%.2f", paper::kAnovaF) + ", p < 0.001)"
                                                : std::string()) +
                "\n";
       } catch (const std::invalid_argument& e) {
@@ -808,18 +634,43 @@ class Report {
       return a;
     };
     md_ += "\n";
-    t6["anova_paper_methods"] = anova({"sac", "ppo", "dqn"}, "the paper's methods");
-    t6["anova_all"] = anova(kCompared, "all compared methods");
+    // The paper's three methods at each preset of the study (A*+P has none).
+    std::vector<std::string> presets = study_.presets;
+    if (presets.empty()) presets.push_back("");
+    json by_preset = json::object();
+    for (const auto& preset : presets) {
+      std::vector<std::string> keys;
+      for (const auto& m : methods_of({"sac", "ppo", "dqn"}))
+        if (m.preset == preset || methods_of({m.algo}).size() == 1) keys.push_back(m.key);
+      if (presets.size() == 1)
+        t6["anova_paper_methods"] = anova(keys, "the paper's methods");
+      else
+        by_preset[preset] = anova(keys, "the paper's methods at " + preset);
+    }
+    if (presets.size() > 1) t6["anova_paper_methods_by_preset"] = by_preset;
+    std::vector<std::string> compared;
+    for (const auto& m : methods_of(kCompared)) compared.push_back(m.key);
+    t6["anova_all"] = anova(compared, "all compared methods");
 
     // rliable's view: IQM with a bootstrap CI, and P(SAC > X).
     md_ += "\nInterval estimates (rliable): interquartile mean of the per-run success with a percentile bootstrap "
            "95% CI over runs (" +
            std::to_string(options_.bootstrap_resamples) + " resamples, seeded), and the probability of improvement.\n\n";
-    MarkdownTable iqm_table({"Method", "runs", "IQM SR %", "95% CI", "P(SAC > method)", "95% CI of P"});
-    json iqm_json = json::object(), poi_json = json::object();
-    const Group* sac = nullptr;
+    // P(SAC > method) for each SAC method (one with a single preset).
+    std::vector<const Group*> sacs;
     for (const auto& g : groups)
-      if (g.name == "sac") sac = &g;
+      if (algo_of(g.name) == "sac") sacs.push_back(&g);
+    std::vector<std::string> iqm_header = {"Method", "runs", "IQM SR %", "95% CI"};
+    for (const Group* sac : sacs) {
+      iqm_header.push_back("P(" + label(sac->name) + " > method)");
+      iqm_header.push_back("95% CI of P");
+    }
+    if (sacs.empty()) {
+      iqm_header.push_back("P(SAC > method)");
+      iqm_header.push_back("95% CI of P");
+    }
+    MarkdownTable iqm_table(iqm_header);
+    json iqm_json = json::object(), poi_json = json::object();
     for (std::size_t k = 0; k < groups.size(); ++k) {
       const auto& g = groups[k];
       stats::BootstrapOptions bo;
@@ -827,16 +678,22 @@ class Report {
       bo.seed = options_.bootstrap_seed + k;
       const auto iqm = stats::iqm_bootstrap_ci(g.values, bo);
       iqm_json[g.name] = {{"point", iqm.point}, {"lower", iqm.lower}, {"upper", iqm.upper}};
-      std::string poi = kDash, poi_ci = kDash;
-      if (sac && g.name != "sac") {
-        bo.seed = options_.bootstrap_seed + 100 + k;
-        const auto p = stats::probability_of_improvement_ci(sac->values, g.values, bo);
-        poi_json["sac>" + g.name] = {{"point", p.point}, {"lower", p.lower}, {"upper", p.upper}};
-        poi = printf_string("%.2f", p.point);
-        poi_ci = "[" + printf_string("%.2f", p.lower) + ", " + printf_string("%.2f", p.upper) + "]";
+      std::vector<std::string> row = {label(g.name), std::to_string(g.values.size()), f1(iqm.point),
+                                      "[" + f1(iqm.lower) + ", " + f1(iqm.upper) + "]"};
+      for (std::size_t j = 0; j < std::max<std::size_t>(sacs.size(), 1); ++j) {
+        std::string poi = kDash, poi_ci = kDash;
+        const Group* sac = j < sacs.size() ? sacs[j] : nullptr;
+        if (sac && sac != &g) {
+          bo.seed = options_.bootstrap_seed + 100 * (j + 1) + k;
+          const auto p = stats::probability_of_improvement_ci(sac->values, g.values, bo);
+          poi_json[sac->name + ">" + g.name] = {{"point", p.point}, {"lower", p.lower}, {"upper", p.upper}};
+          poi = printf_string("%.2f", p.point);
+          poi_ci = "[" + printf_string("%.2f", p.lower) + ", " + printf_string("%.2f", p.upper) + "]";
+        }
+        row.push_back(poi);
+        row.push_back(poi_ci);
       }
-      iqm_table.row({display(g.name), std::to_string(g.values.size()), f1(iqm.point),
-                     "[" + f1(iqm.lower) + ", " + f1(iqm.upper) + "]", poi, poi_ci});
+      iqm_table.row(row);
     }
     t6["iqm"] = iqm_json;
     t6["probability_of_improvement"] = poi_json;
@@ -854,21 +711,23 @@ class Report {
     md_ += "\n## Table 7: all methods (main)\n\n";
     MarkdownTable t({"Method", "Type", "runs", "SR %", "95% CI of SR", "Battery %", "Return"});
     json methods = json::object();
-    for (const auto& m : kMethods) {
+    for (const auto& method : methods_of(kMethods, true)) {
+      const std::string& m = method.key;
       const auto runs = main_runs(m);
-      if (runs.empty() && !paper::kTable7.count(m)) continue;
+      if (runs.empty() && !paper::kTable7.count(method.algo)) continue;
       const Stat sr = describe(scores(runs, &Score::success));
       const Stat bat = describe(scores(runs, &Score::battery));
       const Stat ret = describe(scores(runs, &Score::ret));
-      const auto claim = paper::kTable7.find(m);
+      const auto claim = paper::kTable7.find(method.algo);
       const bool has = claim != paper::kTable7.end();
-      t.row({display(m), method_type(m), std::to_string(runs.size()), with_paper(pm(sr), has ? pm(claim->second.success) : ""),
+      t.row({method.label, method_type(method.algo), std::to_string(runs.size()),
+             with_paper(pm(sr), has ? pm(claim->second.success) : ""),
              sr.n >= 2 ? "[" + f1(sr.lower) + ", " + f1(sr.upper) + "]" : kDash,
              with_paper(pm(bat), has ? pm(claim->second.battery) : ""),
              with_paper(pm(ret), has ? pm(claim->second.ret) : "")});
       methods[m] = {{"success", to_json(sr)}, {"battery", to_json(bat)}, {"return", to_json(ret)}};
       if (!runs.empty()) {
-        summary_ += "  " + display(m) + ": success " + pm(sr) + " %, battery " + pm(bat) + " %, return " + pm(ret) +
+        summary_ += "  " + method.label + ": success " + pm(sr) + " %, battery " + pm(bat) + " %, return " + pm(ret) +
                     " (" + std::to_string(runs.size()) + " runs)\n";
       }
     }
@@ -879,61 +738,100 @@ class Report {
   }
 
   // ---- Table 8
-  std::vector<const Run*> ablation_runs(const std::string& mode) const {
-    if (mode == "full") return main_runs("sac");
-    return select([&](const Run& r) { return r.group == "ablation" && r.variant == mode; });
+  std::vector<const Run*> ablation_runs(const std::string& mode, const std::string& key) const {
+    if (mode == "full") return main_runs(key);
+    return select([&](const Run& r) { return r.group == "ablation" && r.method == key && r.variant == mode; });
+  }
+
+  // The SAC methods of Tables 8 and 9 (SAC alone when the study has none).
+  std::vector<Method> sac_methods() const { return methods_of({"sac"}, true); }
+
+  // "### SAC (tuned)" before a table of one of several SAC methods.
+  void method_heading(const std::vector<Method>& all, const Method& m) {
+    if (all.size() > 1) md_ += "### " + m.label + "\n\n";
+  }
+  // Table 8/9's JSON: the object itself with one SAC method, else {"methods": {key: object}}.
+  static void put_per_method(json& slot, const std::vector<Method>& all, const Method& m, json object) {
+    if (all.size() == 1)
+      slot = std::move(object);
+    else
+      slot["methods"][m.key] = std::move(object);
   }
 
   void table8() {
     md_ += "\n## Table 8: reward ablation (SAC)\n\n";
-    MarkdownTable t({"Reward mode", "runs", "SR %", "Battery %", "Δ SR vs full (pp)", "Δ Bat vs full (pp)",
-                     "Welch p (SR)", "Welch p (Bat)"});
-    json modes = json::object();
-    const auto full = ablation_runs("full");
-    const auto full_sr = scores(full, &Score::success), full_bat = scores(full, &Score::battery);
-    auto welch_p = [](const std::vector<double>& a, const std::vector<double>& b) {
-      if (a.size() < 2 || b.size() < 2) return kNaN;
-      try {
-        return stats::welch_t_test(a, b).p;
-      } catch (const std::invalid_argument&) {
-        return kNaN;
+    const auto sacs = sac_methods();
+    for (const auto& sac : sacs) {
+      method_heading(sacs, sac);
+      MarkdownTable t({"Reward mode", "runs", "SR %", "Battery %", "Δ SR vs full (pp)", "Δ Bat vs full (pp)",
+                       "Welch p (SR)", "Welch p (Bat)"});
+      json modes = json::object();
+      const auto full = ablation_runs("full", sac.key);
+      const auto full_sr = scores(full, &Score::success), full_bat = scores(full, &Score::battery);
+      for (const auto& mode : kModes) {
+        const auto runs = ablation_runs(mode, sac.key);
+        const auto sr = scores(runs, &Score::success), bat = scores(runs, &Score::battery);
+        const Stat s_sr = describe(sr), s_bat = describe(bat);
+        const double d_sr = mode == "full" || sr.empty() || full_sr.empty() ? kNaN : s_sr.mean - stats::mean(full_sr);
+        const double d_bat =
+            mode == "full" || bat.empty() || full_bat.empty() ? kNaN : s_bat.mean - stats::mean(full_bat);
+        const double p_sr = mode == "full" ? kNaN : welch_p(sr, full_sr);
+        const double p_bat = mode == "full" ? kNaN : welch_p(bat, full_bat);
+        const auto& c = paper::kTable8.at(mode);
+        const bool is_full = mode == "full";
+        t.row({mode + (is_full ? " (= main " + sac.label + ")" : ""), std::to_string(runs.size()),
+               with_paper(pm(s_sr), pm(c.success)), with_paper(pm(s_bat), pm(c.battery)),
+               is_full ? kDash : with_paper(signed1(d_sr), signed1(c.delta_success)),
+               is_full ? kDash : with_paper(signed1(d_bat), signed1(c.delta_battery)),
+               is_full ? kDash : with_paper(p_text(p_sr), std::string("p ") + c.p), is_full ? kDash : p_text(p_bat)});
+        modes[mode] = {{"success", to_json(s_sr)},     {"battery", to_json(s_bat)},
+                       {"delta_success", num(d_sr)},   {"delta_battery", num(d_bat)},
+                       {"welch_p_success", num(p_sr)}, {"welch_p_battery", num(p_bat)}};
       }
-    };
-    for (const auto& mode : kModes) {
-      const auto runs = ablation_runs(mode);
-      const auto sr = scores(runs, &Score::success), bat = scores(runs, &Score::battery);
-      const Stat s_sr = describe(sr), s_bat = describe(bat);
-      const double d_sr = mode == "full" || sr.empty() || full_sr.empty() ? kNaN : s_sr.mean - stats::mean(full_sr);
-      const double d_bat = mode == "full" || bat.empty() || full_bat.empty() ? kNaN : s_bat.mean - stats::mean(full_bat);
-      const double p_sr = mode == "full" ? kNaN : welch_p(sr, full_sr);
-      const double p_bat = mode == "full" ? kNaN : welch_p(bat, full_bat);
-      const auto& c = paper::kTable8.at(mode);
-      const bool is_full = mode == "full";
-      t.row({mode + (is_full ? " (= main SAC)" : ""), std::to_string(runs.size()), with_paper(pm(s_sr), pm(c.success)),
-             with_paper(pm(s_bat), pm(c.battery)), is_full ? kDash : with_paper(signed1(d_sr), signed1(c.delta_success)),
-             is_full ? kDash : with_paper(signed1(d_bat), signed1(c.delta_battery)),
-             is_full ? kDash : with_paper(p_text(p_sr), std::string("p ") + c.p), is_full ? kDash : p_text(p_bat)});
-      modes[mode] = {{"success", to_json(s_sr)},  {"battery", to_json(s_bat)},     {"delta_success", num(d_sr)},
-                     {"delta_battery", num(d_bat)}, {"welch_p_success", num(p_sr)}, {"welch_p_battery", num(p_bat)}};
+      md_ += t.str();
+      put_per_method(json_["table8"], sacs, sac, {{"modes", modes}});
+      if (sacs.size() > 1) md_ += "\n";
     }
-    md_ += t.str();
     note("Full = the main SAC runs (all their seeds). Welch's t-test of each mode against full; a dash for p means "
          "fewer than two runs on a side or zero variance in both.");
-    json_["table8"] = {{"modes", modes}};
+  }
+
+  static double welch_p(const std::vector<double>& a, const std::vector<double>& b) {
+    if (a.size() < 2 || b.size() < 2) return kNaN;
+    try {
+      return stats::welch_t_test(a, b).p;
+    } catch (const std::invalid_argument&) {
+      return kNaN;
+    }
   }
 
   // ---- Table 9
-  std::set<std::uint64_t> robustness_seeds() const {
-    auto s = seeds_of("robustness");
+  // The seeds of a SAC method's robustness runs; its main seeds if it has none.
+  std::set<std::uint64_t> robustness_seeds(const std::string& key) const {
+    std::set<std::uint64_t> s;
+    for (const auto& r : study_.runs)
+      if (r.group == "robustness" && r.method == key) s.insert(r.seed);
     if (s.empty())
-      for (const Run* r : main_runs("sac")) s.insert(r->seed);
+      for (const Run* r : main_runs(key)) s.insert(r->seed);
     return s;
+  }
+  std::vector<const Run*> retrained_runs(const std::string& key, const std::string& condition) const {
+    return on_seeds(select([&](const Run& r) {
+                      return r.group == "robustness" && r.method == key && r.variant == condition;
+                    }),
+                    robustness_seeds(key));
   }
 
   void table9() {
     md_ += "\n## Table 9: robustness of SAC\n\n";
-    const auto seeds = robustness_seeds();
-    const auto clean = on_seeds(main_runs("sac"), seeds);
+    const auto sacs = sac_methods();
+    std::string seeds_line;
+    for (const auto& sac : sacs) {
+    method_heading(sacs, sac);
+    const auto seeds = robustness_seeds(sac.key);
+    seeds_line += (seeds_line.empty() ? "" : "; ") + (sacs.size() > 1 ? sac.label + ": " : std::string()) +
+                  seeds_text(seeds);
+    const auto clean = on_seeds(main_runs(sac.key), seeds);
     MarkdownTable t({"Condition", "σ noise", "σ wind", "retrained SR %", "retrained Bat %", "retrained drop (pp)",
                      "not retrained SR %", "not retrained Bat %", "not retrained drop (pp)"});
     json conds = json::object();
@@ -947,8 +845,7 @@ class Report {
         r_sr = n_sr = clean_sr;
         r_bat = n_bat = clean_bat;
       } else {
-        const auto retrained = on_seeds(
-            select([&](const Run& r) { return r.group == "robustness" && r.variant == c.name; }), seeds);
+        const auto retrained = retrained_runs(sac.key, c.name);
         r_sr = describe(scores(retrained, &Score::success));
         r_bat = describe(scores(retrained, &Score::battery));
         n_sr = describe(condition_scores(clean, c.name, &Score::success));
@@ -968,13 +865,15 @@ class Report {
                        {"not_retrained", {{"success", to_json(n_sr)}, {"battery", to_json(n_bat)}, {"drop", num(n_drop)}}}};
     }
     md_ += t.str();
-    note("Seeds: " + seeds_text(seeds) +
+    put_per_method(json_["table9"], sacs, sac, {{"seeds", seeds_json(seeds)}, {"conditions", conds}});
+    if (sacs.size() > 1) md_ += "\n";
+    }
+    note("Seeds: " + seeds_line +
          " (those of the robustness runs; all main SAC seeds if there are none). Retrained: SAC trained and "
          "evaluated under the condition (robustness/ runs; clean = the main SAC runs of these seeds). Not "
          "retrained: the clean-trained main SAC runs of these seeds evaluated under the condition (their "
          "eval_<condition>.json). Drop = condition mean − clean mean. The paper gives one value per condition "
          "(it says \"without retraining\" in its abstract), shown beside both.");
-    json_["table9"] = {{"seeds", seeds_json(seeds)}, {"conditions", conds}};
   }
 
   // ---- Table 10
@@ -987,7 +886,9 @@ class Report {
   void table10() {
     md_ += "\n## Table 10: sample efficiency (main learning curves)\n\n";
     json algos = json::object();
-    for (const auto& a : kLearners) {
+    const auto learners = methods_of(kLearners, true);
+    for (const auto& method : learners) {
+      const std::string& a = method.key;
       Efficiency e;
       std::vector<double> steps, aucs;
       json per_run = json::object();
@@ -1007,20 +908,23 @@ class Report {
       algos[a] = {{"runs", e.runs},       {"reached", e.reached}, {"steps_to_50", to_json(e.steps)},
                   {"auc", to_json(e.auc)}, {"per_run", per_run}};
     }
-    const double dqn_steps = efficiency_["dqn"].steps.mean;
     MarkdownTable t({"Algorithm", "runs with a curve", "reached 50%", "steps to 50% SR", "AUC (normalised)",
                      "relative efficiency vs DQN"});
-    for (const auto& a : kLearners) {
+    for (const auto& method : learners) {
+      const std::string& a = method.key;
       const auto& e = efficiency_[a];
+      // DQN at the same preset (or the study's only DQN).
+      const auto dqn = counterpart("dqn", method);
+      const double dqn_steps = dqn ? efficiency_[dqn->key].steps.mean : kNaN;
       const double rel = e.reached > 0 && std::isfinite(dqn_steps) ? dqn_steps / e.steps.mean : kNaN;
       algos[a]["relative_to_dqn"] = num(rel);
-      const auto claim = paper::kTable10.find(a);
+      const auto claim = paper::kTable10.find(method.algo);
       const bool has = claim != paper::kTable10.end();
-      t.row({display(a), std::to_string(e.runs), std::to_string(e.reached) + " of " + std::to_string(e.runs),
+      t.row({method.label, std::to_string(e.runs), std::to_string(e.reached) + " of " + std::to_string(e.runs),
              with_paper(e.reached == 0 ? std::string(e.runs ? "not reached" : kDash) : pm(e.steps, steps_text),
                         has ? steps_text(claim->second.steps) : ""),
              with_paper(pm(e.auc, f3), has ? f3(claim->second.auc) : ""),
-             a == "dqn" ? kDash
+             method.algo == "dqn" ? kDash
                         : with_paper(std::isfinite(rel) ? printf_string("%.2f×", rel) : std::string(kDash),
                                      has ? printf_string("%.2f×", claim->second.relative) : "")});
     }
@@ -1041,22 +945,25 @@ class Report {
         if (r.group == "main") s.insert(r.seed);
     return s;
   }
-  std::vector<const Run*> density_runs(const std::string& algo, int k) const {
-    if (k == 8) return on_seeds(main_runs(algo), density_seeds());
-    return select([&](const Run& r) { return r.group == "density" && r.algo == algo && r.obstacles == k; });
+  std::vector<const Run*> density_runs(const std::string& key, int k) const {
+    if (k == 8) return on_seeds(main_runs(key), density_seeds());
+    return select([&](const Run& r) { return r.group == "density" && r.method == key && r.obstacles == k; });
   }
 
   void density() {
     md_ += "\n## Obstacle density (Figure 5b)\n\n";
-    const std::vector<std::string> algos = {"sac", "dqn", "astar"};
-    MarkdownTable t({"Obstacles", "SAC SR %", "DQN SR %", "A*+P SR %"});
+    const auto methods = methods_of({"sac", "dqn", "astar"}, true);
+    std::vector<std::string> header = {"Obstacles"};
+    for (const auto& m : methods) header.push_back(m.label + " SR %");
+    MarkdownTable t(header);
     json j = json::object();
     for (int k : density_levels()) {
       std::vector<std::string> row = {std::to_string(k) + (k == 8 ? " (main)" : "")};
-      for (const auto& a : algos) {
+      for (const auto& m : methods) {
+        const std::string& a = m.key;
         const Stat s = describe(scores(density_runs(a, k), &Score::success));
         std::string claimed;
-        const auto pa = paper::kDensity.find(a);
+        const auto pa = paper::kDensity.find(m.algo);
         if (pa != paper::kDensity.end() && pa->second.count(k)) claimed = f1(pa->second.at(k));
         row.push_back(with_paper(pm(s), claimed));
         j[a][std::to_string(k)] = to_json(s);
@@ -1074,7 +981,7 @@ class Report {
     std::string name, caption;
     std::string script;                                      // gnuplot commands after the terminal lines
     std::vector<std::pair<std::string, std::string>> data;  // file name, contents
-    std::string title;
+    int width = 900, height = 560;
   };
 
   static std::string gp_quote(const std::string& s) {
@@ -1093,16 +1000,27 @@ class Report {
            gp_quote(name + ".png") + "\n";
   }
 
-  static const char* colour(const std::string& algo) {
-    static const std::map<std::string, const char*> c = {{"sac", "#1f77b4"}, {"td3", "#9467bd"}, {"ppo", "#2ca02c"},
-                                                         {"dqn", "#d62728"}, {"astar", "#7f7f7f"}, {"random", "#bcbd22"}};
-    const auto it = c.find(algo);
-    return it == c.end() ? "#000000" : it->second;
+  // One colour per method: the algorithm's colour at the study's first
+  // preset, a second palette for a second preset.
+  std::string colour(const std::string& key) const {
+    static const std::map<std::string, const char*> first = {{"sac", "#1f77b4"}, {"td3", "#9467bd"},
+                                                             {"ppo", "#2ca02c"}, {"dqn", "#d62728"},
+                                                             {"astar", "#4d4d4d"}, {"random", "#bcbd22"}};
+    static const std::map<std::string, const char*> second = {{"sac", "#17becf"}, {"td3", "#e377c2"},
+                                                              {"ppo", "#8c564b"}, {"dqn", "#ff7f0e"}};
+    const std::string algo = algo_of(key);
+    const auto ms = methods_of({algo});
+    const bool later = ms.size() > 1 && ms.front().key != key;
+    const auto& table = later && second.count(algo) ? second : first;
+    const auto it = table.find(algo);
+    return it == table.end() ? "#000000" : it->second;
   }
 
   static std::string dat(double v) { return std::isfinite(v) ? fmt(v) : "NaN"; }
+  static double clip(double v, double lo, double hi) { return std::min(hi, std::max(lo, v)); }
 
-  // Mean and sd over runs of a per-step curve value, at every step any run has.
+  // Mean and sd over runs of a per-step curve value at every step any run
+  // has, with the ±1 sd band clipped to [0, 100].
   static std::string curve_data(const std::vector<const Run*>& runs, bool battery) {
     std::map<double, std::vector<double>> at;
     for (const Run* r : runs)
@@ -1110,10 +1028,26 @@ class Report {
         const double v = battery ? p.battery_used : 100.0 * p.success_rate;
         if (std::isfinite(v)) at[p.step].push_back(v);
       }
-    std::string s = "# step mean sd runs\n";
+    std::string s = "# step mean sd runs band_low band_high (mean -/+ sd clipped to [0, 100])\n";
     for (const auto& [step, v] : at) {
       const double sd = v.size() >= 2 ? stats::sample_sd(v) : 0.0;
-      s += fmt(step) + " " + fmt(stats::mean(v)) + " " + fmt(sd) + " " + std::to_string(v.size()) + "\n";
+      const double m = stats::mean(v);
+      s += fmt(step) + " " + fmt(m) + " " + fmt(sd) + " " + std::to_string(v.size()) + " " +
+           fmt(clip(m - sd, 0, 100)) + " " + fmt(clip(m + sd, 0, 100)) + "\n";
+    }
+    return s;
+  }
+
+  // Every run's curve, one block per run (a blank line between runs).
+  static std::string seed_curves(const std::vector<const Run*>& runs, bool battery) {
+    std::string s = "# step value seed; one block per run\n";
+    for (const Run* r : runs) {
+      s += "# " + r->id + "\n";
+      for (const auto& p : r->curve) {
+        const double v = battery ? p.battery_used : 100.0 * p.success_rate;
+        s += fmt(p.step) + " " + dat(v) + " " + std::to_string(r->seed) + "\n";
+      }
+      s += "\n";
     }
     return s;
   }
@@ -1123,126 +1057,220 @@ class Report {
     for (bool battery : {false, true}) {
       Figure f;
       f.name = battery ? "learning_battery" : "learning_success";
-      f.caption = battery ? "Battery used (%) at the learning-curve evaluations: mean over seeds, band ±1 sd"
-                          : "Learning curves: success rate (%) against training steps, mean over seeds, band ±1 sd";
-      std::string bands, lines;
-      for (const auto& a : kLearners) {
-        const auto runs = select([&](const Run& r) { return r.group == "main" && r.algo == a && !r.curve.empty(); });
+      f.caption = battery ? "Battery used (%) at the learning-curve evaluations: one thin line per seed, the mean "
+                            "over seeds thick, band ±1 sd clipped to [0, 100]"
+                          : "Learning curves: success rate (%) against training steps, one thin line per seed, the "
+                            "mean over seeds thick, band ±1 sd clipped to [0, 100]";
+      std::string bands, seeds, lines;
+      for (const auto& m : methods_of(kLearners)) {
+        const auto runs = select([&](const Run& r) { return r.group == "main" && r.method == m.key && !r.curve.empty(); });
         if (runs.empty()) continue;
-        const std::string file = f.name + "_" + a + ".dat";
+        const std::string file = f.name + "_" + m.key + ".dat";
+        const std::string seed_file = f.name + "_" + m.key + "_seeds.dat";
         f.data.push_back({file, curve_data(runs, battery)});
-        const std::string col = gp_quote(colour(a));
+        f.data.push_back({seed_file, seed_curves(runs, battery)});
+        const std::string col = gp_quote(colour(m.key));
         bands += (bands.empty() ? "" : ", ") + gp_quote(file) +
-                 " using ($1/1000):($2-$3):($2+$3) with filledcurves fill transparent solid 0.2 noborder lc rgb " + col +
+                 " using ($1/1000):5:6 with filledcurves fill transparent solid 0.15 noborder lc rgb " + col +
                  " notitle";
-        lines += ", " + gp_quote(file) + " using ($1/1000):2 with lines lw 2 lc rgb " + col + " title " +
-                 gp_quote(display(a) + " (" + std::to_string(runs.size()) + " seeds)");
+        seeds += ", " + gp_quote(seed_file) + " using ($1/1000):2 with lines lw 0.8 lc rgb " + col + " notitle";
+        lines += ", " + gp_quote(file) + " using ($1/1000):2 with lines lw 3 lc rgb " + col + " title " +
+                 gp_quote(m.label + " (" + std::to_string(runs.size()) + " seeds)");
       }
       if (f.data.empty()) continue;
-      f.script = "set title " + gp_quote(battery ? "Battery used during training" : "Learning curves") +
+      f.script = "set title " + gp_quote(battery ? "Battery used at the learning-curve evaluations" : "Learning curves") +
                  "\nset xlabel \"training steps (thousands)\"\nset ylabel " +
-                 gp_quote(battery ? "battery used (%)" : "success rate (%)") + "\nset grid\nset key " +
-                 (battery ? "top right" : "top left") + "\n" + (battery ? "set yrange [0:*]\n" : "set yrange [-3:103]\n") +
-                 "plot " + bands + lines + "\n";
+                 gp_quote(battery ? "battery used (%)" : "success rate (%)") +
+                 "\nset grid\nset key outside right top\nset yrange [-2:102]\nplot " + bands + seeds + lines + "\n";
+      f.width = 1000;
       figs.push_back(f);
     }
     return figs;
   }
 
+  // Battery used against success, one point per main run, the method means
+  // with ±1 sd in both directions, and the paper's claimed means.
+  std::optional<Figure> tradeoff_figure() const {
+    Figure f;
+    f.name = "tradeoff";
+    f.caption = "Energy/success trade-off (main runs): battery used against success, one small point per run, the "
+                "method's mean ± 1 sd as a large point with error bars, the paper's claimed means as open squares";
+    std::string plots;
+    std::string claims = "# label battery_mean battery_sd success_mean success_sd (the paper's Table 7)\n";
+    int claim_rows = 0;
+    for (const auto& m : methods_of(kMethods)) {
+      const auto runs = main_runs(m.key);
+      if (runs.empty()) continue;
+      std::string d = "# battery success seed\n";
+      for (const Run* r : runs) d += dat(r->eval.battery) + " " + dat(r->eval.success) + " " + std::to_string(r->seed) + "\n";
+      const Stat b = describe(scores(runs, &Score::battery)), sr = describe(scores(runs, &Score::success));
+      const std::string mean = "# battery_mean battery_sd success_mean success_sd runs\n" + dat(b.mean) + " " +
+                               dat(b.n >= 2 ? b.sd : 0.0) + " " + dat(sr.mean) + " " + dat(sr.n >= 2 ? sr.sd : 0.0) +
+                               " " + std::to_string(runs.size()) + "\n";
+      f.data.push_back({"tradeoff_" + m.key + "_runs.dat", d});
+      f.data.push_back({"tradeoff_" + m.key + "_mean.dat", mean});
+      const std::string col = gp_quote(colour(m.key));
+      plots += std::string(plots.empty() ? "" : ", ") + gp_quote("tradeoff_" + m.key + "_runs.dat") +
+               " using 1:2 with points pt 7 ps 0.9 lc rgb " + col + " notitle, " +
+               gp_quote("tradeoff_" + m.key + "_mean.dat") + " using 1:3:2:4 with xyerrorbars pt 7 ps 2.2 lw 2 lc rgb " +
+               col + " title " + gp_quote(m.label + " (" + std::to_string(runs.size()) + " runs)");
+    }
+    if (f.data.empty()) return std::nullopt;
+    for (const auto& algo : {"sac", "ppo", "dqn", "astar"}) {
+      const auto& c = paper::kTable7.at(algo);
+      claims += gp_quote(std::string("paper ") + display(algo)) + " " + dat(c.battery.mean) + " " + dat(c.battery.sd) +
+                " " + dat(c.success.mean) + " " + dat(c.success.sd) + "\n";
+      ++claim_rows;
+    }
+    f.data.push_back({"tradeoff_paper.dat", claims});
+    plots += ", \"tradeoff_paper.dat\" using 2:4 with points pt 4 ps 2 lw 2 lc rgb \"#000000\" title \"the paper's "
+             "claimed means\", \"tradeoff_paper.dat\" using 2:4:1 with labels offset 0,1.3 font \",9\" notitle";
+    f.script = "set title \"Energy/success trade-off (main runs)\"\nset xlabel \"battery used (%, mean over the "
+               "evaluation episodes of a run)\"\nset ylabel \"success rate (%)\"\nset grid\nset key outside right top\n"
+               "set xrange [0:*]\nset yrange [-5:108]\nplot " + plots + "\n";
+    f.width = 1050;
+    f.height = 620;
+    return f;
+  }
+
+  // One row per (SAC method, mode) or (SAC method, condition): "mode" with one SAC method, "tuned: mode" with several.
+  std::string row_label(const std::vector<Method>& all, const Method& m, const std::string& name) const {
+    return all.size() > 1 ? (m.preset.empty() ? m.key : m.preset) + ": " + name : name;
+  }
+
   std::optional<Figure> ablation_figure() const {
     std::string d = "# mode success_mean success_sd battery_mean battery_sd runs\n";
     int rows = 0;
-    for (const auto& mode : kModes) {
-      const auto runs = ablation_runs(mode);
-      if (runs.empty()) continue;
-      const Stat sr = describe(scores(runs, &Score::success)), bat = describe(scores(runs, &Score::battery));
-      d += gp_quote(mode) + " " + dat(sr.mean) + " " + dat(sr.n >= 2 ? sr.sd : 0.0) + " " + dat(bat.mean) + " " +
-           dat(bat.n >= 2 ? bat.sd : 0.0) + " " + std::to_string(runs.size()) + "\n";
-      ++rows;
-    }
+    const auto sacs = sac_methods();
+    for (const auto& sac : sacs)
+      for (const auto& mode : kModes) {
+        const auto runs = ablation_runs(mode, sac.key);
+        if (runs.empty()) continue;
+        const Stat sr = describe(scores(runs, &Score::success)), bat = describe(scores(runs, &Score::battery));
+        d += gp_quote(row_label(sacs, sac, mode)) + " " + dat(sr.mean) + " " + dat(sr.n >= 2 ? sr.sd : 0.0) + " " +
+             dat(bat.mean) + " " + dat(bat.n >= 2 ? bat.sd : 0.0) + " " + std::to_string(runs.size()) + "\n";
+        ++rows;
+      }
     if (rows == 0) return std::nullopt;
     Figure f;
     f.name = "ablation";
     f.caption = "Reward ablation (SAC): success and battery used per reward mode, mean ± 1 sd over seeds";
     f.data.push_back({"ablation.dat", d});
-    f.script = "set title \"Reward ablation (SAC)\"\nset ylabel \"%\"\nset yrange [0:105]\nset grid ytics\n"
+    f.script = "set title \"Reward ablation (SAC)\"\nset xlabel \"reward mode\"\nset ylabel \"% (success rate; "
+               "battery used)\"\nset yrange [0:105]\nset grid ytics\n"
                "set style data histograms\nset style histogram errorbars gap 2 lw 1.5\n"
-               "set style fill solid 0.7 border -1\nset key top right\n"
+               "set style fill solid 0.7 border -1\nset key top right\n" +
+               std::string(rows > 4 ? "set xtics rotate by -25\n" : "") +
                "plot \"ablation.dat\" using 2:3:xtic(1) title \"success (%)\" lc rgb \"#1f77b4\", "
                "\"\" using 4:5 title \"battery used (%)\" lc rgb \"#ff7f0e\"\n";
+    f.width = rows > 4 ? 1100 : 900;
     return f;
   }
 
   std::optional<Figure> robustness_figure() const {
-    const auto seeds = robustness_seeds();
-    const auto clean = on_seeds(main_runs("sac"), seeds);
     std::string d = "# condition retrained_mean retrained_sd not_retrained_mean not_retrained_sd\n";
     bool any = false;
-    std::vector<std::string> names = {"clean"};
-    for (const auto& c : robustness_conditions()) names.push_back(c.name);
-    for (const auto& name : names) {
-      std::vector<double> r, n;
-      if (name == "clean") {
-        r = n = scores(clean, &Score::success);
-      } else {
-        r = scores(on_seeds(select([&](const Run& x) { return x.group == "robustness" && x.variant == name; }), seeds),
-                   &Score::success);
-        n = condition_scores(clean, name, &Score::success);
+    int rows = 0;
+    std::string seeds_line;
+    const auto sacs = sac_methods();
+    for (const auto& sac : sacs) {
+      const auto seeds = robustness_seeds(sac.key);
+      const std::string part = (sacs.size() > 1 ? row_label(sacs, sac, "") : std::string()) + seeds_text(seeds);
+      seeds_line += (seeds_line.empty() ? "" : "; ") + part;
+      const auto clean = on_seeds(main_runs(sac.key), seeds);
+      std::vector<std::string> names = {"clean"};
+      for (const auto& c : robustness_conditions()) names.push_back(c.name);
+      for (const auto& name : names) {
+        std::vector<double> r, n;
+        if (name == "clean") {
+          r = n = scores(clean, &Score::success);
+        } else {
+          r = scores(retrained_runs(sac.key, name), &Score::success);
+          n = condition_scores(clean, name, &Score::success);
+        }
+        const Stat sr = describe(r), sn = describe(n);
+        any = any || sr.n > 0 || sn.n > 0;
+        d += gp_quote(row_label(sacs, sac, name)) + " " + dat(sr.mean) + " " +
+             dat(sr.n >= 2 ? sr.sd : (sr.n ? 0.0 : kNaN)) + " " + dat(sn.mean) + " " +
+             dat(sn.n >= 2 ? sn.sd : (sn.n ? 0.0 : kNaN)) + "\n";
+        ++rows;
       }
-      const Stat sr = describe(r), sn = describe(n);
-      any = any || sr.n > 0 || sn.n > 0;
-      d += gp_quote(name) + " " + dat(sr.mean) + " " + dat(sr.n >= 2 ? sr.sd : (sr.n ? 0.0 : kNaN)) + " " +
-           dat(sn.mean) + " " + dat(sn.n >= 2 ? sn.sd : (sn.n ? 0.0 : kNaN)) + "\n";
     }
     if (!any) return std::nullopt;
     Figure f;
     f.name = "robustness";
     f.caption = "Robustness of SAC: success under each condition, retrained vs clean-trained (not retrained), mean ± 1 sd";
     f.data.push_back({"robustness.dat", d});
-    f.script = "set title \"Robustness of SAC (seeds " + seeds_text(seeds) +
-               ")\"\nset ylabel \"success rate (%)\"\nset yrange [0:105]\nset grid ytics\n"
+    f.script = "set title \"Robustness of SAC (seeds " + seeds_line +
+               ")\"\nset xlabel \"condition (noise5: sensor noise 0.05; noise10: 0.10; wind05: wind 0.5; "
+               "noise5_wind03: both)\"\nset ylabel \"success rate (%)\"\nset yrange [0:105]\nset grid ytics\n"
                "set style data histograms\nset style histogram errorbars gap 2 lw 1.5\n"
-               "set style fill solid 0.7 border -1\nset key top right\n"
+               "set style fill solid 0.7 border -1\nset key top right\n" +
+               std::string(rows > 5 ? "set xtics rotate by -25\n" : "") +
                "plot \"robustness.dat\" using 2:3:xtic(1) title \"retrained\" lc rgb \"#1f77b4\", "
                "\"\" using 4:5 title \"not retrained\" lc rgb \"#ff7f0e\"\n";
+    f.width = rows > 5 ? 1100 : 900;
     return f;
   }
 
   std::optional<Figure> efficiency_figure() const {
-    std::string steps = "# algo steps_to_50_mean sd reached runs\n", auc = "# algo auc_mean sd runs\n";
-    int n_steps = 0, n_auc = 0;
-    for (const auto& a : kLearners) {
-      const auto it = efficiency_.find(a);
+    // One bar per learner with a curve, at x = 0, 1, ...; a method that never
+    // reached 50% gets no bar but a label saying so.
+    std::string steps = "# x label steps_to_50_mean sd reached runs\n", auc = "# x label auc_mean sd runs\n";
+    std::string never = "# x label (methods with no run reaching 50%)\n";
+    int x = 0, n_never = 0;
+    double top = 0, last_step = 0;
+    std::string xtics;
+    for (const auto& m : methods_of(kLearners)) {
+      const auto it = efficiency_.find(m.key);
       if (it == efficiency_.end() || it->second.runs == 0) continue;
       const auto& e = it->second;
+      for (const Run* r : main_runs(m.key))
+        if (!r->curve.empty()) last_step = std::max(last_step, r->curve.back().step);
+      const std::string name = m.label + " (" + std::to_string(e.reached) + "/" + std::to_string(e.runs) + ")";
+      xtics += std::string(xtics.empty() ? "" : ", ") + gp_quote(m.label) + " " + std::to_string(x);
       if (e.reached > 0) {
-        steps += gp_quote(display(a) + " (" + std::to_string(e.reached) + "/" + std::to_string(e.runs) + ")") + " " +
-                 dat(e.steps.mean) + " " + dat(e.steps.n >= 2 ? e.steps.sd : 0.0) + "\n";
-        ++n_steps;
+        const double sd = e.steps.n >= 2 ? e.steps.sd : 0.0;
+        steps += std::to_string(x) + " " + gp_quote(name) + " " + dat(e.steps.mean) + " " + dat(sd) + " " +
+                 std::to_string(e.reached) + " " + std::to_string(e.runs) + "\n";
+        top = std::max(top, e.steps.mean + sd);
+      } else {
+        never += std::to_string(x) + " " + gp_quote("never reached 50% (0/" + std::to_string(e.runs) + " runs)") + "\n";
+        ++n_never;
       }
-      if (e.auc.n > 0) {
-        auc += gp_quote(display(a)) + " " + dat(e.auc.mean) + " " + dat(e.auc.n >= 2 ? e.auc.sd : 0.0) + "\n";
-        ++n_auc;
-      }
+      auc += std::to_string(x) + " " + gp_quote(m.label) + " " + dat(e.auc.mean) + " " +
+             dat(e.auc.n >= 2 ? e.auc.sd : 0.0) + " " + std::to_string(e.runs) + "\n";
+      ++x;
     }
-    if (n_auc == 0) return std::nullopt;
+    if (x == 0) return std::nullopt;
+    const double ymax = std::max(top, last_step) * 1.05;
     Figure f;
     f.name = "sample_efficiency";
     f.caption = "Sample efficiency: (a) steps to 50% success, mean ± sd over the runs that reached it (reached/runs "
-                "in the label); (b) normalised AUC of the success curve, mean ± sd";
+                "in the label; methods that never reached it marked as such); (b) normalised AUC of the success "
+                "curve, mean ± sd";
     f.data.push_back({"efficiency_steps.dat", steps});
+    f.data.push_back({"efficiency_never.dat", never});
     f.data.push_back({"efficiency_auc.dat", auc});
-    std::string s = "set multiplot layout 1,2\nset style data histograms\nset style histogram errorbars gap 2 lw 1.5\n"
-                    "set style fill solid 0.7 border -1\nset grid ytics\nunset key\n"
-                    "set title \"(a) steps to 50% success\"\nset ylabel \"training steps\"\nset yrange [0:*]\n";
-    if (n_steps > 0)
-      s += "plot \"efficiency_steps.dat\" using 2:3:xtic(1) lc rgb \"#1f77b4\"\n";
-    else
-      s += "set label 1 \"no run reached 50%\" at graph 0.5, graph 0.5 center\nset xrange [0:1]\nset yrange [0:1]\n"
-           "unset xtics\nunset ytics\nplot NaN notitle\nunset label 1\nset autoscale x\nset xtics\nset ytics\n";
-    s += "set title \"(b) normalised AUC of success\"\nset ylabel \"AUC\"\nset yrange [0:*]\n"
-         "plot \"efficiency_auc.dat\" using 2:3:xtic(1) lc rgb \"#2ca02c\"\nunset multiplot\n";
+    std::string s = "set multiplot layout 1,2\nset style fill solid 0.7 border -1\nset boxwidth 0.6\nset grid ytics\n"
+                    "unset key\nset xrange [-0.6:" + dat(x - 0.4) + "]\nset xtics (" + xtics + ")" +
+                    (x > 4 ? " rotate by -30" : "") + "\nset bmargin " + (x > 4 ? "6" : "4") + "\n";
+    s += "set title \"(a) training steps to 50% success\"\nset xlabel \"method\"\nset ylabel \"training steps\"\n"
+         "set yrange [0:" + dat(ymax > 0 ? ymax : 1.0) + "]\n";
+    std::string plot_a;
+    if (x - n_never > 0)
+      plot_a = "\"efficiency_steps.dat\" using 1:3 with boxes lc rgb \"#1f77b4\", \"efficiency_steps.dat\" using "
+               "1:3:4 with yerrorbars ps 0 lw 1.5 lc rgb \"#000000\", \"efficiency_steps.dat\" using 1:(0):(sprintf(\"%d/%d "
+               "runs\", $5, $6)) with labels offset 0,0.8 font \",9\" tc rgb \"#ffffff\"";
+    if (n_never > 0)
+      plot_a += std::string(plot_a.empty() ? "" : ", ") + "\"efficiency_never.dat\" using 1:(" + dat(ymax * 0.04) +
+                "):2 with labels rotate by 90 left font \",10\" tc rgb \"#d62728\"";
+    s += "plot " + plot_a + "\n";
+    s += "set title \"(b) normalised AUC of the success curve\"\nset ylabel \"AUC (0-1)\"\nset yrange [0:1.05]\n"
+         "plot \"efficiency_auc.dat\" using 1:3 with boxes lc rgb \"#2ca02c\", \"efficiency_auc.dat\" using 1:3:4 "
+         "with yerrorbars ps 0 lw 1.5 lc rgb \"#000000\"\nunset multiplot\n";
     f.script = s;
+    f.width = 1200;
     return f;
   }
 
@@ -1251,43 +1279,55 @@ class Report {
     f.name = "density";
     f.caption = "Obstacle density: success (%) against the number of obstacles, mean ± 1 sd over seeds";
     std::string plots;
-    for (const std::string a : {"sac", "dqn", "astar"}) {
+    for (const auto& m : methods_of({"sac", "dqn", "astar"})) {
       std::string d = "# obstacles mean sd runs\n";
       int rows = 0;
       for (int k : density_levels()) {
-        const Stat s = describe(scores(density_runs(a, k), &Score::success));
+        const Stat s = describe(scores(density_runs(m.key, k), &Score::success));
         if (s.n == 0) continue;
         d += std::to_string(k) + " " + dat(s.mean) + " " + dat(s.n >= 2 ? s.sd : 0.0) + " " + std::to_string(s.n) + "\n";
         ++rows;
       }
       if (rows == 0) continue;
-      const std::string file = "density_" + a + ".dat";
+      const std::string file = "density_" + m.key + ".dat";
       f.data.push_back({file, d});
       plots += (plots.empty() ? "" : ", ") + gp_quote(file) + " using 1:2:3 with yerrorlines lw 2 pt 7 lc rgb " +
-               gp_quote(colour(a)) + " title " + gp_quote(display(a));
+               gp_quote(colour(m.key)) + " title " + gp_quote(m.label);
     }
     if (f.data.empty()) return std::nullopt;
-    f.script = "set title \"Obstacle density\"\nset xlabel \"obstacles\"\nset ylabel \"success rate (%)\"\n"
+    f.script = "set title \"Obstacle density\"\nset xlabel \"obstacles in the arena\"\nset ylabel \"success rate (%)\"\n"
                "set xrange [2:18]\nset xtics (4, 8, 12, 16)\nset yrange [-3:103]\nset grid\nset key outside right top\nplot " +
                plots + "\n";
     return f;
   }
 
-  // The recorded evaluation episodes of a run: layouts from eval.json, paths from trajectories.csv.
+  // The recorded evaluation episodes of a run: layouts and outcomes from
+  // eval.json, paths from trajectories.csv.
   struct Episode {
     const Run* run = nullptr;
     int episode = 0;
     bool success = false;
+    std::string ending;  // success | crash | out of bounds | battery depleted | truncated
     json layout;
-    std::vector<std::pair<double, double>> xy;
+    std::vector<std::array<double, 3>> xyz;
   };
+
+  static std::string ending_of(const json& outcome) {
+    auto flag = [&](const char* k) { return outcome.is_object() && outcome.value(k, false); };
+    if (flag("success")) return "success";
+    if (flag("crash")) return "crash";
+    if (flag("out_of_bounds")) return "out of bounds";
+    if (flag("depleted")) return "battery depleted";
+    if (flag("truncated")) return "truncated (step limit)";
+    return "failure";
+  }
 
   static std::vector<Episode> recorded_episodes(const Run& run) {
     std::vector<Episode> out;
     const json eval = read_json(run.dir / "eval.json");
     if (!eval.contains("layouts") || !eval.at("layouts").is_array() || eval.at("layouts").empty()) return out;
     const fs::path traj_file = run.dir / "trajectories.csv";
-    std::map<int, std::vector<std::pair<double, double>>> paths;
+    std::map<int, std::vector<std::array<double, 3>>> paths;
     std::ifstream in(traj_file);
     if (!in) throw std::runtime_error(traj_file.string() + ": cannot open (eval.json lists recorded layouts)");
     std::string line;
@@ -1302,26 +1342,31 @@ class Report {
       if (std::sscanf(line.c_str(), "%d,%ld,%lf,%lf,%lf", &episode, &step, &x, &y, &z) != 5)
         throw std::runtime_error(traj_file.string() + ":" + std::to_string(line_no) +
                                  ": expected episode,step,x,y,z numbers");
-      paths[episode].push_back({x, y});
+      paths[episode].push_back({x, y, z});
     }
+    const json& episodes = eval.at("episodes");
     for (const auto& l : eval.at("layouts")) {
       Episode e;
       e.run = &run;
       e.episode = l.value("episode", -1);
       e.success = l.value("success", false);
+      const bool has_outcome = e.episode >= 0 && static_cast<std::size_t>(e.episode) < episodes.size();
+      e.ending = has_outcome ? ending_of(episodes.at(static_cast<std::size_t>(e.episode)))
+                             : (e.success ? "success" : "failure");
       e.layout = l;
-      e.xy = paths[e.episode];
-      if (!e.xy.empty()) out.push_back(std::move(e));
+      e.xyz = paths[e.episode];
+      if (!e.xyz.empty()) out.push_back(std::move(e));
     }
     return out;
   }
 
   std::optional<Figure> trajectory_figure() const {
     // SAC's episodes first (the paper shows SAC); other methods only when SAC
-    // has no recorded episode of that outcome. The panel title names the run.
+    // has no recorded episode of that outcome. The panel title names the run
+    // and how the episode ended.
     std::optional<Episode> success, failure;
-    for (const std::string algo : {"sac", "td3", "ppo", "dqn", "astar", "random"}) {
-      for (const Run* r : main_runs(algo))
+    for (const auto& m : methods_of(kMethods)) {
+      for (const Run* r : main_runs(m.key))
         for (auto& e : recorded_episodes(*r)) {
           if (e.success && !success) success = e;
           if (!e.success && !failure) failure = e;
@@ -1331,43 +1376,57 @@ class Report {
     if (!success && !failure) return std::nullopt;
     Figure f;
     f.name = "trajectories";
-    f.caption = "Sample evaluation trajectories, XY projection: obstacles drawn as circles of their radius, start "
-                "(circle) and goal (star)";
-    std::string s = "set multiplot layout 1,2\nset size ratio -1\nset xrange [-5:5]\nset yrange [-5:5]\n"
-                    "set xlabel \"x (m)\"\nset ylabel \"y (m)\"\nset grid\nset key bottom right\n";
+    f.caption = "Sample evaluation trajectories: top, seen from above (x, y); bottom, from the side (x, altitude z); "
+                "the path coloured by altitude, obstacles as circles of their radius, start (open circle) and goal "
+                "(star); the titles say how each episode ended";
+    std::string s = "set multiplot layout 2,2 columnsfirst\nset size ratio -1\nset grid\nset key bottom right "
+                    "font \",9\"\nset palette defined (-5 \"#3b0f70\", 0 \"#1b9e77\", 5 \"#d95f02\")\n"
+                    "set cbrange [-5:5]\nset cblabel \"altitude z (m)\"\n";
     int panel = 0;
     for (const auto* e : {success ? &*success : nullptr, failure ? &*failure : nullptr}) {
       const std::string tag = panel == 0 ? "success" : "failure";
       ++panel;
       if (!e) {
-        s += "set title \"no " + tag + " recorded\"\nplot NaN notitle\n";
+        s += "set title \"no " + tag + " recorded\"\nset xrange [-5:5]\nset yrange [-5:5]\nplot NaN notitle\nplot NaN notitle\n";
         continue;
       }
-      std::string obstacles = "# x y radius\n";
+      // Obstacles are spheres: circles of their radius seen from above (x, y) and from the side (x, z).
+      std::string obstacles = "# x y radius\n", obstacles_side = "# x z radius\n";
       const double radius = e->layout.value("obstacle_radius", 0.6);
-      for (const auto& o : e->layout.value("obstacles", json::array()))
+      for (const auto& o : e->layout.value("obstacles", json::array())) {
         obstacles += fmt(o.at(0).get<double>()) + " " + fmt(o.at(1).get<double>()) + " " + fmt(radius) + "\n";
-      std::string path = "# x y\n";
-      for (const auto& [x, y] : e->xy) path += fmt(x) + " " + fmt(y) + "\n";
+        obstacles_side += fmt(o.at(0).get<double>()) + " " + fmt(o.size() > 2 ? o.at(2).get<double>() : 0.0) + " " +
+                          fmt(radius) + "\n";
+      }
+      std::string path = "# x y z\n";
+      for (const auto& p : e->xyz) path += fmt(p[0]) + " " + fmt(p[1]) + " " + fmt(p[2]) + "\n";
       const auto start = e->layout.at("start"), goal = e->layout.at("goal");
-      const std::string ends = "# x y\n" + fmt(start.at(0).get<double>()) + " " + fmt(start.at(1).get<double>()) +
-                               "\n" + fmt(goal.at(0).get<double>()) + " " + fmt(goal.at(1).get<double>()) + "\n";
-      f.data.push_back({"trajectory_" + tag + "_obstacles.dat", obstacles});
-      f.data.push_back({"trajectory_" + tag + "_path.dat", path});
-      f.data.push_back({"trajectory_" + tag + "_ends.dat", ends});
-      const std::string title = display(e->run->algo) + " " + tag + ": " + e->run->id + ", episode " +
+      auto coord = [](const json& v, std::size_t i) { return v.size() > i ? fmt(v.at(i).get<double>()) : "0"; };
+      const std::string ends = "# x y z\n" + coord(start, 0) + " " + coord(start, 1) + " " + coord(start, 2) + "\n" +
+                               coord(goal, 0) + " " + coord(goal, 1) + " " + coord(goal, 2) + "\n";
+      const std::string ob = "trajectory_" + tag + "_obstacles.dat", pa = "trajectory_" + tag + "_path.dat",
+                        en = "trajectory_" + tag + "_ends.dat", ob_side = "trajectory_" + tag + "_obstacles_side.dat";
+      f.data.push_back({ob, obstacles});
+      f.data.push_back({ob_side, obstacles_side});
+      f.data.push_back({pa, path});
+      f.data.push_back({en, ends});
+      const std::string title = label(e->run->method) + ", " + e->ending + ": " + e->run->id + ", episode " +
                                 std::to_string(e->episode);
-      s += "set title " + gp_quote(title) + "\nplot " + gp_quote("trajectory_" + tag + "_obstacles.dat") +
-           " using 1:2:3 with circles fill transparent solid 0.35 lc rgb \"#7f7f7f\" title \"obstacle\", " +
-           gp_quote("trajectory_" + tag + "_path.dat") + " using 1:2 with lines lw 2 lc rgb " +
-           gp_quote(tag == "success" ? "#1f77b4" : "#d62728") + " title \"path\", " +
-           gp_quote("trajectory_" + tag + "_ends.dat") +
-           " every ::0::0 using 1:2 with points pt 7 ps 2 lc rgb \"#2ca02c\" title \"start\", " +
-           gp_quote("trajectory_" + tag + "_ends.dat") +
-           " every ::1::1 using 1:2 with points pt 3 ps 2.5 lw 2 lc rgb \"#000000\" title \"goal\"\n";
+      for (const bool side : {false, true}) {
+        const std::string v = side ? "1:3" : "1:2";  // x-y from above, x-z from the side
+        s += "set title " + gp_quote(title + (side ? " (side view)" : " (from above)")) +
+             "\nset xrange [-5:5]\nset yrange [-5:5]\nset xlabel \"x (m)\"\nset ylabel " +
+             gp_quote(side ? "altitude z (m)" : "y (m)") + "\nplot " + gp_quote(side ? ob_side : ob) +
+             " using 1:2:3 with circles fill transparent solid 0.3 lc rgb \"#7f7f7f\" title \"obstacle\", " + gp_quote(pa) +
+             " using " + v + ":3 with lines lw 2.5 lc palette title \"path\", " + gp_quote(en) + " every ::0::0 using " +
+             v + " with points pt 6 ps 2.5 lw 2 lc rgb \"#000000\" title \"start\", " + gp_quote(en) + " every ::1::1 using " +
+             v + " with points pt 3 ps 2.5 lw 2 lc rgb \"#000000\" title \"goal\"\n";
+      }
     }
     s += "unset multiplot\n";
     f.script = s;
+    f.width = 1200;
+    f.height = 1150;
     return f;
   }
 
@@ -1394,7 +1453,9 @@ class Report {
 
   void figures() {
     md_ += "\n## Figures\n\n";
-    std::vector<Figure> figs = learning_figures();
+    std::vector<Figure> figs;
+    if (auto t = tradeoff_figure()) figs.push_back(*t);
+    for (auto& l : learning_figures()) figs.push_back(l);
     for (auto maybe : {ablation_figure(), trajectory_figure(), robustness_figure(), efficiency_figure(), density_figure()})
       if (maybe) figs.push_back(*maybe);
     fs::create_directories(figures_dir_);
@@ -1403,9 +1464,7 @@ class Report {
     bool gnuplot_missing = false;
     for (const auto& f : figs) {
       for (const auto& [file, text] : f.data) write_file_atomic(figures_dir_ / file, text);
-      const int width = f.name == "trajectories" || f.name == "sample_efficiency" ? 1200 : 900;
-      const int height = f.name == "trajectories" ? 620 : 560;
-      write_file_atomic(figures_dir_ / (f.name + ".gp"), terminal(f.name, width, height) + f.script);
+      write_file_atomic(figures_dir_ / (f.name + ".gp"), terminal(f.name, f.width, f.height) + f.script);
       const fs::path png = figures_dir_ / (f.name + ".png");
       bool drawn = false;
       if (options_.draw_figures && !gnuplot_missing) {
@@ -1414,15 +1473,18 @@ class Report {
         drawn = ok && fs::exists(png) && fs::file_size(png) > 0;
         if (!ok && !fs::exists(png) && !gnuplot_available()) gnuplot_missing = true;
       }
-      if (drawn) drawn_.push_back(png);
+      if (drawn)
+        drawn_.push_back(png);
+      else
+        not_drawn_.push_back(f.name);
+      // The same text whether or not gnuplot drew the PNG here, so that the
+      // report does not depend on the machine.
       md_ += "### " + f.caption + "\n\n";
-      md_ += drawn ? "![" + f.name + "](figures/" + f.name + ".png)\n\n"
-                   : "Not drawn; redraw with `gnuplot " + f.name + ".gp` in figures/.\n\n";
+      md_ += "![" + f.name + "](figures/" + f.name + ".png)\n\n";
       list.push_back({{"name", f.name}, {"png", "figures/" + f.name + ".png"}, {"script", "figures/" + f.name + ".gp"}});
     }
     if (figs.empty()) md_ += "No figure: no run has the data any figure needs.\n";
     md_ += "Each figure's gnuplot script (.gp) and data (.dat) are in figures/; `gnuplot NAME.gp` run there redraws it.\n";
-    if (gnuplot_missing) md_ += "\ngnuplot was not found, so no PNG was drawn.\n";
     json_["figures"] = list;
   }
 
@@ -1439,10 +1501,10 @@ class Report {
   // ---- all runs
   void runs_list() {
     md_ += "\n## Runs\n\n";
-    MarkdownTable t({"Run", "algo", "seed", "episodes", "SR %", "Battery %", "Return"});
+    MarkdownTable t({"Run", "algo", "preset", "seed", "episodes", "SR %", "Battery %", "Return"});
     json runs = json::array();
     for (const auto& r : study_.runs) {
-      t.row({r.id, r.algo, std::to_string(r.seed), std::to_string(r.eval.episodes), f1(r.eval.success),
+      t.row({r.id, r.algo, r.preset.empty() ? kDash : r.preset, std::to_string(r.seed), std::to_string(r.eval.episodes), f1(r.eval.success),
              f1(r.eval.battery), f1(r.eval.ret)});
       json conds = json::object();
       for (const auto& [c, s] : r.conditions)
@@ -1450,6 +1512,8 @@ class Report {
       runs.push_back({{"id", r.id},
                       {"group", r.group},
                       {"algo", r.algo},
+                      {"preset", r.preset},
+                      {"method", r.method},
                       {"seed", r.seed},
                       {"episodes", r.eval.episodes},
                       {"success", r.eval.success},
@@ -1468,7 +1532,10 @@ class Report {
   std::string md_;
   json json_ = json::object();
   std::vector<fs::path> drawn_;
+  std::vector<std::string> not_drawn_;
   std::string summary_;
+  ClaimsOutput claims_;
+  json compare_;
 };
 
 json paper_json() {
@@ -1501,9 +1568,27 @@ ReportOutput write_report(const ReportOptions& options) {
     throw std::invalid_argument("bootstrap_resamples = " + std::to_string(options.bootstrap_resamples) +
                                 ": need at least 2");
   const Study study = load_study(options.root);
+  std::optional<Study> other;
+  json compare = nullptr;
+  std::vector<ClaimView> views = claim_views(study);
+  if (!options.compare.empty()) {
+    other = load_study(options.compare);
+    const fs::path here = fs::weakly_canonical(fs::absolute(options.root));
+    const fs::path there = fs::weakly_canonical(fs::absolute(options.compare));
+    if (here == there)
+      throw std::invalid_argument("report: --compare '" + options.compare.string() + "' is the study root itself");
+    compare = {{"root", there.lexically_relative(here).generic_string()}};
+    std::set<std::string> labels;
+    for (const auto& v : views) labels.insert(v.label);
+    bool clash = false;
+    for (const auto& v : claim_views(*other)) clash = clash || labels.count(v.label);
+    for (const auto& v : claim_views(*other, clash ? " (compared)" : "")) views.push_back(v);
+  }
+  const ClaimsOutput claims = claims_table(views);
   const fs::path out = options.out.empty() ? options.root / "report" : options.out;
   fs::create_directories(out);
   Report report(study, options, out / "figures");
+  report.set_claims(claims, compare);
   report.build();
   json data = report.data();
   data["paper"] = paper_json();
@@ -1512,7 +1597,12 @@ ReportOutput write_report(const ReportOptions& options) {
   result.json = out / "report.json";
   write_file_atomic(result.markdown, report.markdown());
   write_json_atomic(result.json, data);
+  result.claims = out / "claims.md";
+  std::string short_form = "# The paper's claims, short form\n\nFrom report.md's claims table (the tests, p-values "
+                           "and reasons are there).\n\n" + claims.short_markdown;
+  write_file_atomic(result.claims, short_form);
   result.figures = report.figures_drawn();
+  result.figures_not_drawn = report.figures_not_drawn();
   result.summary = report.summary();
   return result;
 }

@@ -44,12 +44,18 @@ struct ReportOptions {
   bool draw_figures = true;   // off: data and scripts only, no gnuplot call
   std::size_t bootstrap_resamples = 50000;
   std::uint64_t bootstrap_seed = 2026;
+  // Another study root whose claims go beside this one's in the claims table
+  // (e.g. the paper-preset study beside the tuned one); empty: none. Recorded
+  // in report.json relative to root, so that the report can be redone.
+  std::filesystem::path compare;
 };
 
 struct ReportOutput {
   std::filesystem::path markdown;
   std::filesystem::path json;
+  std::filesystem::path claims;                // claims.md, the claims table's short form
   std::vector<std::filesystem::path> figures;  // the PNGs drawn
+  std::vector<std::string> figures_not_drawn;  // names of the figures gnuplot did not draw (absent, failed, or off)
   std::string summary;                         // a few lines for the terminal
 };
 

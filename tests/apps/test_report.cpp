@@ -1,16 +1,23 @@
 // The study report on synthetic run directories whose per-episode outcomes
 // are chosen here, so every expected table value is worked out by hand.
+#include "archive.hpp"
 #include "commands.hpp"
 #include "report.hpp"
+
+#include <stats/corrections.hpp>
+#include <stats/hypothesis.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -45,6 +52,7 @@ json eval_json(int successes, int episodes, double battery, double ret) {
 
 struct RunFiles {
   std::string algo;
+  std::string preset;  // config.json's "preset" when not empty
   std::uint64_t seed = 42;
   int successes = 0, episodes = 10;
   double battery = 20, ret = 0;
@@ -56,7 +64,9 @@ struct RunFiles {
 void write_run(const fs::path& root, const std::string& id, const RunFiles& r) {
   const fs::path dir = root / id;
   fs::create_directories(dir);
-  write_text(dir / "config.json", json({{"algo", r.algo}, {"seed", r.seed}}).dump(2));
+  json config = {{"algo", r.algo}, {"seed", r.seed}};
+  if (!r.preset.empty()) config["preset"] = r.preset;
+  write_text(dir / "config.json", config.dump(2));
   write_text(dir / "eval.json", eval_json(r.successes, r.episodes, r.battery, r.ret).dump(2));
   for (const auto& [cond, k] : r.condition_successes)
     write_text(dir / ("eval_" + cond + ".json"), eval_json(k, 10, r.battery + 1, r.ret).dump(2));
@@ -155,10 +165,11 @@ double two_sided_p_even_df(double t, int df) {
   return 1 - std::sin(th) * sum;
 }
 
-json report_on(const fs::path& root, const fs::path& out, bool figures = false) {
+json report_on(const fs::path& root, const fs::path& out, bool figures = false, const fs::path& compare = {}) {
   ag::apps::ReportOptions o;
   o.root = root;
   o.out = out;
+  o.compare = compare;
   o.draw_figures = figures;
   o.bootstrap_resamples = 2000;
   const auto r = ag::apps::write_report(o);
@@ -485,8 +496,8 @@ TEST(Report, FiguresAreValidPngsWhenGnuplotIsPresent) {
              "episode,step,x,y,z\n0,0,-3,-3,0\n0,1,0,0,0\n0,2,3,3,0\n1,0,-3,-3,0\n1,1,0.5,0.5,0\n");
   report_on(tmp.path() / "root", tmp.path() / "report", true);
   const fs::path figs = tmp.path() / "report" / "figures";
-  for (const char* name : {"learning_success", "learning_battery", "ablation", "trajectories", "robustness",
-                           "sample_efficiency", "density"}) {
+  for (const char* name : {"tradeoff", "learning_success", "learning_battery", "ablation", "trajectories",
+                           "robustness", "sample_efficiency", "density"}) {
     const std::string png = slurp(figs / (std::string(name) + ".png"));
     ASSERT_GE(png.size(), 8u) << name;
     EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << name;
@@ -496,6 +507,420 @@ TEST(Report, FiguresAreValidPngsWhenGnuplotIsPresent) {
   EXPECT_NE(slurp(figs / "trajectory_success_obstacles.dat").find("1 1 0.6"), std::string::npos);
   EXPECT_NE(slurp(tmp.path() / "report" / "report.md").find("![trajectories](figures/trajectories.png)"),
             std::string::npos);
+}
+
+// ------------------------------------------------------------ the claims table
+
+const json& claim_row(const json& report, const std::string& id) {
+  for (const auto& c : report["claims"]["rows"])
+    if (c["id"] == id) return c;
+  static const json none;
+  ADD_FAILURE() << "no claim " << id;
+  return none;
+}
+
+TEST_F(ReportStudy, ClaimsTableHasOneViewForAStudyWithoutPresets) {
+  const json& views = (*report_)["claims"]["views"];
+  ASSERT_EQ(views.size(), 1u);
+  EXPECT_EQ(views[0]["label"], "this study");
+  EXPECT_TRUE((*report_)["claims"]["compare"].is_null());
+  // Every claim has a verdict in words for the view.
+  for (const auto& c : (*report_)["claims"]["rows"]) {
+    ASSERT_EQ(c["results"].size(), 1u) << c["id"];
+    const std::string v = c["results"][0]["verdict"];
+    EXPECT_TRUE(v == "reproduced" || v == "not reproduced" || v == "reversed" || v == "untestable") << c["id"] << v;
+  }
+}
+
+TEST_F(ReportStudy, MeanSdClaimIsWelchFromSummaryStatistics) {
+  // SAC 76 ± sqrt(130) over 5 runs against the paper's 82.2 ± 2.7 over 5:
+  // t = -6.2 / sqrt(26 + 1.458) = -1.18, df = 4.45: p ≈ 0.3, not significant.
+  const json& r = claim_row(*report_, "abstract.sac.success")["results"][0];
+  const double p = ag::stats::welch_t_test_from_summary(76.0, std::sqrt(130.0), 5, 82.2, 2.7, 5).p;
+  EXPECT_NEAR(r["p"][0].get<double>(), p, 1e-12);
+  EXPECT_GT(p, 0.2);
+  EXPECT_LT(p, 0.4);
+  EXPECT_EQ(r["verdict"], "reproduced");
+  // A*+P 40 ± sqrt(100) against 43.5 ± 5.2: reproduced too; PPO 60 ± sqrt(50) against 71.7 ± 3.1: t = -11.7 /
+  // sqrt(10 + 1.922) = -3.39, df = 5.5: p ≈ 0.017, not reproduced, ours lower.
+  const json& ppo = claim_row(*report_, "abstract.ppo.success")["results"][0];
+  EXPECT_EQ(ppo["verdict"], "not reproduced");
+  EXPECT_NE(ppo["reason"].get<std::string>().find("ours lower by 11.7"), std::string::npos) << ppo["reason"];
+  EXPECT_LT(ppo["p"][0].get<double>(), 0.05);
+}
+
+TEST_F(ReportStudy, BatteryClaimOfAMethodThatMostlyFailsIsUntestable) {
+  // DQN succeeds in 40 % of its episodes: its battery use is that of failed flights.
+  const json& r = claim_row(*report_, "abstract.dqn.battery")["results"][0];
+  EXPECT_EQ(r["verdict"], "untestable");
+  EXPECT_NE(r["reason"].get<std::string>().find("DQN succeeds in 40.0 % of episodes"), std::string::npos)
+      << r["reason"];
+  EXPECT_TRUE(r["p"].empty());
+  // SAC (76 %) is testable.
+  EXPECT_NE(claim_row(*report_, "abstract.sac.battery")["results"][0]["verdict"], "untestable");
+}
+
+TEST_F(ReportStudy, AnovaClaimUsesTheTablesAnova) {
+  const json& r = claim_row(*report_, "abstract.anova")["results"][0];
+  const double p = (*report_)["table6"]["anova_paper_methods"]["p"].get<double>();
+  EXPECT_DOUBLE_EQ(r["p"][0].get<double>(), p);
+  // F = 21.2 on (2, 12) degrees of freedom: p ≈ 1.2e-4 < 0.001.
+  EXPECT_LT(p, 0.001);
+  EXPECT_EQ(r["verdict"], "reproduced");
+}
+
+TEST_F(ReportStudy, PairwiseClaimIsStudentWithBonferroniOverItsSixPairs) {
+  const json& r = claim_row(*report_, "abstract.pairwise")["results"][0];
+  const json& parts = r["parts"];
+  ASSERT_EQ(parts.size(), 6u);
+  // SAC vs DQN: Student t = 6 on 8 df (Table 6's), times 6.
+  EXPECT_EQ(parts[1]["comparison"], "SAC > DQN");
+  EXPECT_NEAR(parts[1]["p_adjusted"].get<double>(), std::min(1.0, 6 * two_sided_p_even_df(6.0, 8)), 1e-12);
+  EXPECT_EQ(parts[1]["verdict"], "reproduced");
+  // DQN vs A*+P: equal means (40, 40), so not significant: the claim is not reproduced.
+  EXPECT_EQ(parts[5]["comparison"], "DQN > A*+P");
+  EXPECT_NEAR(parts[5]["p"].get<double>(), 1.0, 1e-12);
+  EXPECT_EQ(parts[5]["verdict"], "not reproduced");
+  EXPECT_EQ(r["verdict"], "not reproduced");
+}
+
+TEST_F(ReportStudy, DirectionalClaimCorrectsItsTestableComparisonsWithHolm) {
+  const json& r = claim_row(*report_, "table7.pareto")["results"][0];
+  const json& parts = r["parts"];
+  ASSERT_EQ(parts.size(), 6u);
+  // Battery against DQN and A*+P (both 40 % success): untestable; against PPO: equal batteries, p = 1.
+  EXPECT_EQ(parts[4]["verdict"], "untestable");
+  EXPECT_EQ(parts[5]["verdict"], "untestable");
+  EXPECT_NEAR(parts[3]["p"].get<double>(), 1.0, 1e-12);
+  EXPECT_EQ(parts[3]["verdict"], "not reproduced");
+  // Holm over the 4 testable comparisons: the largest raw p (battery, 1) stays 1; the family's adjusted values
+  // are the library's Holm over those 4.
+  std::vector<double> raw;
+  for (const auto& p : parts)
+    if (!p["p"].is_null()) raw.push_back(p["p"].get<double>());
+  ASSERT_EQ(raw.size(), 4u);
+  const auto holm = ag::stats::holm(raw);
+  std::size_t k = 0;
+  for (const auto& p : parts) {
+    if (!p["p"].is_null()) {
+      EXPECT_DOUBLE_EQ(p["p_adjusted"].get<double>(), holm.adjusted_p[k++]);
+    }
+  }
+  EXPECT_EQ(r["verdict"], "not reproduced");
+  EXPECT_NE(r["reason"].get<std::string>().find("2 of 6 untestable"), std::string::npos) << r["reason"];
+}
+
+TEST_F(ReportStudy, SingleNumberClaimIsCheckedAgainstTheConfidenceInterval) {
+  // SAC at 16 obstacles: 30 and 50, mean 40, 95 % CI 40 ± 12.706 * 10: the claimed 58.3 lies inside.
+  const json& r = claim_row(*report_, "density.sac16")["results"][0];
+  EXPECT_EQ(r["verdict"], "reproduced");
+  EXPECT_NE(r["measured"].get<std::string>().find("40.0 % success, 95 % CI [-87.1, 167.1]"), std::string::npos)
+      << r["measured"];
+  // DQN has no 16-obstacle run.
+  const json& d = claim_row(*report_, "density.dqn16")["results"][0];
+  EXPECT_EQ(d["verdict"], "untestable");
+  EXPECT_NE(d["reason"].get<std::string>().find("no DQN at 16 obstacles runs"), std::string::npos) << d["reason"];
+}
+
+TEST_F(ReportStudy, EffectSizeClaimComparesEachPairsDWithTheBound) {
+  // SAC vs PPO: d = 16 / sqrt(90) = 1.69 < 3.6.
+  const json& r = claim_row(*report_, "abstract.cohens_d")["results"][0];
+  EXPECT_NEAR(r["parts"][0]["cohens_d"].get<double>(), 16.0 / std::sqrt(90.0), 1e-12);
+  EXPECT_EQ(r["parts"][0]["verdict"], "not reproduced");
+  EXPECT_EQ(r["verdict"], "not reproduced");
+}
+
+TEST_F(ReportStudy, ClaimsAreInTheMarkdownAndTheShortForm) {
+  const std::string md = slurp(tmp_->path() / "out" / "report.md");
+  EXPECT_NE(md.find("## The paper's claims"), std::string::npos);
+  EXPECT_NE(md.find("| Claim (where) | measured this study | test, p this study | verdict this study |"),
+            std::string::npos);
+  const std::string short_form = slurp(tmp_->path() / "out" / "claims.md");
+  EXPECT_NE(short_form.find("| Claim | this study |"), std::string::npos);
+  EXPECT_NE(short_form.find("SAC: 82.2 ± 2.7 % success (5 seeds) | **reproduced**: 76.0 ± 11.4 % success (5 runs) |"),
+            std::string::npos)
+      << short_form;
+}
+
+// ------------------------------------------------------------ several presets in one study
+
+// SAC at paper (40 %, 60 %) and at tuned (90 %, 100 %), A*+P (100 %), seeds 42 and 123.
+void write_two_preset_study(const fs::path& root) {
+  for (std::size_t i = 0; i < 2; ++i) {
+    const std::uint64_t seed = kSeeds[i];
+    RunFiles r;
+    r.algo = "sac";
+    r.seed = seed;
+    r.preset = "paper";
+    r.successes = i == 0 ? 4 : 6;
+    write_run(root, "main/sac-paper_s" + std::to_string(seed), r);
+    r.preset = "tuned";
+    r.successes = i == 0 ? 9 : 10;
+    r.battery = 15 + static_cast<double>(i);
+    write_run(root, "main/sac-tuned_s" + std::to_string(seed), r);
+    RunFiles a;
+    a.algo = "astar";
+    a.seed = seed;
+    a.preset = "none";
+    a.successes = 10;
+    write_run(root, "main/astar_s" + std::to_string(seed), a);
+  }
+}
+
+TEST(Report, SeveralPresetsAreSeveralMethodsLabelledByPreset) {
+  TempDir tmp("presets");
+  write_two_preset_study(tmp.path() / "root");
+  // An id that names another preset than its config.json is not used.
+  RunFiles odd;
+  odd.algo = "sac";
+  odd.preset = "paper";
+  odd.seed = 456;
+  write_run(tmp.path() / "root", "main/sac-tuned_s456", odd);
+  const json j = report_on(tmp.path() / "root", tmp.path() / "out");
+  const json& t7 = j["table7"]["methods"];
+  EXPECT_DOUBLE_EQ(t7["sac-paper"]["success"]["mean"].get<double>(), 50.0);
+  EXPECT_DOUBLE_EQ(t7["sac-tuned"]["success"]["mean"].get<double>(), 95.0);
+  EXPECT_DOUBLE_EQ(t7["astar"]["success"]["mean"].get<double>(), 100.0);
+  EXPECT_FALSE(t7.contains("sac"));
+  ASSERT_EQ(j["ignored"].size(), 1u);
+  EXPECT_NE(j["ignored"][0]["reason"].get<std::string>().find("preset 'paper', the id says 'tuned'"),
+            std::string::npos);
+  const std::string md = slurp(tmp.path() / "out" / "report.md");
+  EXPECT_NE(md.find("| SAC (paper) | DRL (off-policy) | 2 | 50.0 ± 14.1 (82.2 ± 2.7) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("SAC (tuned) vs A*+P"), std::string::npos);
+  // The missing runs are those of the two-preset plan.
+  const auto& missing = j["missing"];
+  EXPECT_NE(std::find(missing.begin(), missing.end(), "main/ppo-tuned_s42"), missing.end());
+  EXPECT_EQ(std::find(missing.begin(), missing.end(), "main/sac-tuned_s42"), missing.end());
+  EXPECT_EQ(std::find(missing.begin(), missing.end(), "main/astar_s42"), missing.end());
+  // One claims view per preset, A*+P in both.
+  const json& views = j["claims"]["views"];
+  ASSERT_EQ(views.size(), 2u);
+  EXPECT_EQ(views[0]["label"], "at paper");
+  EXPECT_EQ(views[1]["label"], "at tuned");
+  const json& sac = claim_row(j, "abstract.sac.success")["results"];
+  EXPECT_NE(sac[0]["measured"].get<std::string>().find("50.0 ± 14.1"), std::string::npos) << sac[0]["measured"];
+  EXPECT_NE(sac[1]["measured"].get<std::string>().find("95.0 ± 7.1"), std::string::npos) << sac[1]["measured"];
+  const json& astar = claim_row(j, "abstract.astar.success")["results"];
+  EXPECT_EQ(astar[0]["measured"], astar[1]["measured"]);
+}
+
+TEST(Report, CompareSetsTheOtherStudysClaimsBesideAndRecordsItsRelativeRoot) {
+  TempDir tmp("compare");
+  write_study(tmp.path() / "one");
+  write_two_preset_study(tmp.path() / "two");
+  const json j = report_on(tmp.path() / "one", tmp.path() / "out", false, tmp.path() / "two");
+  EXPECT_EQ(j["claims"]["compare"]["root"], "../two");
+  const json& views = j["claims"]["views"];
+  ASSERT_EQ(views.size(), 3u);
+  EXPECT_EQ(views[0]["label"], "this study");
+  EXPECT_EQ(views[2]["label"], "at tuned");
+  const std::string md = slurp(tmp.path() / "out" / "report.md");
+  EXPECT_NE(md.find("| verdict this study | measured at paper |"), std::string::npos);
+  EXPECT_NE(md.find("(../two, relative to this study's root)"), std::string::npos);
+  // Only the claims table changes: the tables are this study's.
+  const json alone = report_on(tmp.path() / "one", tmp.path() / "alone");
+  EXPECT_EQ(j["table7"], alone["table7"]);
+  ag::apps::ReportOptions o;
+  o.root = tmp.path() / "one";
+  o.out = tmp.path() / "self";
+  o.compare = tmp.path() / "one";
+  EXPECT_THROW(ag::apps::write_report(o), std::invalid_argument);
+}
+
+// ------------------------------------------------------------ archives and committed studies
+
+// What differs between a committed report directory and one redone from the
+// same runs: report.md, report.json, claims.md and every figure's .dat and .gp
+// (the set of them too). PNGs are not compared (they depend on gnuplot's build).
+std::vector<std::string> report_differences(const fs::path& committed, const fs::path& redone) {
+  std::vector<std::string> diffs;
+  for (const char* f : {"report.md", "report.json", "claims.md"}) {
+    if (!fs::exists(committed / f))
+      diffs.push_back(std::string(f) + ": not committed");
+    else if (slurp(committed / f) != slurp(redone / f))
+      diffs.push_back(std::string(f) + ": differs");
+  }
+  auto figure_files = [](const fs::path& dir) {
+    std::set<std::string> names;
+    if (fs::is_directory(dir))
+      for (const auto& e : fs::directory_iterator(dir)) {
+        const std::string ext = e.path().extension().string();
+        if (ext == ".dat" || ext == ".gp") names.insert(e.path().filename().string());
+      }
+    return names;
+  };
+  const auto a = figure_files(committed / "figures"), b = figure_files(redone / "figures");
+  for (const auto& n : a)
+    if (!b.count(n))
+      diffs.push_back("figures/" + n + ": committed but not redone");
+    else if (slurp(committed / "figures" / n) != slurp(redone / "figures" / n))
+      diffs.push_back("figures/" + n + ": differs");
+  for (const auto& n : b)
+    if (!a.count(n)) diffs.push_back("figures/" + n + ": redone but not committed");
+  return diffs;
+}
+
+bool holds_runs(const fs::path& dir) {
+  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it)
+    if (it->is_regular_file() && it->path().filename() == "COMPLETE") return true;
+  return false;
+}
+
+// Redoes the report of a committed study directory (runs and report in one
+// directory, as `aerograd archive` + `aerograd report DEST --out DEST` make
+// it) into `out`, with the options its report.json records.
+void redo_report(const fs::path& study, const fs::path& out) {
+  const json committed = json::parse(slurp(study / "report.json"));
+  ag::apps::ReportOptions o;
+  o.root = study;
+  o.out = out;
+  o.draw_figures = false;
+  o.bootstrap_resamples = committed["table6"]["bootstrap"]["resamples"].get<std::size_t>();
+  o.bootstrap_seed = committed["table6"]["bootstrap"]["seed"].get<std::uint64_t>();
+  const json& compare = committed["claims"]["compare"];
+  if (compare.is_object()) o.compare = study / compare["root"].get<std::string>();
+  ag::apps::write_report(o);
+}
+
+TEST(Archive, KeepsEachCompleteRunsRawDataAndNothingElse) {
+  TempDir tmp("archive");
+  write_study(tmp.path() / "root");
+  const fs::path run = tmp.path() / "root" / "main" / "sac_s42";
+  write_text(run / "episodes.csv", "episode,end_step\n0,10\n");
+  write_text(run / "trajectories.csv", "episode,step,x,y,z\n0,0,1,2,3\n");
+  write_text(run / "weights.safetensors", "weights");
+  write_text(run / "checkpoint.agck", "checkpoint");
+  write_text(run / "trajectories_noise5.csv", "episode,step,x,y,z\n");
+  write_text(tmp.path() / "root" / "plan" / "main.sac_s42.json", "{}");
+  write_text(tmp.path() / "root" / "jobs.txt", "aerograd run ...\n");
+  RunFiles unfinished;
+  unfinished.algo = "sac";
+  unfinished.seed = 7;
+  unfinished.complete = false;
+  write_run(tmp.path() / "root", "main/sac_s7", unfinished);
+  const auto r = ag::apps::archive_study(tmp.path() / "root", tmp.path() / "dest");
+  EXPECT_EQ(r.runs.size(), 30u);  // 20 main, 5 ablation, 3 robustness, 2 density
+  EXPECT_EQ(r.incomplete, std::vector<std::string>({"main/sac_s7"}));
+  const fs::path a = tmp.path() / "dest" / "main" / "sac_s42";
+  for (const char* f : {"config.json", "eval.json", "eval_noise5.json", "curve.csv", "episodes.csv", "trajectories.csv",
+                        "COMPLETE"}) {
+    ASSERT_TRUE(fs::exists(a / f)) << f;
+    EXPECT_EQ(slurp(a / f), slurp(run / f)) << f;
+  }
+  for (const char* f : {"weights.safetensors", "checkpoint.agck", "trajectories_noise5.csv"})
+    EXPECT_FALSE(fs::exists(a / f)) << f;
+  EXPECT_FALSE(fs::exists(tmp.path() / "dest" / "plan"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "dest" / "jobs.txt"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "dest" / "main" / "sac_s7"));
+  // Only the two directories remain: the root and the archive (no temporary left).
+  std::size_t entries = 0;
+  for (const auto& e : fs::directory_iterator(tmp.path())) entries += e.is_directory() ? 1 : 0;
+  EXPECT_EQ(entries, 2u);
+  // The archive reports exactly as the root it came from.
+  report_on(tmp.path() / "root", tmp.path() / "from_root");
+  report_on(tmp.path() / "dest", tmp.path() / "from_archive");
+  json from_root = json::parse(slurp(tmp.path() / "from_root" / "report.json"));
+  json from_archive = json::parse(slurp(tmp.path() / "from_archive" / "report.json"));
+  EXPECT_EQ(from_root["incomplete"], json::array({"main/sac_s7"}));
+  from_root.erase("incomplete");
+  from_archive.erase("incomplete");
+  EXPECT_EQ(from_root, from_archive);
+}
+
+TEST(Archive, RefusesADestinationThatIsNotEmptyOrInsideTheRootAndWritesNothing) {
+  TempDir tmp("archive_refuse");
+  write_study(tmp.path() / "root");
+  write_text(tmp.path() / "dest" / "notes.txt", "mine\n");
+  try {
+    ag::apps::archive_study(tmp.path() / "root", tmp.path() / "dest");
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find((tmp.path() / "dest").string() + "' exists and is not an empty directory"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(slurp(tmp.path() / "dest" / "notes.txt"), "mine\n");
+  EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path() / "dest"), fs::directory_iterator()), 1);
+  EXPECT_THROW(ag::apps::archive_study(tmp.path() / "root", tmp.path() / "root" / "archive"), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(tmp.path() / "root" / "archive"));
+  EXPECT_THROW(ag::apps::archive_study(tmp.path() / "nothing", tmp.path() / "new"), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(tmp.path() / "new"));
+  // Trajectories of the main runs only, on request.
+  const fs::path robust = tmp.path() / "root" / "robustness" / "sac_noise5_s42";
+  write_text(robust / "trajectories.csv", "episode,step,x,y,z\n");
+  write_text(tmp.path() / "root" / "main" / "sac_s42" / "trajectories.csv", "episode,step,x,y,z\n");
+  ag::apps::archive_study(tmp.path() / "root", tmp.path() / "slim", true);
+  EXPECT_TRUE(fs::exists(tmp.path() / "slim" / "main" / "sac_s42" / "trajectories.csv"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "slim" / "robustness" / "sac_noise5_s42" / "trajectories.csv"));
+  EXPECT_TRUE(fs::exists(tmp.path() / "slim" / "robustness" / "sac_noise5_s42" / "eval.json"));
+  // An empty destination is fine.
+  fs::create_directories(tmp.path() / "empty");
+  EXPECT_NO_THROW(ag::apps::archive_study(tmp.path() / "root", tmp.path() / "empty"));
+  EXPECT_TRUE(fs::exists(tmp.path() / "empty" / "main" / "sac_s42" / "COMPLETE"));
+  // Through the command line the refusal reaches main() (exit code 2).
+  CLI::App app;
+  ag::apps::register_archive(app);
+  std::vector<std::string> args = {(tmp.path() / "dest").string(), (tmp.path() / "root").string(), "archive"};
+  EXPECT_THROW(app.parse(args), std::invalid_argument);
+}
+
+TEST(Archive, AnArchivedStudyWithItsReportIsRedoneByteForByteAndATamperedFileIsFound) {
+  TempDir tmp("archive_redo");
+  write_study(tmp.path() / "root");
+  write_two_preset_study(tmp.path() / "other");
+  ag::apps::archive_study(tmp.path() / "root", tmp.path() / "results" / "study");
+  ag::apps::archive_study(tmp.path() / "other", tmp.path() / "results" / "other");
+  // As committed: the report written into the archive, compared with the other study.
+  report_on(tmp.path() / "results" / "study", tmp.path() / "results" / "study", false,
+            tmp.path() / "results" / "other");
+  const fs::path study = tmp.path() / "results" / "study";
+  ASSERT_TRUE(holds_runs(study));
+  redo_report(study, tmp.path() / "redo");
+  EXPECT_EQ(report_differences(study, tmp.path() / "redo"), std::vector<std::string>{});
+  // Each kind of change is found.
+  write_text(study / "figures" / "density_sac.dat", slurp(study / "figures" / "density_sac.dat") + "1 2 3 4\n");
+  write_text(study / "figures" / "stale.gp", "plot x\n");
+  write_text(study / "claims.md", slurp(study / "claims.md") + " ");
+  const auto diffs = report_differences(study, tmp.path() / "redo");
+  EXPECT_EQ(diffs, std::vector<std::string>({"claims.md: differs", "figures/density_sac.dat: differs",
+                                             "figures/stale.gp: committed but not redone"}));
+}
+
+// Every committed study under results/ that holds its runs: the report redone
+// from those runs into a temporary directory is byte for byte the committed
+// one. results/paper-main, results/tuned-main and results/tuning/* carry only
+// their reports (their runs were made elsewhere and are lost), so there is
+// nothing to redo them from: they are skipped, and named as skipped.
+TEST(CommittedResults, EveryStudyWithRunsReportsByteForByteAsCommitted) {
+  const fs::path results = fs::path(AEROGRAD_SOURCE_DIR) / "results";
+  ASSERT_TRUE(fs::is_directory(results)) << results;
+  TempDir tmp("committed");
+  std::vector<std::string> checked, skipped;
+  std::vector<fs::path> studies;
+  for (auto it = fs::recursive_directory_iterator(results); it != fs::recursive_directory_iterator(); ++it)
+    if (it->is_directory() && fs::exists(it->path() / "report.json")) {
+      studies.push_back(it->path());
+      it.disable_recursion_pending();
+    }
+  std::sort(studies.begin(), studies.end());
+  ASSERT_FALSE(studies.empty());
+  for (const auto& study : studies) {
+    const std::string name = study.lexically_relative(results).generic_string();
+    if (!holds_runs(study)) {
+      skipped.push_back(name);
+      continue;
+    }
+    std::string flat = name;
+    std::replace(flat.begin(), flat.end(), '/', '.');
+    redo_report(study, tmp.path() / flat);
+    EXPECT_EQ(report_differences(study, tmp.path() / flat), std::vector<std::string>{}) << name;
+    checked.push_back(name);
+  }
+  std::string list;
+  for (const auto& s : skipped) list += " " + s;
+  std::printf("checked %zu studies; skipped (no runs committed):%s\n", checked.size(), list.c_str());
+  if (checked.empty()) GTEST_SKIP() << "no committed study holds its runs; skipped:" << list;
 }
 
 }  // namespace

@@ -1,0 +1,87 @@
+#pragma once
+// The paper's numbers, copied once from the paper: the tables set each
+// measured value beside them and the claims table (report_claims.hpp) tests
+// them.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <utility>
+
+namespace ag::apps::report {
+
+// The paper's numbers (paper.txt, Tables 5-10 and the conclusions), copied so
+// that every table sets the measured value beside the claimed one.
+namespace paper {
+
+struct MeanSd {
+  double mean, sd;
+};
+
+// Table 5: per-seed success % and battery %.
+inline const std::map<std::string, std::map<std::uint64_t, std::pair<double, double>>> kTable5PerSeed = {
+    {"sac", {{42, {84.2, 22.1}}, {123, {79.1, 26.4}}, {456, {85.8, 22.8}}, {789, {80.7, 25.7}}, {1011, {81.3, 23.9}}}},
+    {"ppo", {{42, {73.8, 27.1}}, {123, {68.1, 31.8}}, {456, {75.2, 28.4}}, {789, {72.4, 30.2}}, {1011, {68.9, 28.5}}}},
+    {"dqn", {{42, {60.1, 33.4}}, {123, {54.3, 39.1}}, {456, {60.8, 34.8}}, {789, {57.2, 37.2}}, {1011, {56.8, 35.9}}}},
+};
+
+// Tables 5 and 7: success %, battery %, return (mean ± sd over seeds).
+struct MethodClaim {
+  MeanSd success, battery, ret;
+};
+inline const std::map<std::string, MethodClaim> kTable7 = {
+    {"sac", {{82.2, 2.7}, {24.2, 1.8}, {186.2, 8.8}}},
+    {"ppo", {{71.7, 3.1}, {29.2, 1.8}, {153.8, 7.6}}},
+    {"dqn", {{57.8, 2.6}, {36.1, 2.2}, {107.4, 7.9}}},
+    {"astar", {{43.5, 5.2}, {48.9, 4.7}, {-12.3, 41.1}}},
+};
+
+// Table 6 (Student t, Bonferroni over 3 pairs at alpha 0.0167).
+struct PairClaim {
+  double delta, t, d;
+  const char* p;
+};
+inline const std::map<std::pair<std::string, std::string>, PairClaim> kTable6 = {
+    {{"sac", "ppo"}, {10.5, 5.734, 3.627, "< 0.001"}},
+    {{"sac", "dqn"}, {24.4, 14.376, 9.092, "< 0.001"}},
+    {{"ppo", "dqn"}, {13.9, 7.628, 4.824, "< 0.001"}},
+};
+inline constexpr double kAnovaF = 93.96;
+inline constexpr int kPaperPairs = 3;
+
+// Table 8: reward modes.
+struct AblationClaim {
+  MeanSd success, battery;
+  double delta_success, delta_battery;
+  const char* p;
+};
+inline const std::map<std::string, AblationClaim> kTable8 = {
+    {"full", {{82.2, 2.7}, {24.2, 1.8}, 0.0, 0.0, "—"}},
+    {"no_energy", {{79.1, 2.9}, {38.2, 1.6}, -3.1, 14.0, "< 0.05"}},
+    {"no_bat_scale", {{76.9, 2.7}, {31.3, 1.6}, -5.3, 7.1, "< 0.01"}},
+    {"standard", {{71.1, 3.0}, {42.7, 1.9}, -11.1, 18.5, "< 0.001"}},
+};
+
+// Table 9: SAC under each condition (3 seeds); battery without sd.
+struct RobustnessClaim {
+  MeanSd success;
+  double battery, drop;
+};
+inline const std::map<std::string, RobustnessClaim> kTable9 = {
+    {"clean", {{82.2, 2.7}, 24.2, 0.0}},         {"noise5", {{78.4, 3.2}, 25.9, -3.8}},
+    {"noise10", {{72.5, 3.9}, 27.5, -9.5}},      {"wind05", {{74.1, 3.6}, 28.4, -8.1}},
+    {"noise5_wind03", {{68.7, 4.3}, 30.2, -13.5}},
+};
+
+// Table 10: steps to 50% success, normalised AUC, speed-up vs DQN.
+struct EfficiencyClaim {
+  double steps, auc, relative;
+};
+inline const std::map<std::string, EfficiencyClaim> kTable10 = {
+    {"sac", {72000, 0.742, 2.06}}, {"ppo", {118000, 0.618, 1.25}}, {"dqn", {148000, 0.481, 1.0}}};
+
+// Conclusions / Figure 5b: success % at 16 obstacles.
+inline const std::map<std::string, std::map<int, double>> kDensity = {{"sac", {{16, 58.3}}}, {"dqn", {{16, 32.8}}}};
+
+}  // namespace paper
+
+}  // namespace ag::apps::report

@@ -1,0 +1,186 @@
+#include "report_study.hpp"
+
+#include "algorithms.hpp"
+#include "experiments.hpp"
+#include "run_files.hpp"
+
+#include <stats/descriptive.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <set>
+#include <stdexcept>
+
+namespace ag::apps::report {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+Score read_score(const fs::path& file) {
+  const json j = read_json(file);
+  if (!j.contains("episodes") || !j.at("episodes").is_array() || j.at("episodes").empty())
+    throw std::runtime_error(file.string() + ": needs a non-empty 'episodes' array");
+  std::vector<double> success, battery, ret;
+  std::size_t i = 0;
+  for (const auto& e : j.at("episodes")) {
+    auto bad = [&](const char* key, const char* want) {
+      return std::runtime_error(file.string() + ": episodes[" + std::to_string(i) + "]." + key + " must be " + want);
+    };
+    if (!e.is_object() || !e.contains("success") || !e.at("success").is_boolean()) throw bad("success", "a boolean");
+    if (!e.contains("battery_used") || !e.at("battery_used").is_number()) throw bad("battery_used", "a number");
+    if (!e.contains("return") || !e.at("return").is_number()) throw bad("return", "a number");
+    success.push_back(e.at("success").get<bool>() ? 100.0 : 0.0);
+    battery.push_back(e.at("battery_used").get<double>());
+    ret.push_back(e.at("return").get<double>());
+    ++i;
+  }
+  Score s;
+  s.episodes = static_cast<int>(success.size());
+  try {
+    s.success = stats::mean(success);
+    s.battery = stats::mean(battery);
+    s.ret = stats::mean(ret);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(file.string() + ": " + e.what());
+  }
+  return s;
+}
+
+}  // namespace
+
+bool is_learned(const std::string& algo) { return algo != "astar" && algo != "random"; }
+
+namespace {
+
+// Parses the run's id (RunId) and checks it against config.json. Returns
+// false (with a reason) for a directory that is not one of the study's runs.
+bool classify(Run& run, std::string& reason) {
+  const auto rid = RunId::parse(run.id, &reason);
+  if (!rid) return false;
+  run.rid = *rid;
+  run.group = std::string(to_string(rid->group));
+  run.algo = rid->algo;
+  run.variant = rid->variant;
+  run.obstacles = rid->obstacles;
+  run.seed = rid->seed;
+  const json config = read_json(run.dir / "config.json");
+  const std::string algo = config.value("algo", std::string());
+  if (algo != run.algo) {
+    reason = "config.json says algo '" + algo + "', the id says '" + run.algo + "'";
+    return false;
+  }
+  if (!config.contains("seed") || !config.at("seed").is_number_unsigned() ||
+      config.at("seed").get<std::uint64_t>() != run.seed) {
+    reason = "config.json's seed " + (config.contains("seed") ? config.at("seed").dump() : std::string("(none)")) +
+             " differs from the id's " + std::to_string(run.seed);
+    return false;
+  }
+  const std::string preset = config.contains("preset") && config.at("preset").is_string()
+                                 ? config.at("preset").get<std::string>()
+                                 : std::string();
+  run.preset = is_learned(run.algo) && preset != "none" ? preset : "";
+  if (!rid->preset.empty()) {
+    if (run.preset.empty()) run.preset = rid->preset;
+    if (run.preset != rid->preset) {
+      reason = "config.json says preset '" + run.preset + "', the id says '" + rid->preset + "'";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+const std::vector<std::string> kMethods = {"sac", "td3", "ppo", "dqn", "astar", "random"};
+
+std::string display(const std::string& algo) {
+  static const std::map<std::string, std::string> names = {{"sac", "SAC"},     {"td3", "TD3"},     {"ppo", "PPO"},
+                                                           {"dqn", "DQN"},     {"astar", "A*+P"}, {"random", "Random"}};
+  const auto it = names.find(algo);
+  return it == names.end() ? algo : it->second;
+}
+
+namespace {
+
+// The study's methods: each algorithm once per preset it was run at.
+void find_methods(Study& study) {
+  std::map<std::string, std::set<std::string>> presets_of;
+  std::set<std::string> presets;
+  for (const auto& r : study.runs) {
+    presets_of[r.algo].insert(r.preset);
+    if (!r.preset.empty()) presets.insert(r.preset);
+    if (!r.rid.preset.empty()) study.preset_in_ids = true;
+  }
+  std::vector<std::string> order = preset_names();
+  for (const auto& p : presets)
+    if (std::find(order.begin(), order.end(), p) == order.end()) order.push_back(p);
+  order.insert(order.begin(), "");
+  for (const auto& p : order)
+    if (presets.count(p)) study.presets.push_back(p);
+  for (const auto& algo : kMethods) {
+    const auto it = presets_of.find(algo);
+    if (it == presets_of.end()) continue;
+    const bool several = it->second.size() > 1;
+    for (const auto& p : order)
+      if (it->second.count(p)) {
+        Method m;
+        m.algo = algo;
+        m.preset = p;
+        m.key = several ? algo + "-" + (p.empty() ? std::string("none") : p) : algo;
+        m.label = display(algo) + (several ? " (" + (p.empty() ? std::string("no preset") : p) + ")" : "");
+        study.methods.push_back(m);
+      }
+  }
+  for (auto& r : study.runs)
+    for (const auto& m : study.methods)
+      if (m.algo == r.algo && m.preset == r.preset) r.method = m.key;
+}
+
+}  // namespace
+
+Study load_study(const fs::path& root) {
+  if (!fs::exists(root)) throw std::runtime_error("report: study root '" + root.string() + "' does not exist");
+  if (!fs::is_directory(root)) throw std::runtime_error("report: study root '" + root.string() + "' is not a directory");
+  std::vector<fs::path> complete;
+  std::set<std::string> incomplete;
+  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
+    if (!it->is_directory()) continue;
+    const fs::path dir = it->path();
+    if (run_is_complete(dir)) {
+      complete.push_back(dir);
+      it.disable_recursion_pending();
+    } else if (fs::exists(dir / "config.json")) {
+      incomplete.insert(dir.lexically_relative(root).generic_string());
+    }
+  }
+  if (complete.empty())
+    throw std::runtime_error("report: no complete run directory (one holding a " + std::string(kCompleteMarker) +
+                             " file) under '" + root.string() + "'");
+  Study study;
+  study.incomplete.assign(incomplete.begin(), incomplete.end());
+  for (const auto& dir : complete) {
+    Run run;
+    run.dir = dir;
+    run.id = dir.lexically_relative(root).generic_string();
+    std::string reason;
+    if (!classify(run, reason)) {
+      study.ignored.push_back({run.id, reason});
+      continue;
+    }
+    run.eval = read_score(dir / "eval.json");
+    for (const auto& c : robustness_conditions()) {
+      const fs::path f = dir / ("eval_" + c.name + ".json");
+      if (fs::exists(f)) run.conditions[c.name] = read_score(f);
+    }
+    if (fs::exists(dir / "curve.csv")) run.curve = read_curve_csv(dir / "curve.csv");
+    study.runs.push_back(std::move(run));
+  }
+  std::sort(study.runs.begin(), study.runs.end(), [](const Run& a, const Run& b) { return a.id < b.id; });
+  std::sort(study.ignored.begin(), study.ignored.end(), [](const Ignored& a, const Ignored& b) { return a.id < b.id; });
+  find_methods(study);
+  return study;
+}
+
+}  // namespace ag::apps::report

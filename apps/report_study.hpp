@@ -1,0 +1,73 @@
+#pragma once
+// The study as the report reads it: every complete run directory under a
+// study's root, recognised by its id (RunId, run_id.hpp), each run's
+// evaluation averaged into one score (the unit of replication), and the
+// study's methods: each algorithm once per preset it was run at.
+#include "report.hpp"
+#include "run_id.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace ag::apps::report {
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// One run's evaluation averaged over its episodes: the unit of replication.
+struct Score {
+  int episodes = 0;
+  double success = kNaN;  // % of episodes
+  double battery = kNaN;  // % of the battery used, mean over all episodes
+  double ret = kNaN;      // mean episode return
+};
+
+struct Run {
+  std::string id;       // path relative to the root
+  RunId rid;            // the id, parsed
+  std::string group;    // main | ablation | robustness | density
+  std::string algo;
+  std::string preset;   // config.json's preset of a learned run ("" if it has none; A*+P: "")
+  std::string method;   // the method's key (Method::key)
+  std::string variant;  // ablation: reward mode; robustness: condition
+  int obstacles = 8;
+  std::uint64_t seed = 0;
+  std::filesystem::path dir;
+  Score eval;
+  std::map<std::string, Score> conditions;  // eval_<cond>.json
+  std::vector<CurvePoint> curve;
+};
+
+// A method of the study: an algorithm at a preset. Its key is the algorithm
+// alone unless the study holds that algorithm at several presets
+// ("sac-tuned"); its label then names the preset: "SAC (tuned)".
+struct Method {
+  std::string key, algo, preset, label;
+};
+
+struct Ignored {
+  std::string id, reason;
+};
+
+struct Study {
+  std::vector<Run> runs;  // sorted by id
+  std::vector<Ignored> ignored;
+  std::vector<std::string> incomplete;  // a config.json but no COMPLETE
+  std::vector<Method> methods;          // every (algo, preset) with a run, in kMethods then preset order
+  std::vector<std::string> presets;     // the learned runs' presets, in preset_names() order
+  bool preset_in_ids = false;           // some run id names its preset
+};
+
+// The algorithms in the report's order.
+extern const std::vector<std::string> kMethods;  // sac td3 ppo dqn astar random
+std::string display(const std::string& algo);    // "SAC", "A*+P", ...
+bool is_learned(const std::string& algo);
+
+// Throws std::runtime_error when root does not exist, holds no complete run,
+// or a complete run's files are malformed (naming the file).
+Study load_study(const std::filesystem::path& root);
+
+}  // namespace ag::apps::report

@@ -1,0 +1,150 @@
+// Run ids: built and parsed in one place (RunId), the study plan's ids with
+// one preset (today's) and with several (the preset in the id).
+#include "algorithms.hpp"
+#include "experiments.hpp"
+#include "run_id.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace {
+using ag::apps::RunGroup;
+using ag::apps::RunId;
+
+TEST(RunId, ParsesEveryFormAndWritesItBack) {
+  struct Case {
+    std::string id;
+    RunGroup group;
+    std::string algo, preset, variant;
+    int obstacles;
+    std::uint64_t seed;
+  };
+  const std::vector<Case> cases = {
+      {"main/sac_s42", RunGroup::main, "sac", "", "", 8, 42},
+      {"main/astar_s1011", RunGroup::main, "astar", "", "", 8, 1011},
+      {"main/sac-tuned_s2001", RunGroup::main, "sac", "tuned", "", 8, 2001},
+      {"ablation/sac_no_bat_scale_s123", RunGroup::ablation, "sac", "", "no_bat_scale", 8, 123},
+      {"ablation/sac-paper_no_energy_s7", RunGroup::ablation, "sac", "paper", "no_energy", 8, 7},
+      {"robustness/sac_noise5_wind03_s456", RunGroup::robustness, "sac", "", "noise5_wind03", 8, 456},
+      {"robustness/sac-tuned_wind05_s1", RunGroup::robustness, "sac", "tuned", "wind05", 8, 1},
+      {"density/dqn_o16_s42", RunGroup::density, "dqn", "", "", 16, 42},
+      {"density/dqn-tuned_o4_s42", RunGroup::density, "dqn", "tuned", "", 4, 42},
+      {"density/astar_o12_s0", RunGroup::density, "astar", "", "", 12, 0},
+  };
+  for (const auto& c : cases) {
+    std::string reason;
+    const auto r = RunId::parse(c.id, &reason);
+    ASSERT_TRUE(r.has_value()) << c.id << ": " << reason;
+    EXPECT_EQ(r->group, c.group) << c.id;
+    EXPECT_EQ(r->algo, c.algo) << c.id;
+    EXPECT_EQ(r->preset, c.preset) << c.id;
+    EXPECT_EQ(r->variant, c.variant) << c.id;
+    EXPECT_EQ(r->obstacles, c.obstacles) << c.id;
+    EXPECT_EQ(r->seed, c.seed) << c.id;
+    EXPECT_EQ(r->str(), c.id);
+  }
+}
+
+TEST(RunId, RefusesWhatIsNotARunOfTheStudyAndSaysWhy) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"scratch/try1", "unknown group 'scratch'"},
+      {"main/sac", "no _sSEED"},
+      {"main/sac_s", "no _sSEED"},
+      {"main/sac_s042", "not written as main/sac_s42"},
+      {"main/sax_s42", "algorithm 'sax'"},
+      {"main/astar-tuned_s42", "astar has no preset"},
+      {"main/sac-fancy_s42", "unknown preset 'fancy'"},
+      {"main/sac-_s42", "empty preset"},
+      {"ablation/ppo_no_energy_s42", "algorithm 'ppo' has no runs in ablation"},
+      {"ablation/sac_nothing_s42", "unknown reward mode 'nothing'"},
+      {"robustness/sac_noise7_s42", "unknown condition 'noise7'"},
+      {"density/sac_o8_s42", "not a density level of its own"},
+      {"density/sac_o5_s42", "not a density level"},
+      {"density/td3_o4_s42", "algorithm 'td3' has no runs in density"},
+      {"density/sac_s42", "no _oK"},
+  };
+  for (const auto& [id, fragment] : bad) {
+    std::string reason;
+    EXPECT_FALSE(RunId::parse(id, &reason).has_value()) << id;
+    EXPECT_NE(reason.find(fragment), std::string::npos) << id << ": " << reason;
+    EXPECT_NE(reason.find("expected main/ALGO[-PRESET]_sSEED"), std::string::npos) << reason;
+  }
+  RunId r;
+  r.algo = "astar";
+  r.preset = "paper";
+  EXPECT_THROW(r.str(), std::invalid_argument);
+}
+
+std::vector<std::string> ids(const std::vector<ag::apps::PlannedRun>& runs) {
+  std::vector<std::string> out;
+  for (const auto& r : runs) {
+    EXPECT_EQ(r.id, r.run.str());
+    out.push_back(r.id);
+  }
+  return out;
+}
+
+TEST(StudyPlan, OnePresetKeepsTodaysIds) {
+  ag::apps::StudyOptions o;
+  o.seeds = {42, 123};
+  o.presets = {"tuned"};
+  const auto main = ids(ag::apps::plan_experiment("main", o));
+  const std::vector<std::string> expected = {"main/sac_s42", "main/sac_s123", "main/td3_s42", "main/td3_s123",
+                                             "main/ppo_s42", "main/ppo_s123", "main/dqn_s42", "main/dqn_s123",
+                                             "main/astar_s42", "main/astar_s123"};
+  EXPECT_EQ(main, expected);
+  for (const auto& r : ag::apps::plan_experiment("main", o))
+    EXPECT_EQ(r.spec.preset, r.run.algo == "astar" ? "none" : "tuned") << r.id;
+  const auto all = ids(ag::apps::plan_experiment("all", o));
+  EXPECT_NE(std::find(all.begin(), all.end(), "ablation/sac_standard_s123"), all.end());
+  EXPECT_NE(std::find(all.begin(), all.end(), "density/dqn_o16_s42"), all.end());
+}
+
+TEST(StudyPlan, SeveralPresetsPutThePresetInTheLearnedRunsIdsAndPlanAStarOnce) {
+  ag::apps::StudyOptions o;
+  o.seeds = {42, 123};
+  o.presets = {"paper", "tuned"};
+  o.algos = {"sac"};
+  const auto runs = ag::apps::plan_experiment("main", o);
+  const std::vector<std::string> expected = {"main/sac-paper_s42", "main/sac-paper_s123", "main/sac-tuned_s42",
+                                             "main/sac-tuned_s123", "main/astar_s42",      "main/astar_s123"};
+  EXPECT_EQ(ids(runs), expected);
+  for (const auto& r : runs)
+    if (r.run.algo == "sac") {
+      EXPECT_EQ(r.spec.preset, r.run.preset) << r.id;
+      EXPECT_EQ(r.spec.algo_config, ag::apps::preset_config("sac", r.run.preset)) << r.id;
+    }
+  o.algos = {"sac", "dqn"};
+  const auto all = ids(ag::apps::plan_experiment("all", o));
+  const std::set<std::string> unique(all.begin(), all.end());
+  EXPECT_EQ(unique.size(), all.size());
+  for (const char* id : {"ablation/sac-tuned_no_energy_s42", "robustness/sac-paper_wind05_s123",
+                         "density/dqn-tuned_o4_s42", "density/astar_o16_s123"})
+    EXPECT_NE(std::find(all.begin(), all.end(), id), all.end()) << id;
+  // A*+P once per seed and density, not once per preset.
+  EXPECT_EQ(std::count_if(all.begin(), all.end(), [](const std::string& id) { return id.rfind("density/astar_o4", 0) == 0; }), 2);
+  // The ablation plan keeps only SAC's main runs.
+  for (const auto& id : ids(ag::apps::plan_experiment("ablation", o)))
+    EXPECT_TRUE(id.rfind("main/sac-", 0) == 0 || id.rfind("ablation/", 0) == 0) << id;
+}
+
+TEST(StudyPlan, PresetListIsChecked) {
+  ag::apps::StudyOptions o;
+  o.presets = {"paper", "fancy"};
+  EXPECT_THROW(ag::apps::plan_experiment("main", o), std::invalid_argument);
+  o.presets = {"tuned", "tuned"};
+  try {
+    ag::apps::plan_experiment("main", o);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'tuned' is listed twice"), std::string::npos) << e.what();
+  }
+  o.presets = {};
+  EXPECT_THROW(ag::apps::plan_experiment("main", o), std::invalid_argument);
+}
+
+}  // namespace

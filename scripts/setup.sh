@@ -46,17 +46,20 @@ build=${AEROGRAD_BUILD_DIR:-$root/build}
 jobs=${AEROGRAD_JOBS:-$(nproc)}
 echo "== configuring and building in $build"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build" -j "$jobs"
 
 if [ "$mode" = run ]; then
-  # A small study: SAC and A*+P on the paper's arena, 2 seeds, a short budget.
+  # Only the tool the study needs, not the tests and benchmarks.
+  cmake --build "$build" -j "$jobs" --target aerograd
+  # A small study: SAC at the paper's preset and at the tuned one beside A*+P
+  # on the paper's arena (8 obstacles), 2 seeds, 100,000 steps each.
   out=${AEROGRAD_RUNS:-$root/runs/quickstart}
   echo "== running a small default study in $out"
-  "$build/apps/aerograd" experiment main --algos sac --seeds 42,123 --steps 50000 --eval-every 5000 \
-    --eval-episodes 40 --jobs 2 --out "$out"
+  "$build/apps/aerograd" experiment main --algos sac --preset paper,tuned --seeds 42,123 --steps 100000 \
+    --eval-every 10000 --eval-episodes 40 --jobs 2 --out "$out"
   "$build/apps/aerograd" report "$out"
   echo "== report: $out/report/report.md"
 else
+  cmake --build "$build" -j "$jobs"
   echo "== running the test suite"
   ctest --test-dir "$build" --output-on-failure -j "$jobs"
   # The same suite again under ASan + UBSan, then the fuzz targets.

@@ -7,6 +7,9 @@
 #include <env/vec_env.hpp>
 #include <random/rng.hpp>
 
+#include <cstdint>
+#include <vector>
+
 namespace {
 
 void add_context() {
@@ -59,12 +62,40 @@ void BM_VecEnvStep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 
+// step_into on preallocated arrays (what the Python module's VecEnv.step
+// runs): actions from a pool drawn beforehand, as the Python benchmark does.
+void BM_VecEnvStepInto(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  ag::env::VecEnv vec(n, ag::env::EnvConfig{}, 1);
+  ag::Rng rng(2);
+  constexpr int kPool = 64;
+  std::vector<std::vector<double>> pool(kPool, std::vector<double>(static_cast<std::size_t>(n) * 3));
+  for (auto& actions : pool)
+    for (double& a : actions) a = rng.uniform(-1, 1);
+  const auto size = static_cast<std::size_t>(n);
+  std::vector<double> obs(size * ag::env::kObsDim), final_obs(size * ag::env::kObsDim), rewards(size);
+  std::vector<std::uint8_t> terminated(size), truncated(size);
+  ag::env::VecStepBuffers out;
+  out.obs = obs.data();
+  out.final_obs = final_obs.data();
+  out.rewards = rewards.data();
+  out.terminated = terminated.data();
+  out.truncated = truncated.data();
+  std::size_t k = 0;
+  for (auto _ : state) {
+    vec.step_into(pool[k++ % kPool], out);
+    benchmark::DoNotOptimize(rewards.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
 }  // namespace
 
 BENCHMARK(BM_EnvStep);
 BENCHMARK(BM_EnvStepNoiseWind);
 BENCHMARK(BM_EnvReset);
 BENCHMARK(BM_VecEnvStep)->Arg(16);
+BENCHMARK(BM_VecEnvStepInto)->Arg(1)->Arg(16)->Arg(256);
 
 int main(int argc, char** argv) {
   add_context();

@@ -1,6 +1,7 @@
 // `aerograd baseline`: the classical A* + P-controller baseline (or a uniform
 // random policy, for scale) evaluated over consecutive resets of one
-// environment, with the metrics every method is compared on.
+// environment, with the metrics every method is compared on; or, with
+// --scenario, one episode on that arena written as `replay`'s per-step CSV.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -14,10 +15,13 @@
 
 #include <env/astar.hpp>
 #include <env/drone_env.hpp>
+#include <env/scenario.hpp>
 #include <random/rng.hpp>
 
 #include "aerograd_version.hpp"
 #include "commands.hpp"
+#include "run_files.hpp"
+#include "step_csv.hpp"
 
 #include <rl/evaluate.hpp>
 
@@ -32,6 +36,7 @@ struct BaselineOptions {
   int obstacles = 8;
   std::string reward_mode = "full";
   std::string json_path;
+  std::string scenario, out = "baseline.csv", actions_out;  // --scenario mode
 };
 
 
@@ -53,6 +58,46 @@ rl::EvalSummary evaluate(const BaselineOptions& options) {
                                           : env::run_random_episode(environment, policy_rng);
   }
   return rl::summarize(episodes);
+}
+
+// One episode on the scenario's arena (its config and step seed), each step
+// written as `replay` writes it, and optionally the actions, one a line, in
+// the form `replay --actions` reads back exactly.
+rl::EvalSummary run_scenario(const BaselineOptions& options) {
+  const env::Scenario scenario = env::load_scenario(options.scenario);
+  env::DroneEnv environment(scenario.config, scenario.seed);
+  const env::ResetResult start = environment.reset_to(scenario.layout);
+  env::AStarPController planner;
+  planner.reset(environment.initial_layout(), environment.obstacle_radius());
+  Rng policy_rng = Rng::derive(options.seed, kPolicyStream);
+
+  StepCsv csv(options.out);
+  std::string actions;
+  char line[128];
+  csv.row(environment, 0.0, start.info, start.obs, false, false);
+  rl::EvalEpisode episode;
+  env::EpisodeOutcome& outcome = episode.outcome;
+  while (!environment.episode_over()) {
+    const env::Vec3 u = options.policy == "astar" ? planner.act(environment.position(), environment.velocity())
+                                                  : env::uniform_random_action(policy_rng);
+    const env::StepResult r = environment.step(u);
+    csv.row(environment, r.reward, r.info, r.obs, r.terminated, r.truncated);
+    std::snprintf(line, sizeof line, "%.17g %.17g %.17g\n", u.x(), u.y(), u.z());
+    actions += line;
+    outcome.episode_return += r.reward;
+    outcome.length = r.info.step;
+    if (r.terminated || r.truncated) {
+      outcome.success = r.info.success;
+      outcome.crash = r.info.crash;
+      outcome.out_of_bounds = r.info.out_of_bounds;
+      outcome.depleted = r.info.depleted;
+      outcome.truncated = r.truncated && !r.terminated;
+      outcome.battery_used = r.info.battery_used;
+    }
+  }
+  if (!options.actions_out.empty()) write_file_atomic(options.actions_out, actions);
+  csv.commit();
+  return rl::summarize({episode});
 }
 
 void write_json(const BaselineOptions& options, const rl::EvalSummary& s) {
@@ -88,10 +133,15 @@ void run_baseline(const BaselineOptions& options) {
   if (options.episodes < 1) {
     throw std::invalid_argument("--episodes " + std::to_string(options.episodes) + ": must be >= 1");
   }
-  const rl::EvalSummary s = evaluate(options);
-  std::printf("baseline: policy %s, %d episodes, seed %llu, %d obstacles, reward mode %s\n",
-              options.policy.c_str(), options.episodes, static_cast<unsigned long long>(options.seed),
-              options.obstacles, options.reward_mode.c_str());
+  const bool scenario = !options.scenario.empty();
+  const rl::EvalSummary s = scenario ? run_scenario(options) : evaluate(options);
+  if (scenario)
+    std::printf("baseline: policy %s on scenario %s; steps written to %s\n", options.policy.c_str(),
+                options.scenario.c_str(), options.out.c_str());
+  else
+    std::printf("baseline: policy %s, %d episodes, seed %llu, %d obstacles, reward mode %s\n",
+                options.policy.c_str(), options.episodes, static_cast<unsigned long long>(options.seed),
+                options.obstacles, options.reward_mode.c_str());
   std::printf("  success        %6.1f %%\n", 100 * s.success_rate);
   std::printf("  crash          %6.1f %%\n", 100 * s.crash_rate);
   std::printf("  out of bounds  %6.1f %%\n", 100 * s.out_of_bounds_rate);
@@ -110,12 +160,27 @@ void register_baseline(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "baseline", "Evaluate the A* + P-controller baseline (or a uniform random policy) over consecutive resets");
   cmd->add_option("--policy", options->policy, "astar or random")->capture_default_str();
-  cmd->add_option("--episodes", options->episodes, "number of episodes (>= 1)")->capture_default_str();
-  cmd->add_option("--seed", options->seed, "environment seed")->capture_default_str();
-  cmd->add_option("--obstacles", options->obstacles, "obstacles per arena")->capture_default_str();
-  cmd->add_option("--reward-mode", options->reward_mode, "full, no_energy, no_bat_scale or standard")
+  CLI::Option* episodes =
+      cmd->add_option("--episodes", options->episodes, "number of episodes (>= 1)")->capture_default_str();
+  cmd->add_option("--seed", options->seed, "environment seed (with --scenario: the random policy's)")
       ->capture_default_str();
-  cmd->add_option("--json", options->json_path, "also write the metrics to this JSON file");
+  CLI::Option* obstacles = cmd->add_option("--obstacles", options->obstacles, "obstacles per arena")->capture_default_str();
+  CLI::Option* reward_mode =
+      cmd->add_option("--reward-mode", options->reward_mode, "full, no_energy, no_bat_scale or standard")
+          ->capture_default_str();
+  CLI::Option* json = cmd->add_option("--json", options->json_path, "also write the metrics to this JSON file");
+  CLI::Option* scenario =
+      cmd->add_option("--scenario", options->scenario,
+                      "run one episode on this scenario's arena (docs/environment.md) and write each step as CSV, "
+                      "the columns of `aerograd replay`")
+          ->excludes(episodes)
+          ->excludes(obstacles)
+          ->excludes(reward_mode)
+          ->excludes(json);
+  cmd->add_option("--out", options->out, "with --scenario: the per-step CSV file")->capture_default_str()->needs(scenario);
+  cmd->add_option("--actions-out", options->actions_out,
+                  "with --scenario: also write the actions taken, one a line, for `aerograd replay --actions`")
+      ->needs(scenario);
   cmd->callback([options]() { run_baseline(*options); });
 }
 

@@ -2,7 +2,6 @@
 // step's state, reward terms and observation as CSV.
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -13,6 +12,7 @@
 #include <env/scenario.hpp>
 
 #include "commands.hpp"
+#include "step_csv.hpp"
 
 namespace ag::apps {
 
@@ -74,48 +74,23 @@ std::vector<env::Vec3> read_actions(const std::string& file, bool discrete) {
   return actions;
 }
 
-void write_row(std::ostream& out, const env::DroneEnv& e, double reward, const env::StepInfo& info,
-               const env::Observation& obs, bool terminated, bool truncated) {
-  out << info.step << ',' << e.position().x() << ',' << e.position().y() << ',' << e.position().z() << ','
-      << e.velocity().x() << ',' << e.velocity().y() << ',' << e.velocity().z() << ',' << e.battery() << ',' << reward
-      << ',' << info.terms.step << ',' << info.terms.progress << ',' << info.terms.energy << ','
-      << info.terms.terminal;
-  for (int i = 0; i < env::kObsDim; ++i) out << ',' << obs(i);
-  out << ',' << int(terminated) << ',' << int(truncated) << ',' << int(info.success) << ',' << int(info.crash) << ','
-      << int(info.out_of_bounds) << ',' << int(info.depleted) << '\n';
-}
-
 void run_replay(const ReplayOptions& opt) {
   const env::Scenario scenario = env::load_scenario(opt.scenario);
   const std::vector<env::Vec3> actions = read_actions(opt.actions, opt.discrete);
   env::DroneEnv e(scenario.config, scenario.seed);
   const env::ResetResult start = e.reset_to(scenario.layout);
 
-  const std::filesystem::path out_path(opt.out);
-  std::filesystem::path tmp = out_path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
-    out.precision(17);  // every double reads back exactly
-    out << "step,x,y,z,vx,vy,vz,battery,reward,r_step,r_progress,r_energy,r_terminal";
-    for (int i = 0; i < env::kObsDim; ++i) out << ",obs" << i;
-    out << ",terminated,truncated,success,crash,out_of_bounds,depleted\n";
-    write_row(out, e, 0.0, start.info, start.obs, false, false);
-    std::size_t used = 0;
-    while (used < actions.size() && !e.episode_over()) {
-      const env::StepResult r = e.step(actions[used++]);
-      write_row(out, e, r.reward, r.info, r.obs, r.terminated, r.truncated);
-    }
-    if (used < actions.size())
-      std::fprintf(stderr, "aerograd replay: episode ended at step %d; %zu of %zu actions not used\n", e.steps(),
-                   actions.size() - used, actions.size());
-    out.flush();
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+  StepCsv out(opt.out);
+  out.row(e, 0.0, start.info, start.obs, false, false);
+  std::size_t used = 0;
+  while (used < actions.size() && !e.episode_over()) {
+    const env::StepResult r = e.step(actions[used++]);
+    out.row(e, r.reward, r.info, r.obs, r.terminated, r.truncated);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, out_path, ec);
-  if (ec) throw std::runtime_error(out_path.string() + ": cannot move the finished file into place: " + ec.message());
+  if (used < actions.size())
+    std::fprintf(stderr, "aerograd replay: episode ended at step %d; %zu of %zu actions not used\n", e.steps(),
+                 actions.size() - used, actions.size());
+  out.commit();
 }
 
 }  // namespace

@@ -4,7 +4,7 @@ find_package(CLI11 2.1 REQUIRED)
 # can drive the commands and the run-directory code directly.
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_library(aerograd_cli STATIC ${cli_sources} algorithms.cpp experiments.cpp run.cpp run_files.cpp report.cpp
-  step_csv.cpp)
+  step_csv.cpp trained_run.cpp policy_export.cpp)
 target_include_directories(aerograd_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${AEROGRAD_GENERATED_DIR})
 add_dependencies(aerograd_cli aerograd_version)
 target_link_libraries(aerograd_cli PUBLIC aerograd::rl aerograd::env aerograd::stats CLI11::CLI11

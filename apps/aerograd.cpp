@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   ag::apps::register_experiment(app);
   ag::apps::register_report(app);
   ag::apps::register_replay(app);
+  ag::apps::register_export(app);
   if (argc > 1 && argv[1][0] != '-') {
     const std::string message = unknown_command_message(app, argv[1]);
     if (!message.empty()) {

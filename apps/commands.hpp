@@ -13,5 +13,6 @@ void register_train(CLI::App& app);
 void register_eval(CLI::App& app);
 void register_experiment(CLI::App& app);  // also registers `run`
 void register_report(CLI::App& app);
+void register_export(CLI::App& app);
 
 }  // namespace ag::apps

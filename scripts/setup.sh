@@ -20,6 +20,8 @@ if [ "$mode" = test ]; then
   # clang + its runtime libraries (ASan, UBSan, libFuzzer: only recommended by
   # clang, so named) and llvm (llvm-symbolizer, for readable sanitizer reports).
   packages+=(slurmctld slurmd slurm-client munge clang libclang-rt-14-dev llvm)
+  # The exported C policy is also cross-built for AArch64 and run under qemu.
+  packages+=(gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user)
 fi
 
 missing=()

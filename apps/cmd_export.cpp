@@ -1,0 +1,55 @@
+// aerograd export: a trained run's deterministic policy as one dependency-free
+// C99 source file and its header (docs/deploy.md).
+#include "commands.hpp"
+#include "policy_export.hpp"
+#include "run.hpp"
+#include "run_files.hpp"
+#include "trained_run.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace ag::apps {
+namespace {
+
+struct ExportOptions {
+  std::string run, out, prefix = "policy";
+};
+
+void run_export(const ExportOptions& o) {
+  namespace fs = std::filesystem;
+  if (!valid_c_prefix(o.prefix))
+    throw std::invalid_argument("--prefix '" + o.prefix +
+                                "': must be a C identifier ([A-Za-z_][A-Za-z0-9_]*, at most 40 characters)");
+  if (fs::exists(o.out) && !fs::is_directory(o.out))
+    throw std::invalid_argument("--out " + o.out + ": exists and is not a directory");
+  TrainedRun run = load_trained_run(o.run);
+  const PolicyNetwork net = policy_network(*run.agent);
+  const std::string provenance = "From run " + fs::path(o.run).filename().string() + " (" + run.spec.algo +
+                                 ", preset " + run.spec.preset + ", seed " + std::to_string(run.spec.seed) +
+                                 ", " + std::to_string(run.spec.steps) + " steps); aerograd " + project_version() +
+                                 ", commit " + project_commit() + ".";
+  const CSource files = generate_c_policy(net, o.prefix, provenance);
+  fs::create_directories(o.out);
+  const fs::path dir(o.out);
+  write_file_atomic(dir / (o.prefix + ".h"), files.header);
+  write_file_atomic(dir / (o.prefix + ".c"), files.source);
+  std::printf("%s\n%s\n", (dir / (o.prefix + ".h")).string().c_str(), (dir / (o.prefix + ".c")).string().c_str());
+}
+
+}  // namespace
+
+void register_export(CLI::App& app) {
+  auto o = std::make_shared<ExportOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "export", "Write a trained run's deterministic policy as a dependency-free C99 source and header");
+  cmd->add_option("--run", o->run, "A complete training run directory (sac, td3, ppo or dqn)")->required();
+  cmd->add_option("--out", o->out, "Directory to write PREFIX.h and PREFIX.c into (created if missing)")->required();
+  cmd->add_option("--prefix", o->prefix, "Name of the files and prefix of every C identifier")->capture_default_str();
+  cmd->callback([o] { run_export(*o); });
+}
+
+}  // namespace ag::apps

@@ -1,0 +1,357 @@
+#include "policy_export.hpp"
+
+#include <env/drone_env.hpp>
+#include <rl/dqn.hpp>
+#include <rl/ppo.hpp>
+#include <rl/sac.hpp>
+#include <rl/td3.hpp>
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace ag::apps {
+namespace {
+
+std::vector<float> scale_factors(const std::vector<double>& factors) {
+  std::vector<float> f(static_cast<std::size_t>(env::kObsDim), 1.0f);
+  // ObsScale multiplies by the factor cast to float: the same numbers here.
+  for (std::size_t j = 0; j < factors.size() && j < f.size(); ++j) f[j] = static_cast<float>(factors[j]);
+  return f;
+}
+
+std::vector<PolicyLayer> layers_of(const nn::MLP<float>& mlp) {
+  std::vector<PolicyLayer> layers;
+  for (int i = 0; i < mlp.num_layers(); ++i) {
+    const bool last = i + 1 == mlp.num_layers();
+    layers.push_back({mlp.layer(i).weight.value, mlp.layer(i).bias.value,
+                      last ? mlp.output_activation() : mlp.hidden_activation()});
+  }
+  return layers;
+}
+
+// A float as a C99 constant that reads back as the same float: 9 significant
+// digits, with a decimal point or exponent so that the f suffix is valid.
+std::string c_float(float v) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
+  std::string s = buf;
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s + "f";
+}
+
+std::string upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
+}
+
+const char* activation_comment(nn::Activation a) {
+  switch (a) {
+    case nn::Activation::none: return "linear";
+    case nn::Activation::relu: return "relu";
+    case nn::Activation::tanh: return "tanh";
+    case nn::Activation::sigmoid: return "sigmoid";
+  }
+  return "?";
+}
+
+// The activation applied to `v` as a C expression.
+std::string activate(nn::Activation a, const std::string& v) {
+  switch (a) {
+    case nn::Activation::none: return v;
+    case nn::Activation::relu: return "(" + v + " > 0.0f ? " + v + " : 0.0f)";
+    case nn::Activation::tanh: return "tanhf(" + v + ")";
+    case nn::Activation::sigmoid: return "(1.0f / (1.0f + expf(-" + v + ")))";
+  }
+  return v;
+}
+
+// Outputs computed together, as one vector per lane.
+constexpr long kGroup = 8;
+
+// The sum of `lanes` accumulators <name>0<index>, <name>1<index>, ... as Eigen's predux adds a
+// packet: the upper half onto the lower half until one value is left
+// (SSE, AVX, AVX-512DQ and NEON all reduce this way).
+std::string lane_sum(long lanes, const std::string& name, const std::string& index) {
+  std::vector<std::string> terms;
+  for (long l = 0; l < lanes; ++l) {
+    std::string t = name;
+    t += std::to_string(l);
+    t += index;
+    terms.push_back(t);
+  }
+  while (terms.size() > 1) {
+    const std::size_t half = terms.size() / 2;
+    std::vector<std::string> next;
+    for (std::size_t k = 0; k < half; ++k) {
+      std::string t = half > 1 ? "(" : "";
+      t += terms[k];
+      t += " + ";
+      t += terms[k + half];
+      if (half > 1) t += ")";
+      next.push_back(t);
+    }
+    terms = next;
+  }
+  return terms.front();
+}
+
+void append_array(std::string& out, const float* values, long count, int per_line, const std::string& indent) {
+  for (long k = 0; k < count; ++k) {
+    if (k % per_line == 0) out += indent;
+    out += c_float(values[k]);
+    out += k + 1 < count ? (k % per_line == per_line - 1 ? ",\n" : ", ") : "\n";
+  }
+}
+
+}  // namespace
+
+PolicyNetwork policy_network(rl::Agent& agent) {
+  PolicyNetwork net;
+  net.algo = agent.name();
+  // The packet Eigen's float kernels use in this build (1: not vectorised)
+  // and whether its pmadd is one fused instruction (x86 FMA, ARM FMA).
+  net.packet = Eigen::internal::packet_traits<float>::Vectorizable ? Eigen::internal::packet_traits<float>::size : 1;
+#if defined(EIGEN_VECTORIZE_FMA) || (defined(EIGEN_VECTORIZE_NEON) && defined(__ARM_FEATURE_FMA))
+  net.fused = net.packet > 1;
+#else
+  net.fused = false;
+#endif
+  if (auto* sac = dynamic_cast<rl::SacAgent*>(&agent)) {
+    net.obs_scale = scale_factors(sac->config().obs_scale);
+    net.layers = layers_of(sac->actor());
+    // The actor's output is [mean, log sigma]: the deterministic action is
+    // tanh of the mean, so only the mean's columns are kept.
+    PolicyLayer& last = net.layers.back();
+    last.weight = Mat<float>(last.weight.leftCols(env::kActDim));
+    last.bias = Mat<float>(last.bias.leftCols(env::kActDim));
+    net.head = PolicyHead::tanh;
+  } else if (auto* td3 = dynamic_cast<rl::Td3Agent*>(&agent)) {
+    net.obs_scale = scale_factors(td3->config().obs_scale);
+    net.layers = layers_of(td3->actor());
+    net.head = PolicyHead::identity;
+  } else if (auto* ppo = dynamic_cast<rl::PpoAgent*>(&agent)) {
+    net.obs_scale = scale_factors({});
+    net.layers = layers_of(ppo->actor());
+    net.head = PolicyHead::clip;
+  } else if (auto* dqn = dynamic_cast<rl::DqnAgent*>(&agent)) {
+    net.obs_scale = scale_factors(dqn->config().obs_scale);
+    net.layers = layers_of(dqn->q_network());
+    net.head = PolicyHead::argmax;
+    net.argmax_first = dqn->config().dueling ? 1 : 0;
+  } else {
+    throw std::invalid_argument("policy_network: agent '" + agent.name() + "' (allowed: sac, td3, ppo, dqn)");
+  }
+  return net;
+}
+
+bool valid_c_prefix(const std::string& prefix) {
+  if (prefix.empty() || prefix.size() > 40) return false;
+  if (!(std::isalpha(static_cast<unsigned char>(prefix[0])) || prefix[0] == '_')) return false;
+  return std::all_of(prefix.begin(), prefix.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
+CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, const std::string& provenance) {
+  if (!valid_c_prefix(prefix))
+    throw std::invalid_argument("prefix '" + prefix +
+                                "': must be a C identifier ([A-Za-z_][A-Za-z0-9_]*, at most 40 characters)");
+  if (net.layers.empty()) throw std::invalid_argument("generate_c_policy: the network has no layers");
+  for (std::size_t i = 0; i < net.layers.size(); ++i)
+    if (!net.layers[i].weight.allFinite() || !net.layers[i].bias.allFinite())
+      throw std::invalid_argument("generate_c_policy: layer " + std::to_string(i) + " holds NaN or infinity");
+  const std::string P = upper(prefix);
+  const bool discrete = net.head == PolicyHead::argmax;
+  const int out_dim = net.output_dim();
+  bool needs_math = net.head == PolicyHead::tanh;
+  for (const PolicyLayer& l : net.layers)
+    needs_math = needs_math || l.activation == nn::Activation::tanh || l.activation == nn::Activation::sigmoid;
+
+  std::string shape;
+  for (std::size_t i = 0; i < net.layers.size(); ++i)
+    shape += (i == 0 ? std::to_string(net.layers[i].weight.rows()) : std::string()) + " -> " +
+             std::to_string(net.layers[i].weight.cols()) + " " + activation_comment(net.layers[i].activation);
+  const char* head_text = net.head == PolicyHead::tanh   ? "action = tanh(output)"
+                          : net.head == PolicyHead::clip ? "action = output clipped to [-1, 1]"
+                          : net.head == PolicyHead::identity
+                              ? "action = output"
+                              : "action index = argmax of the 27 action values; action = its u";
+
+  // ---------------------------------------------------------------- header
+  std::string h;
+  h += "/* " + prefix + ".h: a " + net.algo + " policy exported by `aerograd export`.\n";
+  h += " * " + provenance + "\n";
+  h += " * Network: " + shape + "; " + head_text + ".\n";
+  h += " * C99, no allocation, no global state, re-entrant; nothing from libm beyond tanhf/expf.\n";
+  h += " * The observation is the environment's 16 values, unscaled: the observation\n";
+  h += " * scale of the run's preset (" + prefix + "_obs_scale) is applied inside. */\n";
+  h += "#ifndef " + P + "_H\n#define " + P + "_H\n\n";
+  h += "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n";
+  h += "#define " + P + "_OBS_DIM " + std::to_string(env::kObsDim) + "\n";
+  h += "#define " + P + "_ACTION_DIM " + std::to_string(env::kActDim) + "\n";
+  h += "#define " + P + "_OUTPUT_DIM " + std::to_string(out_dim) + " /* values " + prefix + "_network writes */\n";
+  h += "#define " + P + "_DISCRETE " + std::string(discrete ? "1" : "0") + "\n";
+  if (discrete) h += "#define " + P + "_NUM_ACTIONS " + std::to_string(env::kNumDiscreteActions) + "\n";
+  h += "\n/* Factor per observation component, applied before the first layer. */\n";
+  h += "extern const float " + prefix + "_obs_scale[" + P + "_OBS_DIM];\n\n";
+  h += "/* The network's output (after the last layer's activation) for one observation. */\n";
+  h += "void " + prefix + "_network(const float obs[" + P + "_OBS_DIM], float out[" + P + "_OUTPUT_DIM]);\n\n";
+  if (discrete) {
+    h += "/* The greedy action's index i in [0, 27) (i = 9 ix + 3 iy + iz); when action is\n";
+    h += " * not NULL, also its u = (ix - 1, iy - 1, iz - 1). Ties go to the lowest index. */\n";
+    h += "int " + prefix + "_act(const float obs[" + P + "_OBS_DIM], float action[" + P + "_ACTION_DIM]);\n";
+  } else {
+    h += "/* The deterministic action u in [-1, 1]^3. */\n";
+    h += "void " + prefix + "_act(const float obs[" + P + "_OBS_DIM], float action[" + P + "_ACTION_DIM]);\n";
+  }
+  h += "\n#ifdef __cplusplus\n}\n#endif\n\n#endif /* " + P + "_H */\n";
+
+  // ---------------------------------------------------------------- source
+  std::string c;
+  c += "/* " + prefix + ".c: a " + net.algo + " policy exported by `aerograd export`; see " + prefix + ".h.\n";
+  c += " * " + provenance + "\n";
+  c += " * Each layer computes y = x W + b, then its activation. */\n";
+  c += "#include \"" + prefix + ".h\"\n";
+  if (needs_math || net.fused) c += "\n#include <math.h>\n";
+  c += "\n/* The library's arithmetic for one input row (Eigen's matrix-vector product in the\n";
+  c += " * build that exported this): each output sums its " + std::to_string(net.packet) +
+       " lanes, lane l taking inputs l, l + " + std::to_string(net.packet) + ", ...\n";
+  if (net.fused) {
+    c += " * with fused multiply-adds, then adds the lanes pairwise. " + P + "_MADD is fmaf where that is one\n";
+    c += " * instruction (FP_FAST_FMAF); elsewhere the same in double, where the product of two floats\n";
+    c += " * is exact, so the only difference is a rare double rounding of the sum (one ulp). */\n";
+    c += "#if defined(FP_FAST_FMAF)\n";
+    c += "#define " + P + "_MADD(a, b, c) fmaf((a), (b), (c))\n";
+    c += "#else\n";
+    c += "#define " + P + "_MADD(a, b, c) ((float)((double)(a) * (double)(b) + (double)(c)))\n";
+    c += "#endif\n";
+  } else {
+    c += " * with the product rounded before the sum, then adds the lanes pairwise (the casts keep a\n";
+    c += " * compiler from fusing the two). */\n";
+    c += "#define " + P + "_MADD(a, b, c) ((float)((double)(float)((a) * (b)) + (double)(c)))\n";
+  }
+  c += "\nconst float " + prefix + "_obs_scale[" + P + "_OBS_DIM] = {\n";
+  append_array(c, net.obs_scale.data(), static_cast<long>(net.obs_scale.size()), 8, "  ");
+  c += "};\n";
+  // Weights in groups of kGroup outputs: for each input j, the group's
+  // weights of j side by side, so that a group's sums advance as vectors.
+  for (std::size_t l = 0; l < net.layers.size(); ++l) {
+    const PolicyLayer& layer = net.layers[l];
+    const long in = layer.weight.rows(), out = layer.weight.cols();
+    const std::string L = std::to_string(l);
+    c += "\n/* layer " + L + ": " + std::to_string(in) + " -> " + std::to_string(out) + ", " +
+         activation_comment(layer.activation) + ". The weight of input j for output o is at\n";
+    c += " * (o - o % " + std::to_string(kGroup) + ") * " + std::to_string(in) + " + j * g + o % " +
+         std::to_string(kGroup) + ", g the size of o's group of outputs (" + std::to_string(kGroup) +
+         ", the last one\n * the rest). */\n";
+    c += "static const float " + prefix + "_w" + L + "[" + std::to_string(in * out) + "] = {\n";
+    std::vector<float> flat;
+    flat.reserve(static_cast<std::size_t>(in * out));
+    for (long first = 0; first < out; first += kGroup) {
+      const long width = std::min<long>(kGroup, out - first);
+      for (long j = 0; j < in; ++j)
+        for (long r = 0; r < width; ++r) flat.push_back(layer.weight(j, first + r));
+    }
+    append_array(c, flat.data(), static_cast<long>(flat.size()), 8, "  ");
+    c += "};\n";
+    c += "static const float " + prefix + "_b" + L + "[" + std::to_string(out) + "] = {\n";
+    append_array(c, layer.bias.data(), out, 8, "  ");
+    c += "};\n";
+  }
+  for (std::size_t l = 0; l < net.layers.size(); ++l) {
+    const PolicyLayer& layer = net.layers[l];
+    const long in = layer.weight.rows(), out = layer.weight.cols();
+    const std::string L = std::to_string(l), IN = std::to_string(in), OUT = std::to_string(out);
+    const long lanes = net.packet, full = in / lanes * lanes;
+    const std::string W = prefix + "_w" + L, B = prefix + "_b" + L;
+    const long groups = out / kGroup, rest = out % kGroup;
+    c += "\nstatic void " + prefix + "_layer" + L + "(const float x[" + IN + "], float y[" + OUT + "]) {\n";
+    c += std::string("  int j, r") + (groups > 0 ? ", o" : "") + ";\n";
+    // A group of `width` outputs from output `first` (a C expression). v<l>[r]
+    // is lane l of output first + r: the sum over inputs l, l + lanes, ...
+    // Output by output, the same operations as Eigen's kernel.
+    auto emit_group = [&](long width, const std::string& first, const std::string& in_) {
+      const std::string G = std::to_string(width);
+      c += in_ + "const float *w = " + W + " + (" + first + ") * " + IN + ";\n";
+      for (long l2 = 0; l2 < lanes; ++l2) c += in_ + "float v" + std::to_string(l2) + "[" + G + "];\n";
+      c += in_ + "for (r = 0; r < " + G + "; ++r) {\n";
+      for (long l2 = 0; l2 < lanes; ++l2) c += in_ + "  v" + std::to_string(l2) + "[r] = 0.0f;\n";
+      c += in_ + "}\n";
+      if (full > 0) {
+        c += in_ + "for (j = 0; j < " + std::to_string(full) + "; j += " + std::to_string(lanes) + ") {\n";
+        for (long l2 = 0; l2 < lanes; ++l2) {
+          const std::string Lx = std::to_string(l2);
+          c += in_ + "  for (r = 0; r < " + G + "; ++r) v" + Lx + "[r] = " + P + "_MADD(w[(j + " + Lx + ") * " + G +
+               " + r], x[j + " + Lx + "], v" + Lx + "[r]);\n";
+        }
+        c += in_ + "}\n";
+      }
+      c += in_ + "for (r = 0; r < " + G + "; ++r) {\n";
+      c += in_ + "  float s = " + lane_sum(lanes, "v", "[r]") + ";\n";
+      if (full < in)
+        c += in_ + "  for (j = " + std::to_string(full) + "; j < " + IN + "; ++j) s += w[j * " + G + " + r] * x[j];\n";
+      c += in_ + "  s += " + B + "[" + first + " + r];\n";
+      c += in_ + "  y[" + first + " + r] = " + activate(layer.activation, "s") + ";\n";
+      c += in_ + "}\n";
+    };
+    if (groups > 0) {
+      c += "  for (o = 0; o < " + std::to_string(groups * kGroup) + "; o += " + std::to_string(kGroup) + ") {\n";
+      emit_group(kGroup, "o", "    ");
+      c += "  }\n";
+    }
+    if (rest > 0) {
+      c += "  {\n";
+      emit_group(rest, std::to_string(groups * kGroup), "    ");
+      c += "  }\n";
+    }
+    if (full == 0 || full == in) c += "  (void)j;\n";
+    c += "}\n";
+  }
+  c += "\nvoid " + prefix + "_network(const float obs[" + P + "_OBS_DIM], float out[" + P + "_OUTPUT_DIM]) {\n";
+  c += "  float x[" + P + "_OBS_DIM];\n";
+  for (std::size_t l = 0; l + 1 < net.layers.size(); ++l)
+    c += "  float h" + std::to_string(l) + "[" + std::to_string(net.layers[l].weight.cols()) + "];\n";
+  c += "  int i;\n";
+  c += "  for (i = 0; i < " + P + "_OBS_DIM; ++i) x[i] = obs[i] * " + prefix + "_obs_scale[i];\n";
+  for (std::size_t l = 0; l < net.layers.size(); ++l) {
+    // Through snprintf: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string&&.
+    char src[32] = "x", dst[32] = "out";
+    if (l > 0) std::snprintf(src, sizeof src, "h%zu", l - 1);
+    if (l + 1 < net.layers.size()) std::snprintf(dst, sizeof dst, "h%zu", l);
+    c += "  " + prefix + "_layer" + std::to_string(l) + "(" + src + ", " + dst + ");\n";
+  }
+  c += "}\n";
+  if (discrete) {
+    const std::string first = std::to_string(net.argmax_first);
+    c += "\nint " + prefix + "_act(const float obs[" + P + "_OBS_DIM], float action[" + P + "_ACTION_DIM]) {\n";
+    c += "  float out[" + P + "_OUTPUT_DIM];\n";
+    c += "  int i, best = 0;\n";
+    c += "  " + prefix + "_network(obs, out);\n";
+    c += "  for (i = 1; i < " + P + "_NUM_ACTIONS; ++i)\n";
+    c += "    if (out[" + first + " + i] > out[" + first + " + best]) best = i;\n";
+    c += "  if (action) {\n";
+    c += "    action[0] = (float)(best / 9 - 1);\n";
+    c += "    action[1] = (float)((best / 3) % 3 - 1);\n";
+    c += "    action[2] = (float)(best % 3 - 1);\n";
+    c += "  }\n";
+    c += "  return best;\n";
+    c += "}\n";
+  } else {
+    c += "\nvoid " + prefix + "_act(const float obs[" + P + "_OBS_DIM], float action[" + P + "_ACTION_DIM]) {\n";
+    c += "  float out[" + P + "_OUTPUT_DIM];\n";
+    c += "  int i;\n";
+    c += "  " + prefix + "_network(obs, out);\n";
+    c += "  for (i = 0; i < " + P + "_ACTION_DIM; ++i) ";
+    if (net.head == PolicyHead::tanh) c += "action[i] = tanhf(out[i]);\n";
+    else if (net.head == PolicyHead::clip) c += "action[i] = out[i] < -1.0f ? -1.0f : (out[i] > 1.0f ? 1.0f : out[i]);\n";
+    else c += "action[i] = out[i];\n";
+    c += "}\n";
+  }
+  return {h, c};
+}
+
+}  // namespace ag::apps

@@ -1,0 +1,33 @@
+#include "trained_run.hpp"
+
+#include "algorithms.hpp"
+#include "run_files.hpp"
+
+#include <nn/safetensors.hpp>
+
+#include <stdexcept>
+
+namespace ag::apps {
+
+TrainedRun load_trained_run(const std::filesystem::path& run_dir) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(run_dir)) throw std::invalid_argument(run_dir.string() + ": not a run directory");
+  if (!run_is_complete(run_dir))
+    throw std::invalid_argument(run_dir.string() + ": not a complete run (no " + kCompleteMarker + " marker)");
+  TrainedRun run;
+  run.spec = read_run_spec(run_dir / "config.json");
+  if (run.spec.algo == "astar" || run.spec.algo == "random")
+    throw std::invalid_argument(run_dir.string() + ": a run of '" + run.spec.algo +
+                                "' has no trained weights (allowed: runs of sac, td3, ppo, dqn)");
+  // An `eval` run holds no weights: those stay in the run it evaluated.
+  if (!run.spec.weights_from.empty())
+    throw std::invalid_argument(run_dir.string() + ": an evaluation of " + run.spec.weights_from +
+                                " holds no weights; use that run directory");
+  if (!fs::exists(run_dir / "weights.safetensors"))
+    throw std::invalid_argument(run_dir.string() + ": no weights.safetensors there");
+  run.agent = make_agent(run.spec.algo, run.spec.algo_config, run.spec.seed);
+  nn::load_safetensors(run_dir / "weights.safetensors", run.agent->parameters());
+  return run;
+}
+
+}  // namespace ag::apps

@@ -25,6 +25,7 @@ endif()
 option(AEROGRAD_BUILD_TESTS "Build the unit tests" ON)
 option(AEROGRAD_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(AEROGRAD_BUILD_APPS "Build the command-line tools" ON)
+option(AEROGRAD_PYTHON "Build the Python module (pybind11; needs the command-line tools)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -70,6 +71,20 @@ add_subdirectory(stats)
 add_subdirectory(rl)
 if(AEROGRAD_BUILD_APPS)
   add_subdirectory(apps)
+endif()
+
+if(AEROGRAD_PYTHON)
+  if(NOT AEROGRAD_BUILD_APPS)
+    message(FATAL_ERROR "AEROGRAD_PYTHON=ON needs AEROGRAD_BUILD_APPS=ON (the module loads runs through the tool's code)")
+  endif()
+  # Debian's interpreter, which python3-numpy, python3-pytest and python3-torch
+  # belong to, unless another is named with -DPython3_EXECUTABLE=...
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  add_subdirectory(python)
 endif()
 
 if(AEROGRAD_BUILD_TESTS)

@@ -15,11 +15,14 @@ esac
 
 # Debian packages the build needs; the test suite needs a few more.
 packages=(cmake g++ make git libeigen3-dev googletest libgtest-dev libbenchmark-dev
-          libcli11-dev libboost-dev nlohmann-json3-dev gnuplot-nox parallel)
+          libcli11-dev libboost-dev nlohmann-json3-dev gnuplot-nox parallel
+          pybind11-dev python3-dev python3-numpy)
 if [ "$mode" = test ]; then
   # clang + its runtime libraries (ASan, UBSan, libFuzzer: only recommended by
   # clang, so named) and llvm (llvm-symbolizer, for readable sanitizer reports).
   packages+=(slurmctld slurmd slurm-client munge clang libclang-rt-14-dev llvm)
+  # The Python module's tests (pytest; a small PyTorch agent on the module).
+  packages+=(python3-pytest python3-torch)
   # The exported C policy is also cross-built for AArch64 and run under qemu.
   packages+=(gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user)
 fi
@@ -47,7 +50,8 @@ fi
 build=${AEROGRAD_BUILD_DIR:-$root/build}
 jobs=${AEROGRAD_JOBS:-$(nproc)}
 echo "== configuring and building in $build"
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+# -DAEROGRAD_PYTHON=ON: the Python module too (docs/python.md), with Debian's python3.
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DAEROGRAD_PYTHON=ON >/dev/null
 cmake --build "$build" -j "$jobs"
 
 if [ "$mode" = run ]; then

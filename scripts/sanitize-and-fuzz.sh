@@ -17,10 +17,12 @@ command -v clang++ >/dev/null || { echo "sanitize-and-fuzz: clang++ not found (b
 # -O2 without NDEBUG: Eigen needs inlining (a training step runs ~5x faster
 # than at -O1 under the sanitizers, which pays for the longer compile), and
 # the library's, Eigen's and nlohmann-json's asserts stay on. No benchmarks:
-# nothing here would measure them.
+# nothing here would measure them. No Python module: an ASan-instrumented
+# extension needs the sanitizer runtime preloaded into the interpreter, and the
+# C++ it wraps is tested here directly.
 echo "== configuring and building the sanitizer build in $build"
 started=$SECONDS
-cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DAEROGRAD_SANITIZE=ON -DAEROGRAD_BUILD_BENCH=OFF \
+cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DAEROGRAD_SANITIZE=ON -DAEROGRAD_BUILD_BENCH=OFF -DAEROGRAD_PYTHON=OFF \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only" \
   -DAEROGRAD_FUZZ_SECONDS="$fuzz_seconds" >/dev/null
 cmake --build "$build" -j "$jobs"

@@ -68,8 +68,8 @@ std::ostream& operator<<(std::ostream& os, const ExportCase& c) { return os << c
 
 // A short training with updates, so that the weights are not the initial ones.
 std::vector<std::string> train_args(const std::string& algo, const std::string& preset,
-                                    const std::vector<std::string>& sets) {
-  std::vector<std::string> a = {"train",   "--algo",       algo, "--preset",        preset, "--steps", "2000",
+                                    const std::vector<std::string>& sets, const std::string& steps = "1000") {
+  std::vector<std::string> a = {"train",   "--algo",       algo, "--preset",        preset, "--steps", steps,
                                 "--quiet", "--eval-every", "0",  "--eval-episodes", "1"};
   for (const auto& s : sets) {
     a.push_back("--set");
@@ -204,13 +204,13 @@ TEST_P(ExportMatchesLibrary, OnAThousandObservations) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Algorithms, ExportMatchesLibrary,
-                         ::testing::Values(ExportCase{"sac_tuned", train_args("sac", "tuned", {"warmup=300"})},
-                                           ExportCase{"td3_tuned", train_args("td3", "tuned", {"warmup=300"})},
+                         ::testing::Values(ExportCase{"sac_tuned", train_args("sac", "tuned", {"warmup=200"})},
+                                           ExportCase{"td3_tuned", train_args("td3", "tuned", {"warmup=200"})},
                                            ExportCase{"ppo_tuned", train_args("ppo", "tuned", {"n_steps=512"})},
-                                           ExportCase{"dqn_paper", train_args("dqn", "paper", {"warmup_steps=300"})},
+                                           ExportCase{"dqn_paper", train_args("dqn", "paper", {"warmup_steps=200"})},
                                            ExportCase{"dqn_dueling_scaled",
                                                       train_args("dqn", "tuned",
-                                                                 {"warmup_steps=300", "dueling=true",
+                                                                 {"warmup_steps=200", "dueling=true",
                                                                   "obs_scale=[5,5,5,1,1,1,1,5,1,1,1,1,1,1,1,1]"})}),
                          [](const ::testing::TestParamInfo<ExportCase>& info) { return info.param.name; });
 
@@ -224,7 +224,7 @@ CliResult train_into(const Scratch& s, const std::string& out, std::vector<std::
 // against an exported policy and reports a time per decision.
 TEST(ExportLatencyBench, BuildsAndReportsATimePerDecision) {
   const Scratch s(current_test_name());
-  ASSERT_EQ(train_into(s, "run", train_args("dqn", "paper", {"warmup_steps=300"})).exit_code, 0);
+  ASSERT_EQ(train_into(s, "run", train_args("dqn", "paper", {}, "300")).exit_code, 0);
   ASSERT_EQ(s.run({"export", "--run", "run", "--out", "policy_c"}).exit_code, 0);
   const fs::path dir = s.work() / "policy_c", exe = s.work() / "latency";
   const fs::path bench = fs::path(AEROGRAD_SOURCE_DIR) / "bench/export/policy_latency.c";
@@ -246,7 +246,7 @@ TEST(ExportLatencyBench, BuildsAndReportsATimePerDecision) {
 TEST(ExportBadInput, RefusesWhatIsNotACompleteTrainedRun) {
   const Scratch s(current_test_name());
   ASSERT_EQ(s.run({"train", "--algo", "astar", "--eval-episodes", "1", "--out", "astar", "--quiet"}).exit_code, 0);
-  ASSERT_EQ(train_into(s, "run", train_args("td3", "tuned", {"warmup=300"})).exit_code, 0);
+  ASSERT_EQ(train_into(s, "run", train_args("td3", "tuned", {}, "300")).exit_code, 0);
   fs::create_directories(s.work() / "half");
   fs::copy_file(s.work() / "run" / "config.json", s.work() / "half" / "config.json");
   ag::test::write_file(s.work() / "a_file", "x");
@@ -295,15 +295,18 @@ TEST(ReadmeExport, TheCommandsRunAsWritten) {
   ASSERT_NE(block.find("aerograd export --run runs/sac_tuned_s42"), std::string::npos) << block;
   fs::create_directories(s.work() / "build" / "apps");
   fs::create_symlink(ag::test::kAerogradBinary, s.work() / "build" / "apps" / "aerograd");
-  ASSERT_EQ(train_into(s, "runs/sac_tuned_s42", train_args("sac", "tuned", {"warmup=300"})).exit_code, 0);
+  ASSERT_EQ(train_into(s, "runs/sac_tuned_s42", train_args("sac", "tuned", {}, "300")).exit_code, 0);
   ag::test::write_file(s.inputs() / "readme.sh", "set -eu\n" + block);
-  ASSERT_EQ(shell("cd " + shell_quote(s.work().string()) + " && bash " + shell_quote((s.inputs() / "readme.sh").string()) +
-                  " >" + shell_quote((s.inputs() / "log").string()) + " 2>&1"),
-            0)
+  ASSERT_EQ(
+      shell("cd " + shell_quote(s.work().string()) + " && bash " + shell_quote((s.inputs() / "readme.sh").string()) +
+            " >" + shell_quote((s.inputs() / "log").string()) + " 2>&1"),
+      0)
       << block << read_file(s.inputs() / "log");
   const std::string object = read_file(s.work() / "policy.o");
   ASSERT_GT(object.size(), 4u);
-  EXPECT_EQ(object.substr(0, 4), "\x7f" "ELF");
+  EXPECT_EQ(object.substr(0, 4),
+            "\x7f"
+            "ELF");
   EXPECT_NE(object.find("policy_act"), std::string::npos);  // the symbol table names it
 }
 

@@ -20,7 +20,7 @@ def run_tool(*args, cwd=None):
     return subprocess.run([AEROGRAD, *map(str, args)], cwd=cwd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
 
 
-def train(out, algo, preset, *sets, steps=2000):
+def train(out, algo, preset, *sets, steps=1000):
     """A short training run with updates (so the weights are not the initial ones)."""
     args = ["train", "--algo", algo, "--preset", preset, "--steps", steps, "--quiet", "--eval-every", 0,
             "--eval-episodes", 1, "--out", out]
@@ -34,10 +34,10 @@ def train(out, algo, preset, *sets, steps=2000):
 # How each run is trained: tuned SAC, TD3 and PPO (SAC and TD3 scale the
 # observation's goal terms), a dueling DQN with an observation scale.
 RUNS = {
-    "sac": ("sac", "tuned", "warmup=300"),
-    "td3": ("td3", "tuned", "warmup=300"),
+    "sac": ("sac", "tuned", "warmup=200"),
+    "td3": ("td3", "tuned", "warmup=200"),
     "ppo": ("ppo", "tuned", "n_steps=256"),
-    "dqn": ("dqn", "tuned", "warmup_steps=300", "dueling=true", "obs_scale=[5,5,5,1,1,1,1,5,1,1,1,1,1,1,1,1]"),
+    "dqn": ("dqn", "tuned", "warmup_steps=200", "dueling=true", "obs_scale=[5,5,5,1,1,1,1,5,1,1,1,1,1,1,1,1]"),
 }
 
 

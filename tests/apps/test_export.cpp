@@ -207,10 +207,10 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ExportMatchesLibrary,
                          ::testing::Values(ExportCase{"sac_tuned", train_args("sac", "tuned", {"warmup=200"})},
                                            ExportCase{"td3_tuned", train_args("td3", "tuned", {"warmup=200"})},
                                            ExportCase{"ppo_tuned", train_args("ppo", "tuned", {"n_steps=512"})},
-                                           ExportCase{"dqn_paper", train_args("dqn", "paper", {"warmup_steps=600"})},
+                                           ExportCase{"dqn_paper", train_args("dqn", "paper", {"warmup=600"})},
                                            ExportCase{"dqn_dueling_scaled",
                                                       train_args("dqn", "tuned",
-                                                                 {"warmup_steps=600", "dueling=true",
+                                                                 {"warmup=600", "dueling=true",
                                                                   "obs_scale=[5,5,5,1,1,1,1,5,1,1,1,1,1,1,1,1]"})}),
                          [](const ::testing::TestParamInfo<ExportCase>& info) { return info.param.name; });
 

@@ -37,7 +37,7 @@ RUNS = {
     "sac": ("sac", "tuned", "warmup=200"),
     "td3": ("td3", "tuned", "warmup=200"),
     "ppo": ("ppo", "tuned", "n_steps=256"),
-    "dqn": ("dqn", "tuned", "warmup_steps=200", "dueling=true", "obs_scale=[5,5,5,1,1,1,1,5,1,1,1,1,1,1,1,1]"),
+    "dqn": ("dqn", "tuned", "warmup=200", "dueling=true", "obs_scale=[5,5,5,1,1,1,1,5,1,1,1,1,1,1,1,1]"),
 }
 
 

@@ -12,8 +12,8 @@
 // Measured (the same evaluations through aerograd train, -march=x86-64-v3):
 // seed 1 first reaches 80% at 30k, seed 2 90% at 35k, seed 3 85% at 30k,
 // and all three stay at 75-100% to 45k-60k. The 45k budget is the last first
-// pass plus two evaluations. The paper preset stays under 10% in 40,000
-// steps on these seeds (docs/tuning.md).
+// pass plus two evaluations. The paper preset's best evaluations within the
+// same 45,000 steps are 0%, 5% and 15%, so the test can fail.
 #include <rl/dqn.hpp>
 #include <support/learning.hpp>
 

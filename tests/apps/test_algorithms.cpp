@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 namespace {
@@ -48,6 +50,30 @@ TEST(AlgorithmConfig, RenamedKeysAreRefusedNamingTheNewName) {
       const std::string m = e.what();
       EXPECT_NE(m.find(old_name), std::string::npos) << m;
       EXPECT_NE(m.find("'" + new_name + "'"), std::string::npos) << m;
+    }
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// The presets as they were frozen before the confirmation runs on unseen seeds
+// (docs/tuning.md, "Frozen presets"); the paper presets are the paper's Table 4.
+// A change to any preset must fail here: after the confirmation, a tuned
+// preset that changes needs a new confirmation on new seeds, and the paper
+// presets never change.
+TEST(AlgorithmConfig, EveryPresetIsTheFrozenOne) {
+  const auto path = std::filesystem::path(AEROGRAD_SOURCE_DIR) / "tests" / "apps" / "data" / "frozen_presets.json";
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << path;
+  const nlohmann::json frozen = nlohmann::json::parse(in);
+  for (const auto& algo : ag::apps::algorithm_names()) {
+    for (const auto& preset : ag::apps::preset_names()) {
+      ASSERT_TRUE(frozen.contains(algo) && frozen.at(algo).contains(preset)) << algo << " " << preset;
+      const nlohmann::json now = preset_config(algo, preset);
+      const nlohmann::json diff = nlohmann::json::diff(frozen.at(algo).at(preset), now);
+      EXPECT_TRUE(diff.empty()) << algo << " " << preset << " differs from the frozen preset: " << diff.dump();
     }
   }
 }

@@ -23,8 +23,8 @@ template <class T>
 
 template <class T>
 Tape<T>& tape_of(const char* op, const Var<T>& a) {
-  if (!a.tape || a.id < 0 || a.id >= a.tape->size())
-    throw std::invalid_argument(std::string(op) + ": input is not a live node of a tape");
+  if (!a.tape) throw std::invalid_argument(std::string(op) + ": input is an empty Var");
+  a.tape->expect_live(a, op);
   return *a.tape;
 }
 

@@ -6,8 +6,10 @@
 // node 0 calling each node's backward closure: no graph search, no recursion,
 // no reference-counted node chains.
 //
-// Shapes: rows are the batch. A Var is a (tape, index) handle; it is valid
-// until the tape is cleared.
+// Shapes: rows are the batch. A Var is a (tape, index, generation) handle; it
+// is valid until the tape is cleared. clear() starts a new generation, so a
+// handle kept across it throws instead of reading whatever node now sits at
+// its index.
 //
 // Accumulation contract
 // - backward() ADDS into gradients; it never overwrites them.
@@ -61,20 +63,29 @@ struct Parameter {
 template <class T>
 class Tape;
 
-// A handle to one node of a tape.
+// A handle to one node of a tape. Every accessor throws std::invalid_argument
+// when the handle is empty or its tape has been cleared since it was made.
 template <class T>
 struct Var {
   Tape<T>* tape = nullptr;
   int id = -1;
+  std::uint64_t generation = 0;  // the tape's generation when the node was recorded
 
-  const Mat<T>& value() const { return tape->value(id); }
+  Var() = default;
+  Var(Tape<T>* t, int i);  // a handle to node i of t's current recording
+
+  const Mat<T>& value() const { return live("value()").value(id); }
   Eigen::Index rows() const { return value().rows(); }
   Eigen::Index cols() const { return value().cols(); }
-  bool requires_grad() const { return tape->requires_grad(id); }
-  // The gradient this node received in the last backward(); for a parameter
-  // leaf, the parameter's accumulated gradient.
-  const Mat<T>& grad() const { return tape->grad(id); }
+  bool requires_grad() const { return live("requires_grad()").requires_grad(id); }
+  // The gradient the last backward() gave this node, or zeros of its shape
+  // when that pass did not reach it (never an older pass's value); for a
+  // parameter leaf, the parameter's accumulated gradient.
+  const Mat<T>& grad() const { return live("grad()").grad_or_zero(id); }
   T item() const;  // the value of a 1x1 node
+
+ private:
+  Tape<T>& live(const char* who) const;
 };
 
 // A type-erased backward closure stored inline (no heap): captures must be
@@ -110,7 +121,7 @@ struct Node {
   Parameter<T>* param = nullptr;  // leaf bound to an off-tape parameter
   std::uint64_t param_version = 0;
   bool requires_grad = false;
-  bool has_grad = false;      // `grad` holds this backward pass's gradient
+  bool has_grad = false;      // `grad` holds the last backward pass's gradient
   BackwardFn<T> backward;
 };
 
@@ -140,10 +151,30 @@ class Tape {
   // Reverse pass seeded with `seed` (same shape as the root): a vector-Jacobian product.
   void backward(Var<T> root, const Mat<T>& seed);
 
-  // Forget every node, keep the memory for the next recording.
-  void clear() { size_ = 0; }
+  // Forget every node, keep the memory for the next recording. Handles made
+  // before are stale from here on.
+  void clear() {
+    size_ = 0;
+    ++generation_;
+  }
   int size() const { return size_; }
+  std::uint64_t generation() const { return generation_; }
   bool grad_enabled() const { return grad_enabled_; }
+
+  // Throws std::invalid_argument, naming `who`, unless v is a node of this
+  // tape's current recording.
+  void expect_live(const Var<T>& v, const char* who) const {
+    if (v.tape == this && v.generation == generation_ && v.id >= 0 && v.id < size_) return;
+    const std::string w(who);
+    if (v.tape != this) throw std::invalid_argument(w + ": the Var belongs to another tape");
+    if (v.generation != generation_)
+      throw std::invalid_argument(w + ": the Var (node " + std::to_string(v.id) +
+                                  ") was recorded before the tape's clear() (generation " +
+                                  std::to_string(v.generation) + ", the tape is at " +
+                                  std::to_string(generation_) + "); record it again");
+    throw std::invalid_argument(w + ": node " + std::to_string(v.id) + " is not on the tape (" +
+                                std::to_string(size_) + " nodes)");
+  }
 
   // ---- the interface ops are written against
   const Mat<T>& value(int id) const {
@@ -156,6 +187,15 @@ class Tape {
     return n.param ? n.param->grad : n.grad;
   }
   Node<T>& node(int id) { return nodes_[static_cast<std::size_t>(id)]; }
+
+  // What Var::grad() shows: zero where the last pass did not reach, so that a
+  // stale buffer (kept for reuse) never passes for a gradient.
+  const Mat<T>& grad_or_zero(int id) {
+    Node<T>& n = node(id);
+    if (n.param) return n.param->grad;
+    if (!n.has_grad) n.grad.setZero(n.value.rows(), n.value.cols());
+    return n.grad;
+  }
 
   // Appends a node (reusing an old one's memory) and returns its index.
   // Nodes live in a deque, so references to earlier nodes stay valid.
@@ -261,6 +301,7 @@ class Tape {
   std::deque<Node<T>> nodes_;
   std::vector<T, Eigen::aligned_allocator<T>> scratch_;
   int size_ = 0;
+  std::uint64_t generation_ = 0;
   bool grad_enabled_ = true;
 };
 
@@ -280,6 +321,16 @@ class NoGradGuard {
 };
 
 template <class T>
+Var<T>::Var(Tape<T>* t, int i) : tape(t), id(i), generation(t ? t->generation() : 0) {}
+
+template <class T>
+Tape<T>& Var<T>::live(const char* who) const {
+  if (!tape) throw std::invalid_argument(std::string(who) + ": the Var is empty (default-constructed)");
+  tape->expect_live(*this, who);
+  return *tape;
+}
+
+template <class T>
 T Var<T>::item() const {
   const Mat<T>& v = value();
   if (v.rows() != 1 || v.cols() != 1)
@@ -290,8 +341,7 @@ T Var<T>::item() const {
 
 template <class T>
 const Mat<T>& Tape<T>::root_value(Var<T> root) const {
-  if (root.tape != this || root.id < 0 || root.id >= size_)
-    throw std::invalid_argument("backward(): the root is not a node of this tape");
+  expect_live(root, "backward()");
   return value(root.id);
 }
 
@@ -323,11 +373,13 @@ void Tape<T>::run_backward(Var<T> root, const Seed& seed) {
   // gradient), so a changed frozen parameter would mix values just as silently.
   for (int i = 0; i <= root.id; ++i) {
     Node<T>& n = nodes_[static_cast<std::size_t>(i)];
-    n.has_grad = false;
     if (n.param && n.param->version != n.param_version)
       throw std::logic_error("backward(): parameter '" + n.param->name +
                              "' changed after the tape read it; record the graph again");
   }
+  // Nodes after the root are cleared too: an earlier pass from a later root
+  // reached them, and this one does not.
+  for (int i = 0; i < size_; ++i) nodes_[static_cast<std::size_t>(i)].has_grad = false;
   if (!requires_grad(root.id)) return;
   accumulate(root.id, seed);
   for (int i = root.id; i >= 0; --i) {

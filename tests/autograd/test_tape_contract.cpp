@@ -1,6 +1,7 @@
 // The tape's contract (tape.hpp): accumulation across backward() calls,
-// clear() and re-recording, NoGradGuard, detach, frozen parameters, version
-// checks, error messages, and a backward pass without recursion.
+// clear() and re-recording, stale and foreign handles, gradients of nodes a
+// pass did not reach, NoGradGuard, detach, frozen parameters, version checks,
+// error messages, and a backward pass without recursion.
 #include <gtest/gtest.h>
 
 #include <autograd/ops.hpp>
@@ -115,6 +116,78 @@ TEST(TapeContract, ClearThenReRecordGivesTheSameValuesAndGradsInTheSameStorage) 
   // Same node, same buffers: the second recording reused the first one's memory.
   EXPECT_EQ(h_again.value().data(), hidden_value_storage);
   EXPECT_EQ(h_again.grad().data(), hidden_grad_storage);
+}
+
+// ---------------------------------------------------------------- handles that cannot lie
+
+TEST(TapeContract, VarKeptAcrossClearThrowsSayingSo) {
+  TinyMlp m(309);
+  Tape<double> t;
+  Var<double> h;
+  const Var<double> loss = m.loss(t, &h);
+  m.zero_grads();
+  t.backward(loss);
+  t.clear();
+  Var<double> h_again;
+  const Var<double> loss_again = m.loss(t, &h_again);
+  // The same index now holds the new recording's node; the old handle must
+  // not read it.
+  ASSERT_EQ(h_again.id, h.id);
+  expect_invalid_argument_naming([&] { (void)h.value(); }, {"value()", "clear()", "record it again"});
+  expect_invalid_argument_naming([&] { (void)h.grad(); }, {"grad()", "clear()"});
+  expect_invalid_argument_naming([&] { (void)loss.item(); }, {"clear()"});
+  expect_invalid_argument_naming([&] { ag::tanh(h); }, {"tanh", "clear()"});
+  expect_invalid_argument_naming([&] { ag::add(h, h_again); }, {"add", "clear()"});
+  expect_invalid_argument_naming([&] { t.backward(loss); }, {"backward()", "clear()"});
+  // The fresh handles work.
+  EXPECT_NO_THROW(t.backward(loss_again));
+  EXPECT_EQ(h_again.value().rows(), 3);
+}
+
+TEST(TapeContract, VarOnAnotherTapeOrEmptyThrowsSayingSo) {
+  Tape<double> a, b;
+  const Var<double> x = a.constant(Mat<double>::Ones(2, 2)), y = b.constant(Mat<double>::Ones(2, 2));
+  expect_invalid_argument_naming([&] { ag::mul(x, y); }, {"mul", "different tapes"});
+  expect_invalid_argument_naming([&] { b.backward(ag::sum(x)); }, {"backward()", "another tape"});
+  const Var<double> empty;
+  expect_invalid_argument_naming([&] { (void)empty.value(); }, {"value()", "empty"});
+  expect_invalid_argument_naming([&] { ag::relu(empty); }, {"relu", "empty"});
+}
+
+TEST(TapeContract, GradOfANodeTheLastPassDidNotReachIsZero) {
+  ag::Rng rng(310);
+  P x("x", normal_matrix(rng, 3, 4));
+  Tape<double> t;
+  const Var<double> xv = t.param(x);
+  const Var<double> h1 = ag::tanh(xv), h2 = ag::sigmoid(xv);
+  const Var<double> c = t.constant(normal_matrix(rng, 3, 4));
+  const Var<double> first = ag::sum(ag::mul(h1, c));
+  const Var<double> second = ag::sum(h2);
+  const Var<double> later = ag::sum(ag::square(first));  // after both roots
+  const Mat<double> zero34 = Mat<double>::Zero(3, 4), zero11 = Mat<double>::Zero(1, 1);
+
+  // Nothing has run backward yet.
+  EXPECT_TRUE(h1.grad() == zero34);
+  t.backward(later);
+  const Mat<double> h1_from_later = h1.grad();
+  ASSERT_GT(h1_from_later.cwiseAbs().maxCoeff(), 0.0);
+  ASSERT_GT(first.grad().cwiseAbs().maxCoeff(), 0.0);
+  // A pass from `second` reaches h2 but not h1 and `first` (another branch)
+  // nor `later` (after its root); their buffers still hold the first pass.
+  t.backward(second);
+  EXPECT_TRUE(h1.grad() == zero34) << h1.grad();
+  EXPECT_TRUE(first.grad() == zero11) << first.grad();
+  EXPECT_TRUE(later.grad() == zero11) << later.grad();
+  EXPECT_GT(h2.grad().cwiseAbs().maxCoeff(), 0.0);
+  // A constant never receives a gradient: zeros of its shape.
+  EXPECT_TRUE(c.grad() == zero34);
+  // A node recorded after the pass was not reached by it either.
+  const Var<double> fresh = ag::exp(h1);
+  EXPECT_TRUE(fresh.grad() == zero34);
+  // Reading a zero does not disturb the next pass: backward(later) again
+  // gives h1 the same gradient as the first time.
+  t.backward(later);
+  EXPECT_TRUE(h1.grad() == h1_from_later);
 }
 
 // ---------------------------------------------------------------- NoGradGuard, detach, frozen

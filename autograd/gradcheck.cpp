@@ -2,8 +2,10 @@
 
 #include <random/rng.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -11,22 +13,35 @@
 namespace ag {
 namespace {
 
-// L = sum(R * f(params)) without recording gradients.
-double weighted_output(const GradcheckFn& f, const Mat<double>& upstream) {
+struct Weighted {
+  double sum;      // L = sum(R * f)
+  double abs_sum;  // sum |R * f|: the scale of L's rounding error
+};
+
+// L at the current parameter values, without recording gradients.
+Weighted weighted_output(const GradcheckFn& f, const Mat<double>& upstream) {
   Tape<double> tape;
   NoGradGuard<double> no_grad(tape);
   const Var<double> out = f(tape);
-  return upstream.cwiseProduct(out.value()).sum();
+  return {upstream.cwiseProduct(out.value()).sum(), upstream.cwiseProduct(out.value()).cwiseAbs().sum()};
 }
 
 }  // namespace
 
 GradcheckResult gradcheck(const GradcheckFn& f, const std::vector<Parameter<double>*>& params,
                           const GradcheckOptions& options) {
-  if (!(options.eps > 0) || !(options.atol >= 0) || !(options.rtol >= 0))
-    throw std::invalid_argument("gradcheck: need eps > 0, atol >= 0 and rtol >= 0; got eps = " +
+  if (!(options.eps > 0) || !(options.atol >= 0) || !(options.rtol >= 0) || !(options.noise_multiple >= 0))
+    throw std::invalid_argument("gradcheck: need eps > 0, atol >= 0, rtol >= 0 and noise_multiple >= 0; got eps = " +
                                 std::to_string(options.eps) + ", atol = " + std::to_string(options.atol) +
-                                ", rtol = " + std::to_string(options.rtol));
+                                ", rtol = " + std::to_string(options.rtol) +
+                                ", noise_multiple = " + std::to_string(options.noise_multiple));
+  if (params.empty()) throw std::invalid_argument("gradcheck: the parameter list is empty; nothing to check");
+  long elements = 0;
+  for (std::size_t k = 0; k < params.size(); ++k) {
+    if (!params[k]) throw std::invalid_argument("gradcheck: parameter #" + std::to_string(k) + " is null");
+    elements += static_cast<long>(params[k]->size());
+  }
+  if (elements == 0) throw std::invalid_argument("gradcheck: the parameters have no elements; nothing to check");
   Rng rng(options.seed);
 
   // Analytic: one backward pass with a random upstream gradient, under two
@@ -72,14 +87,18 @@ GradcheckResult gradcheck(const GradcheckFn& f, const std::vector<Parameter<doub
     for (const Eigen::Index e : elements) {
       const double saved = p.value(e);
       p.value(e) = saved + options.eps;
-      const double plus = weighted_output(f, upstream);
+      const Weighted plus = weighted_output(f, upstream);
       p.value(e) = saved - options.eps;
-      const double minus = weighted_output(f, upstream);
+      const Weighted minus = weighted_output(f, upstream);
       p.value(e) = saved;
-      const double numeric = (plus - minus) / (2 * options.eps);
+      const double numeric = (plus.sum - minus.sum) / (2 * options.eps);
+      const double noise = options.noise_multiple * std::numeric_limits<double>::epsilon() *
+                           (plus.abs_sum + minus.abs_sum) / (2 * options.eps);
       const double a = analytic[k](e);
       const double err = std::abs(a - numeric);
-      const double bound = options.atol + options.rtol * std::abs(numeric);
+      // Both criteria at once: the smaller floor binds.
+      const double floor = options.relative ? std::min(options.atol, noise) : options.atol;
+      const double bound = floor + options.rtol * std::abs(numeric);
       const double ratio = std::isfinite(a) ? err / bound : INFINITY;
       ++result.checked;
       if (!(ratio <= 1.0)) result.ok = false;
@@ -91,18 +110,39 @@ GradcheckResult gradcheck(const GradcheckFn& f, const std::vector<Parameter<doub
         result.worst_analytic = a;
         result.worst_numeric = numeric;
         result.worst_abs_error = err;
+        result.worst_allowed = bound;
+        result.worst_floor = floor;
       }
     }
   }
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "gradcheck %s: %ld elements checked; worst: %s(%ld,%ld) analytic %.10g numeric %.10g "
-                "|diff| %.3g (allowed atol %.1g + rtol %.1g * |numeric| = %.3g)",
+                "|diff| %.3g (allowed %s %.3g + rtol %.1g * |numeric| = %.3g)",
                 result.ok ? "passed" : "FAILED", result.checked, result.worst_param.c_str(), result.worst_row,
                 result.worst_col, result.worst_analytic, result.worst_numeric, result.worst_abs_error,
-                options.atol, options.rtol, options.atol + options.rtol * std::abs(result.worst_numeric));
+                result.worst_floor < options.atol ? "noise" : "atol", result.worst_floor, options.rtol,
+                result.worst_allowed);
   result.report = buf;
   return result;
+}
+
+GradcheckResult gradcheck(const GradcheckInputsFn& f, const std::vector<Mat<double>>& inputs,
+                          const GradcheckOptions& options) {
+  if (inputs.empty()) throw std::invalid_argument("gradcheck: the input list is empty; nothing to check");
+  std::vector<Parameter<double>> leaves;
+  leaves.reserve(inputs.size());
+  for (std::size_t k = 0; k < inputs.size(); ++k) leaves.emplace_back("input#" + std::to_string(k), inputs[k]);
+  std::vector<Parameter<double>*> params;
+  for (Parameter<double>& p : leaves) params.push_back(&p);
+  std::vector<Var<double>> vars;
+  return gradcheck(
+      [&](Tape<double>& t) {
+        vars.clear();
+        for (Parameter<double>* p : params) vars.push_back(t.param(*p));
+        return f(t, vars);
+      },
+      params, options);
 }
 
 }  // namespace ag

@@ -1,11 +1,14 @@
-// gradcheck itself: it must fail on wrong backward closures, name the worst
-// element, and catch closures that break the accumulation contract.
+// gradcheck itself: it must fail on wrong backward closures (down to a 5%
+// error in small gradients), name the worst element, catch closures that break
+// the accumulation contract, refuse to check nothing, and check plain inputs.
 #include <gtest/gtest.h>
 
 #include <autograd/gradcheck.hpp>
 #include <autograd/ops.hpp>
 #include <cmath>
+#include <span>
 #include <stdexcept>
+#include <vector>
 
 #include "tape_test_util.hpp"
 
@@ -23,6 +26,7 @@ enum class SquareBackward {
   kForgetsFactorTwo,         // accumulate(x, x g)
   kAssignsGradient,          // grad_buffer(x) = 2 x g: overwrites instead of adding
   kAddsIntoUnclaimedBuffer,  // marks x's buffer as written and adds into it without zeroing
+  kFivePercentTooLarge,      // accumulate(x, 1.05 * 2 x g)
 };
 
 // y = x^2 recorded by hand, the way ops.cpp records its ops.
@@ -40,6 +44,8 @@ Var<double> hand_square(Var<double> x) {
         t.accumulate(x, (2 * xv * g).matrix());
       } else if constexpr (kind == SquareBackward::kForgetsFactorTwo) {
         t.accumulate(x, (xv * g).matrix());
+      } else if constexpr (kind == SquareBackward::kFivePercentTooLarge) {
+        t.accumulate(x, (1.05 * 2 * xv * g).matrix());
       } else if constexpr (kind == SquareBackward::kAssignsGradient) {
         t.grad_buffer(x) = (2 * xv * g).matrix();
       } else {
@@ -158,6 +164,65 @@ TEST(Gradcheck, SamplesElementsWhenAsked) {
   EXPECT_EQ(r.checked, 6);
 }
 
+TEST(Gradcheck, CatchesAFivePercentErrorUnderTheMeanOf512Elements) {
+  ag::Rng rng(208);
+  // Under mean() each element's gradient is R f'(x) / 512 for the one random
+  // upstream number R. The absolute floor atol = 1e-5 hides a 5% error in any
+  // gradient below atol / (0.05 - rtol) ~ 2e-4, i.e. wherever |R f'| < 0.1;
+  // here |f'| = |2x| <= 0.04, so the absolute criterion alone passes the wrong
+  // op for any |R| < 2.5.
+  P x("x", ag::test::signed_magnitude_matrix(rng, 32, 16, 0.002, 0.02));
+  ASSERT_EQ(x.size(), 512);
+  auto wrong = [&](Tape<double>& t) { return ag::mean(hand_square<SquareBackward::kFivePercentTooLarge>(t.param(x))); };
+  ag::GradcheckOptions absolute_only;
+  absolute_only.relative = false;
+  const auto missed = ag::gradcheck(wrong, {&x}, absolute_only);
+  ASSERT_TRUE(missed.ok) << "the absolute criterion already catches it here: " << missed.report;
+
+  const auto r = ag::gradcheck(wrong, {&x});
+  EXPECT_FALSE(r.ok) << r.report;
+  EXPECT_EQ(r.checked, 512);
+  EXPECT_NEAR(r.worst_analytic / r.worst_numeric, 1.05, 1e-4) << r.report;
+  EXPECT_NE(r.report.find("noise"), std::string::npos) << r.report;
+  // The right op passes the same check, so the floor is not below the noise.
+  const auto control = ag::gradcheck(
+      [&](Tape<double>& t) { return ag::mean(hand_square<SquareBackward::kCorrect>(t.param(x))); }, {&x});
+  EXPECT_TRUE(control.ok) << control.report;
+}
+
+TEST(Gradcheck, AnEmptyParameterListIsAnError) {
+  auto f = [](Tape<double>& t) { return t.constant(Mat<double>::Ones(2, 2)); };
+  try {
+    ag::gradcheck(f, {});
+    ADD_FAILURE() << "an empty parameter list passed";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("empty"), std::string::npos) << e.what();
+  }
+  P none("none", Mat<double>(0, 3));
+  EXPECT_THROW(ag::gradcheck([&](Tape<double>& t) { return t.param(none); }, {&none}), std::invalid_argument);
+  EXPECT_THROW(ag::gradcheck(f, {nullptr}), std::invalid_argument);
+  EXPECT_THROW(ag::gradcheck([](Tape<double>& t, std::span<const Var<double>>) { return t.constant(Mat<double>::Ones(1, 1)); },
+                             std::vector<Mat<double>>{}),
+               std::invalid_argument);
+}
+
+TEST(Gradcheck, ChecksPlainInputMatrices) {
+  ag::Rng rng(209);
+  const Mat<double> a = ag::test::normal_matrix(rng, 3, 4), b = ag::test::normal_matrix(rng, 4, 2);
+  const auto r = ag::gradcheck(
+      [](Tape<double>&, std::span<const Var<double>> in) { return ag::tanh(ag::matmul(in[0], in[1])); }, {a, b});
+  EXPECT_TRUE(r.ok) << r.report;
+  EXPECT_EQ(r.checked, 12 + 8);
+  // The inputs are checked, not just passed through: a wrong op on the third fails, named by position.
+  const auto wrong = ag::gradcheck(
+      [](Tape<double>&, std::span<const Var<double>> in) {
+        return ag::concat_cols(ag::matmul(in[0], in[1]), hand_square<SquareBackward::kForgetsFactorTwo>(in[2]));
+      },
+      {a, b, ag::test::normal_matrix(rng, 3, 2)});
+  EXPECT_FALSE(wrong.ok) << wrong.report;
+  EXPECT_EQ(wrong.worst_param, "input#2");
+}
+
 TEST(Gradcheck, RejectsBadOptions) {
   P x("x", Mat<double>::Ones(1, 1));
   auto f = [&](Tape<double>& t) { return t.param(x); };
@@ -167,6 +232,9 @@ TEST(Gradcheck, RejectsBadOptions) {
   ag::GradcheckOptions bad_rtol;
   bad_rtol.rtol = -1;
   EXPECT_THROW(ag::gradcheck(f, {&x}, bad_rtol), std::invalid_argument);
+  ag::GradcheckOptions bad_noise;
+  bad_noise.noise_multiple = -1;
+  EXPECT_THROW(ag::gradcheck(f, {&x}, bad_noise), std::invalid_argument);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // the output gradient g. Closures capture node indices only.
 #include <autograd/ops.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -45,12 +46,21 @@ bool is_scalar(const Var<T>& a) {
   return a.rows() == 1 && a.cols() == 1;
 }
 
-// For the elementwise binaries: same shape, or one side 1x1 (broadcast).
+// For the elementwise binaries: same shape, one side 1x1, or (where
+// `allow_column`) an (n x 1) column against an (n x m) matrix.
 template <class T>
-void check_elementwise(const char* op, const Var<T>& a, const Var<T>& b, bool allow_scalar) {
-  if (same_shape(a, b)) return;
-  if (allow_scalar && (is_scalar(a) || is_scalar(b))) return;
-  shape_error(op, a, b, allow_scalar ? "need equal shapes or a 1x1 operand" : "need equal shapes");
+void check_elementwise(const char* op, const Var<T>& a, const Var<T>& b, bool allow_column) {
+  if (same_shape(a, b) || is_scalar(a) || is_scalar(b)) return;
+  if (allow_column && a.rows() == b.rows() && (a.cols() == 1 || b.cols() == 1)) return;
+  shape_error(op, a, b,
+              allow_column ? "need equal shapes, a 1x1 operand, or an (n x 1) column against (n x m)"
+                           : "need equal shapes or a 1x1 operand");
+}
+
+// The shape of a broadcast elementwise result: the larger extent of each.
+template <class T>
+void resize_broadcast(Mat<T>& out, const Var<T>& a, const Var<T>& b) {
+  out.resize(std::max(a.rows(), b.rows()), std::max(a.cols(), b.cols()));
 }
 
 // Unary elementwise op: value = f(x); dx = g * dfdx(x, out).
@@ -180,23 +190,31 @@ Var<T> add_rowwise(Var<T> x, Var<T> row) {
 
 // ---------------------------------------------------------------- elementwise binaries
 
-// The gradient share of a broadcast 1x1 operand is the sum of its
-// elementwise share; a full-shape operand takes its share as is.
-#define AG_ACCUMULATE_SHARE(t, id, expr)                           \
-  do {                                                             \
-    if ((t).requires_grad(id)) {                                   \
-      if (is_scalar_id((t), (id), o))                              \
-        (t).accumulate((id), Mat<T>::Constant(1, 1, (expr).sum())); \
-      else                                                         \
-        (t).accumulate((id), (expr).matrix());                     \
-    }                                                              \
+// The gradient share of a broadcast operand is its elementwise share summed
+// over the broadcast dimension: all of it for a 1x1 operand, along each row
+// for a column; an operand of the output's shape takes its share as is.
+#define AG_ACCUMULATE_SHARE(t, id, expr)                              \
+  do {                                                                \
+    if ((t).requires_grad(id)) {                                      \
+      if (is_scalar_id((t), (id), o))                                 \
+        (t).accumulate((id), Mat<T>::Constant(1, 1, (expr).sum()));   \
+      else if (is_column_id((t), (id), o))                            \
+        (t).accumulate((id), (expr).matrix().rowwise().sum());        \
+      else                                                            \
+        (t).accumulate((id), (expr).matrix());                        \
+    }                                                                 \
   } while (0)
 
 namespace {
-// An operand is broadcast when it is 1x1 and the output is not.
+// An operand is broadcast when it is 1x1 and the output is not ...
 template <class T>
 bool is_scalar_id(Tape<T>& t, int id, int o) {
   return t.value(id).size() == 1 && t.value(o).size() != 1;
+}
+// ... or when it is a column and the output has more columns.
+template <class T>
+bool is_column_id(Tape<T>& t, int id, int o) {
+  return t.value(id).cols() == 1 && t.value(o).cols() != 1;
 }
 
 // The value of operand `id` as an array broadcast to the output's shape.
@@ -216,12 +234,16 @@ Var<T> add(Var<T> a, Var<T> b) {
   check_elementwise("add", a, b, true);
   const int o = t.push(t.any_requires_grad(a, b));
   Node<T>& out = t.node(o);
-  if (same_shape(a, b))
+  if (same_shape(a, b)) {
     out.value.noalias() = t.value(a.id) + t.value(b.id);
-  else if (is_scalar(a))
+  } else if (is_scalar(a)) {
     out.value = (t.value(b.id).array() + t.value(a.id)(0, 0)).matrix();
-  else
+  } else if (is_scalar(b)) {
     out.value = (t.value(a.id).array() + t.value(b.id)(0, 0)).matrix();
+  } else {
+    resize_broadcast(out.value, a, b);
+    out.value = (broadcast(t, a.id, o) + broadcast(t, b.id, o)).matrix();
+  }
   if (out.requires_grad)
     out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
       const auto g = t.grad(o).array();
@@ -237,12 +259,16 @@ Var<T> sub(Var<T> a, Var<T> b) {
   check_elementwise("sub", a, b, true);
   const int o = t.push(t.any_requires_grad(a, b));
   Node<T>& out = t.node(o);
-  if (same_shape(a, b))
+  if (same_shape(a, b)) {
     out.value.noalias() = t.value(a.id) - t.value(b.id);
-  else if (is_scalar(a))
+  } else if (is_scalar(a)) {
     out.value = (t.value(a.id)(0, 0) - t.value(b.id).array()).matrix();
-  else
+  } else if (is_scalar(b)) {
     out.value = (t.value(a.id).array() - t.value(b.id)(0, 0)).matrix();
+  } else {
+    resize_broadcast(out.value, a, b);
+    out.value = (broadcast(t, a.id, o) - broadcast(t, b.id, o)).matrix();
+  }
   if (out.requires_grad)
     out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
       const auto g = t.grad(o).array();
@@ -258,12 +284,16 @@ Var<T> mul(Var<T> a, Var<T> b) {
   check_elementwise("mul", a, b, true);
   const int o = t.push(t.any_requires_grad(a, b));
   Node<T>& out = t.node(o);
-  if (same_shape(a, b))
+  if (same_shape(a, b)) {
     out.value.noalias() = t.value(a.id).cwiseProduct(t.value(b.id));
-  else if (is_scalar(a))
+  } else if (is_scalar(a)) {
     out.value = t.value(b.id) * t.value(a.id)(0, 0);
-  else
+  } else if (is_scalar(b)) {
     out.value = t.value(a.id) * t.value(b.id)(0, 0);
+  } else {
+    resize_broadcast(out.value, a, b);
+    out.value = (broadcast(t, a.id, o) * broadcast(t, b.id, o)).matrix();
+  }
   if (out.requires_grad)
     out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
       const auto g = t.grad(o).array();
@@ -273,44 +303,59 @@ Var<T> mul(Var<T> a, Var<T> b) {
   return {&t, o};
 }
 
+// d(a/b)/da = 1/b and d(a/b)/db = -a/b^2 = -out/b.
 template <class T>
 Var<T> div(Var<T> a, Var<T> b) {
   Tape<T>& t = tape_of("div", a, b);
-  check_elementwise("div", a, b, false);
+  check_elementwise("div", a, b, true);
   const int o = t.push(t.any_requires_grad(a, b));
   Node<T>& out = t.node(o);
-  out.value.noalias() = t.value(a.id).cwiseQuotient(t.value(b.id));
+  if (same_shape(a, b)) {
+    out.value.noalias() = t.value(a.id).cwiseQuotient(t.value(b.id));
+  } else {
+    resize_broadcast(out.value, a, b);
+    out.value = (broadcast(t, a.id, o) / broadcast(t, b.id, o)).matrix();
+  }
   if (out.requires_grad)
     out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
       const auto g = t.grad(o).array();
-      const auto bv = t.value(b).array();
-      if (t.requires_grad(a)) t.accumulate(a, (g / bv).matrix());
-      if (t.requires_grad(b)) t.accumulate(b, (-g * t.value(o).array() / bv).matrix());
+      const auto bv = broadcast(t, b, o);
+      AG_ACCUMULATE_SHARE(t, a, g / bv);
+      AG_ACCUMULATE_SHARE(t, b, -g * t.value(o).array() / bv);
     });
   return {&t, o};
 }
 
 namespace {
-// Shared by minimum and maximum: `a_wins` is where a is the chosen one; ties
-// give each side half.
+// Shared by minimum and maximum: `a_share` is 1 where a is the chosen one and
+// 1/2 at ties, the midpoint of the one-sided derivatives, which is also what
+// a central difference measures there.
 template <class T, bool kMin>
 Var<T> min_or_max(const char* op, Var<T> a, Var<T> b) {
   Tape<T>& t = tape_of(op, a, b);
   check_elementwise(op, a, b, false);
   const int o = t.push(t.any_requires_grad(a, b));
   Node<T>& out = t.node(o);
-  if constexpr (kMin)
-    out.value.noalias() = t.value(a.id).cwiseMin(t.value(b.id));
-  else
-    out.value.noalias() = t.value(a.id).cwiseMax(t.value(b.id));
+  if (same_shape(a, b)) {
+    if constexpr (kMin)
+      out.value.noalias() = t.value(a.id).cwiseMin(t.value(b.id));
+    else
+      out.value.noalias() = t.value(a.id).cwiseMax(t.value(b.id));
+  } else {
+    resize_broadcast(out.value, a, b);
+    if constexpr (kMin)
+      out.value = broadcast(t, a.id, o).min(broadcast(t, b.id, o)).matrix();
+    else
+      out.value = broadcast(t, a.id, o).max(broadcast(t, b.id, o)).matrix();
+  }
   if (out.requires_grad)
     out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
       const auto g = t.grad(o).array();
-      const auto av = t.value(a).array();
-      const auto bv = t.value(b).array();
+      const auto av = broadcast(t, a, o);
+      const auto bv = broadcast(t, b, o);
       const auto a_share = (kMin ? (av < bv) : (av > bv)).template cast<T>() + T(0.5) * (av == bv).template cast<T>();
-      if (t.requires_grad(a)) t.accumulate(a, (g * a_share).matrix());
-      if (t.requires_grad(b)) t.accumulate(b, (g * (T(1) - a_share)).matrix());
+      AG_ACCUMULATE_SHARE(t, a, g * a_share);
+      AG_ACCUMULATE_SHARE(t, b, g * (T(1) - a_share));
     });
   return {&t, o};
 }
@@ -448,6 +493,30 @@ Var<T> clamp(Var<T> x, T lo, T hi) {
   return {&t, o};
 }
 
+template <class T>
+Var<T> abs(Var<T> x) {
+  // sign(0) = 0: at the kink the midpoint of the slopes -1 and 1.
+  return unary("abs", x, [](const auto& v) { return v.abs(); },
+               [](const auto& xv, const auto&) { return xv.sign(); });
+}
+
+template <class T>
+Var<T> pow(Var<T> x, T p) {
+  Tape<T>& t = tape_of("pow", x);
+  const int o = t.push(t.any_requires_grad(x));
+  Node<T>& out = t.node(o);
+  // std::pow per element (libm's, nearly correctly rounded) rather than
+  // Eigen's vectorised pow: the results are those of the scalar formula.
+  out.value = t.value(x.id).unaryExpr([p](T v) { return std::pow(v, p); });
+  // x^0 = 1 everywhere, x = 0 included, where p x^(p-1) would be 0 * inf.
+  if (out.requires_grad && p != T(0))
+    out.backward.set([x = x.id, o, p](Tape<T>& t) {
+      const auto slope = t.value(x).unaryExpr([p](T v) { return p * std::pow(v, p - T(1)); });
+      t.accumulate(x, t.grad(o).cwiseProduct(slope));
+    });
+  return {&t, o};
+}
+
 // ---------------------------------------------------------------- reductions
 
 template <class T>
@@ -514,6 +583,86 @@ Var<T> col_sum(Var<T> x) {
 template <class T>
 Var<T> col_mean(Var<T> x) {
   return scale(col_sum(x), T(1) / T(x.rows()));
+}
+
+namespace {
+template <class T>
+void expect_nonempty(const char* op, const Var<T>& x) {
+  if (x.cols() == 0 || x.rows() == 0) throw std::invalid_argument(std::string(op) + ": input " + shape(x) + " is empty");
+}
+
+// exp(v - s) elementwise with libm's exp. The new ops use it instead of
+// Eigen's vectorised exp because GCC 12, once more ops call that, emits
+// Eigen's AVX-512 exp out of line and warns (falsely) inside it.
+template <class V, class T>
+auto exp_minus(const V& v, T s) {
+  return v.unaryExpr([s](T e) { return std::exp(e - s); });
+}
+
+// log sum exp(v) = m + log sum exp(v - m) with m = max v: no term exceeds 1.
+// An infinite maximum is the answer itself (v - m would be inf - inf).
+template <class Row>
+auto stable_logsumexp(const Row& v) {
+  const auto m = v.maxCoeff();
+  return std::isinf(m) ? m : m + std::log(exp_minus(v, m).sum());
+}
+}  // namespace
+
+template <class T>
+Var<T> logsumexp(Var<T> x) {
+  Tape<T>& t = tape_of("logsumexp", x);
+  expect_nonempty("logsumexp", x);
+  const int o = t.push(t.any_requires_grad(x));
+  Node<T>& out = t.node(o);
+  out.value.resize(1, 1);
+  out.value(0, 0) = stable_logsumexp(t.value(x.id));
+  if (out.requires_grad)
+    out.backward.set([x = x.id, o](Tape<T>& t) {
+      // d/dx_j = exp(x_j - lse): the softmax, at most 1, so it cannot overflow.
+      t.accumulate(x, exp_minus(t.value(x), t.value(o)(0, 0)) * scalar_grad(t, o));
+    });
+  return {&t, o};
+}
+
+template <class T>
+Var<T> row_logsumexp(Var<T> x) {
+  Tape<T>& t = tape_of("row_logsumexp", x);
+  expect_nonempty("row_logsumexp", x);
+  const int o = t.push(t.any_requires_grad(x));
+  Node<T>& out = t.node(o);
+  const Mat<T>& xv = t.value(x.id);
+  out.value.resize(xv.rows(), 1);
+  for (Eigen::Index i = 0; i < xv.rows(); ++i) out.value(i, 0) = stable_logsumexp(xv.row(i));
+  if (out.requires_grad)
+    out.backward.set([x = x.id, o](Tape<T>& t) {
+      const Mat<T>& xv = t.value(x);
+      const auto softmax =
+          xv.binaryExpr(t.value(o).replicate(1, xv.cols()), [](T v, T lse) { return std::exp(v - lse); });
+      t.accumulate(x, (softmax.array().colwise() * t.grad(o).col(0).array()).matrix());
+    });
+  return {&t, o};
+}
+
+template <class T>
+Var<T> row_max(Var<T> x) {
+  Tape<T>& t = tape_of("row_max", x);
+  expect_nonempty("row_max", x);
+  const int o = t.push(t.any_requires_grad(x));
+  Node<T>& out = t.node(o);
+  out.value.noalias() = t.value(x.id).rowwise().maxCoeff();
+  if (out.requires_grad)
+    out.backward.set([x = x.id, o](Tape<T>& t) {
+      // k tied maxima get 1/k each: the shares sum to the row's derivative
+      // along a move of all of them together, and for k = 2 each equals the
+      // midpoint of the one-sided derivatives 0 and 1, as for maximum().
+      Node<T>& n = t.node(o);
+      const Mat<T>& xv = t.value(x);
+      const auto is_max = (xv.array() == n.value.replicate(1, xv.cols()).array()).template cast<T>();
+      n.saved.noalias() = is_max.matrix().rowwise().sum();
+      n.saved.array() = t.grad(o).array() / n.saved.array();
+      t.accumulate(x, (is_max * n.saved.replicate(1, xv.cols()).array()).matrix());
+    });
+  return {&t, o};
 }
 
 // ---------------------------------------------------------------- structure
@@ -745,12 +894,17 @@ Var<T> tanh_log_det_jacobian(Var<T> u) {
   template Var<T> square(Var<T>);                                                \
   template Var<T> sqrt(Var<T>);                                                  \
   template Var<T> clamp(Var<T>, T, T);                                           \
+  template Var<T> abs(Var<T>);                                                   \
+  template Var<T> pow(Var<T>, T);                                                \
   template Var<T> sum(Var<T>);                                                   \
   template Var<T> mean(Var<T>);                                                  \
   template Var<T> row_sum(Var<T>);                                               \
   template Var<T> row_mean(Var<T>);                                              \
   template Var<T> col_sum(Var<T>);                                               \
   template Var<T> col_mean(Var<T>);                                              \
+  template Var<T> logsumexp(Var<T>);                                             \
+  template Var<T> row_logsumexp(Var<T>);                                         \
+  template Var<T> row_max(Var<T>);                                               \
   template Var<T> concat_cols(Var<T>, Var<T>);                                   \
   template Var<T> slice_cols(Var<T>, Eigen::Index, Eigen::Index);                \
   template Var<T> gather_rows(Var<T>, std::span<const int>);                     \

@@ -16,12 +16,14 @@ template <class T> Var<T> linear(Var<T> x, Var<T> w, Var<T> b);        // x w + 
 template <class T> Var<T> linear_relu(Var<T> x, Var<T> w, Var<T> b);   // relu(x w + b): one node, in place
 template <class T> Var<T> add_rowwise(Var<T> x, Var<T> row);           // x + row broadcast over rows (bias)
 
-// ---- elementwise; add/sub/mul also broadcast a 1x1 operand
+// ---- elementwise binaries. Operands of equal shape, or one of them 1x1, or
+// (add/sub/mul/div) an (n,1) column against an (n,m) matrix; the smaller one
+// is broadcast and its gradient is the sum of its elementwise share.
 template <class T> Var<T> add(Var<T> a, Var<T> b);
 template <class T> Var<T> sub(Var<T> a, Var<T> b);
 template <class T> Var<T> mul(Var<T> a, Var<T> b);
 template <class T> Var<T> div(Var<T> a, Var<T> b);
-template <class T> Var<T> minimum(Var<T> a, Var<T> b);  // ties split the gradient (PyTorch)
+template <class T> Var<T> minimum(Var<T> a, Var<T> b);  // ties give each side half (PyTorch)
 template <class T> Var<T> maximum(Var<T> a, Var<T> b);
 template <class T> Var<T> scale(Var<T> x, T s);          // s * x
 template <class T> Var<T> shift(Var<T> x, T s);          // x + s
@@ -35,6 +37,10 @@ template <class T> Var<T> softplus(Var<T> x);           // log(1 + e^x), stable 
 template <class T> Var<T> square(Var<T> x);
 template <class T> Var<T> sqrt(Var<T> x);
 template <class T> Var<T> clamp(Var<T> x, T lo, T hi);  // gradient passes for lo <= x <= hi
+template <class T> Var<T> abs(Var<T> x);                // gradient sign(x), 0 at x = 0
+// x^p, elementwise; NaN where x < 0 and p is not an integer (as std::pow).
+// Gradient p x^(p-1), and 0 everywhere when p = 0.
+template <class T> Var<T> pow(Var<T> x, T p);
 
 // ---- reductions
 template <class T> Var<T> sum(Var<T> x);       // all -> (1,1)
@@ -43,6 +49,12 @@ template <class T> Var<T> row_sum(Var<T> x);   // per row -> (n,1)
 template <class T> Var<T> row_mean(Var<T> x);  // per row -> (n,1)
 template <class T> Var<T> col_sum(Var<T> x);   // per column -> (1,m)
 template <class T> Var<T> col_mean(Var<T> x);  // per column -> (1,m)
+// log sum exp, shifted by the maximum (inputs near 1000 stay finite); a
+// maximum of +-inf is the result. Gradient softmax(x).
+template <class T> Var<T> logsumexp(Var<T> x);      // all -> (1,1)
+template <class T> Var<T> row_logsumexp(Var<T> x);  // per row -> (n,1)
+// Per row -> (n,1). A row's gradient is split evenly among its tied maxima.
+template <class T> Var<T> row_max(Var<T> x);
 
 // ---- structure
 template <class T> Var<T> concat_cols(Var<T> a, Var<T> b);                     // [a b]
@@ -61,13 +73,21 @@ template <class T> Var<T> gaussian_log_prob(Var<T> x, Var<T> mean, Var<T> log_st
 // 2 (log 2 - u - softplus(-2u)) -> (n,1). log pi(tanh u) = log N(u) - this.
 template <class T> Var<T> tanh_log_det_jacobian(Var<T> u);
 
-// ---- operators for readable losses
+// ---- operators for readable losses. All are elementwise, with the
+// broadcasting of add/sub/mul/div: `a * b` is mul, never matmul. A scalar
+// operand is a T: `x / s` is scale(x, 1 / s), so it may differ from dividing
+// by s in the last bit.
 template <class T> Var<T> operator+(Var<T> a, Var<T> b) { return add(a, b); }
 template <class T> Var<T> operator-(Var<T> a, Var<T> b) { return sub(a, b); }
+template <class T> Var<T> operator*(Var<T> a, Var<T> b) { return mul(a, b); }
+template <class T> Var<T> operator/(Var<T> a, Var<T> b) { return div(a, b); }
 template <class T> Var<T> operator-(Var<T> a) { return neg(a); }
 template <class T> Var<T> operator*(Var<T> a, std::type_identity_t<T> s) { return scale(a, s); }
 template <class T> Var<T> operator*(std::type_identity_t<T> s, Var<T> a) { return scale(a, s); }
+template <class T> Var<T> operator/(Var<T> a, std::type_identity_t<T> s) { return scale(a, T(1) / s); }
 template <class T> Var<T> operator+(Var<T> a, std::type_identity_t<T> s) { return shift(a, s); }
+template <class T> Var<T> operator+(std::type_identity_t<T> s, Var<T> a) { return shift(a, s); }
 template <class T> Var<T> operator-(Var<T> a, std::type_identity_t<T> s) { return shift(a, -s); }
+template <class T> Var<T> operator-(std::type_identity_t<T> s, Var<T> a) { return shift(neg(a), s); }
 
 }  // namespace ag

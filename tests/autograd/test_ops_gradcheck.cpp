@@ -111,6 +111,92 @@ TEST(OpsGradcheck, DivOnPositiveDenominators) {
   EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::div(t.param(a), t.param(b)); }, {&a, &b}));
 }
 
+TEST(OpsGradcheck, DivBroadcastsAScalarOnEitherSide) {
+  ag::Rng rng(122);
+  P a("a", normal_matrix(rng, 3, 4)), pos("pos", uniform_matrix(rng, 3, 4, 0.5, 2.0)),
+      s("s", uniform_matrix(rng, 1, 1, 0.5, 2.0));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::div(t.param(a), t.param(s)); }, {&a, &s}));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::div(t.param(s), t.param(pos)); }, {&s, &pos}));
+  Tape<double> t;
+  const Mat<double> expected = (s.value(0, 0) / pos.value.array()).matrix();
+  EXPECT_EQ(ag::div(t.constant(s.value), t.constant(pos.value)).value(), expected);
+}
+
+TEST(OpsGradcheck, AddSubMulDivBroadcastAColumnOnEitherSide) {
+  const NamedBinary ops[] = {
+      {"add", &ag::add<double>}, {"sub", &ag::sub<double>}, {"mul", &ag::mul<double>}, {"div", &ag::div<double>}};
+  ag::Rng rng(123);
+  for (const NamedBinary& nb : ops) {
+    SCOPED_TRACE(nb.name);
+    // Positive values keep div away from its pole whichever side divides.
+    P m("m", uniform_matrix(rng, 3, 4, 0.5, 2.0)), c("c", uniform_matrix(rng, 3, 1, 0.5, 2.0));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(m), t.param(c)); }, {&m, &c}));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(c), t.param(m)); }, {&c, &m}));
+    // The value is the op against the column repeated in every column.
+    Tape<double> t;
+    const Mat<double> wide = c.value.replicate(1, 4);
+    EXPECT_EQ(nb.op(t.constant(m.value), t.constant(c.value)).value(),
+              nb.op(t.constant(m.value), t.constant(wide)).value());
+    EXPECT_EQ(nb.op(t.constant(c.value), t.constant(m.value)).value(),
+              nb.op(t.constant(wide), t.constant(m.value)).value());
+  }
+}
+
+TEST(OpsGradcheck, BroadcastColumnGradientIsTheRowSumOfItsShare) {
+  // d sum(m + c) / dc_i = number of columns; d sum(m * c) / dc_i = sum_j m_ij.
+  ag::Rng rng(124);
+  P m("m", normal_matrix(rng, 3, 4)), c("c", normal_matrix(rng, 3, 1));
+  Tape<double> t;
+  c.zero_grad();
+  t.backward(ag::sum(ag::add(t.param(m), t.param(c))));
+  EXPECT_TRUE(c.grad == Mat<double>::Constant(3, 1, 4.0)) << c.grad;
+  t.clear();
+  c.zero_grad();
+  t.backward(ag::sum(ag::mul(t.param(c), t.param(m))));
+  EXPECT_LT(ag::test::max_abs_diff(c.grad, m.value.rowwise().sum()), 1e-15);
+}
+
+TEST(OpsGradcheck, MinimumAndMaximumAtTiesGiveEachSideHalf) {
+  // At a tie the one-sided derivatives are 0 and 1; the central difference
+  // measures their midpoint, which is the convention, so gradcheck checks it.
+  const NamedBinary ops[] = {{"minimum", &ag::minimum<double>}, {"maximum", &ag::maximum<double>}};
+  ag::Rng rng(125);
+  for (const NamedBinary& nb : ops) {
+    SCOPED_TRACE(nb.name);
+    const Mat<double> av = normal_matrix(rng, 3, 4);
+    Mat<double> bv = av + signed_magnitude_matrix(rng, 3, 4, 0.1, 1.0);
+    bv(0, 0) = av(0, 0);
+    bv(2, 3) = av(2, 3);
+    P a("a", av), b("b", bv);
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(a), t.param(b)); }, {&a, &b}));
+    Tape<double> t;
+    a.zero_grad();
+    b.zero_grad();
+    t.backward(ag::sum(nb.op(t.param(a), t.param(b))));
+    EXPECT_EQ(a.grad(0, 0), 0.5);
+    EXPECT_EQ(b.grad(2, 3), 0.5);
+    EXPECT_EQ(a.grad(1, 1) + b.grad(1, 1), 1.0);
+  }
+}
+
+TEST(OpsGradcheck, MinimumAndMaximumBroadcastAScalarOnEitherSideIncludingTies) {
+  const NamedBinary ops[] = {{"minimum", &ag::minimum<double>}, {"maximum", &ag::maximum<double>}};
+  ag::Rng rng(126);
+  for (const NamedBinary& nb : ops) {
+    SCOPED_TRACE(nb.name);
+    P s("s", Mat<double>::Constant(1, 1, 0.25));
+    Mat<double> av = (s.value(0, 0) + signed_magnitude_matrix(rng, 3, 4, 0.1, 1.0).array()).matrix();
+    av(1, 2) = s.value(0, 0);  // one tie with the scalar
+    P a("a", av);
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(a), t.param(s)); }, {&a, &s}));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nb.op(t.param(s), t.param(a)); }, {&s, &a}));
+    Tape<double> t;
+    const Mat<double> expected =
+        nb.op(t.constant(av), t.constant(Mat<double>::Constant(3, 4, s.value(0, 0)))).value();
+    EXPECT_EQ(nb.op(t.constant(av), t.constant(s.value)).value(), expected);
+  }
+}
+
 TEST(OpsGradcheck, MinimumAndMaximumAwayFromTies) {
   const NamedBinary ops[] = {{"minimum", &ag::minimum<double>}, {"maximum", &ag::maximum<double>}};
   ag::Rng rng(106);
@@ -153,6 +239,124 @@ TEST(OpsGradcheck, UnaryElementwise) {
     P x("x", nu.positive ? uniform_matrix(rng, 3, 5, nu.lo, nu.hi) : signed_magnitude_matrix(rng, 3, 5, nu.lo, nu.hi));
     EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return nu.op(t.param(x)); }, {&x}));
   }
+}
+
+TEST(OpsGradcheck, AbsAwayFromZeroAndAtZero) {
+  ag::Rng rng(127);
+  P x("x", signed_magnitude_matrix(rng, 3, 5, 0.1, 2.0));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::abs(t.param(x)); }, {&x}));
+  // At 0 the convention is gradient 0, the midpoint of -1 and 1, which is
+  // also the central difference (|eps| - |-eps|) / (2 eps).
+  x.value(0, 0) = 0.0;
+  x.value(2, 4) = 0.0;
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::abs(t.param(x)); }, {&x}));
+  Tape<double> t;
+  x.zero_grad();
+  t.backward(ag::sum(ag::abs(t.param(x))));
+  EXPECT_EQ(x.grad(0, 0), 0.0);
+  EXPECT_EQ(x.grad(1, 1), x.value(1, 1) > 0 ? 1.0 : -1.0);
+  EXPECT_TRUE(ag::abs(t.constant(x.value)).value() == x.value.cwiseAbs());
+}
+
+TEST(OpsGradcheck, PowWithScalarExponents) {
+  ag::Rng rng(128);
+  {
+    SCOPED_TRACE("integer exponent, both signs of x");
+    P x("x", signed_magnitude_matrix(rng, 3, 4, 0.1, 2.0));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::pow(t.param(x), 3.0); }, {&x}));
+    Tape<double> t;
+    EXPECT_LT(ag::test::max_abs_diff(ag::pow(t.constant(x.value), 3.0).value(), x.value.array().cube().matrix()), 1e-14);
+  }
+  for (const double p : {0.5, -1.5, 2.5, 1.0}) {
+    SCOPED_TRACE(p);
+    P x("x", uniform_matrix(rng, 3, 4, 0.3, 2.0));
+    EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::pow(t.param(x), p); }, {&x}));
+  }
+  {
+    SCOPED_TRACE("p = 0: constant 1, gradient 0 even at x = 0");
+    Mat<double> v = signed_magnitude_matrix(rng, 2, 3, 0.1, 2.0);
+    v(1, 1) = 0.0;
+    P x("x", v);
+    Tape<double> t;
+    x.grad.setConstant(7.0);
+    const Var<double> y = ag::pow(t.param(x), 0.0);
+    EXPECT_TRUE(y.value() == Mat<double>::Ones(2, 3));
+    t.backward(ag::sum(y));
+    EXPECT_TRUE(x.grad == Mat<double>::Constant(2, 3, 7.0)) << x.grad;
+  }
+}
+
+TEST(OpsGradcheck, LogsumexpWholeAndPerRow) {
+  ag::Rng rng(129);
+  P x("x", 2.0 * normal_matrix(rng, 3, 5));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::logsumexp(t.param(x)); }, {&x}));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::row_logsumexp(t.param(x)); }, {&x}));
+  Tape<double> t;
+  EXPECT_NEAR(ag::logsumexp(t.constant(x.value)).item(), std::log(x.value.array().exp().sum()), 1e-12);
+  const Mat<double> rows = ag::row_logsumexp(t.constant(x.value)).value();
+  ASSERT_EQ(rows.rows(), 3);
+  ASSERT_EQ(rows.cols(), 1);
+  for (Eigen::Index i = 0; i < 3; ++i) EXPECT_NEAR(rows(i), std::log(x.value.row(i).array().exp().sum()), 1e-12);
+  // log_softmax is x minus the row's logsumexp.
+  const Mat<double> via_lse = x.value - rows.replicate(1, 5);
+  EXPECT_LT(ag::test::max_abs_diff(ag::log_softmax(t.constant(x.value)).value(), via_lse), 1e-12);
+}
+
+TEST(OpsGradcheck, LogsumexpOfLargeAndInfiniteInputs) {
+  ag::Rng rng(130);
+  const Mat<double> small = normal_matrix(rng, 3, 4);
+  const Mat<double> large = (small.array() + 1000.0).matrix();  // e^1000 overflows a double
+  P x("x", large);
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::row_logsumexp(t.param(x)); }, {&x}));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::logsumexp(t.param(x)); }, {&x}));
+  Tape<double> t;
+  EXPECT_NEAR(ag::logsumexp(t.constant(large)).item(), 1000.0 + std::log(small.array().exp().sum()), 1e-10);
+  const Mat<double> rows = ag::row_logsumexp(t.constant(large)).value();
+  for (Eigen::Index i = 0; i < 3; ++i)
+    EXPECT_NEAR(rows(i), 1000.0 + std::log(small.row(i).array().exp().sum()), 1e-10);
+  // A row of -inf (every probability 0) gives -inf; a +inf gives +inf.
+  Mat<double> inf_rows(2, 3);
+  inf_rows << -INFINITY, -INFINITY, -INFINITY, 1.0, INFINITY, 2.0;
+  const Mat<double> y = ag::row_logsumexp(t.constant(inf_rows)).value();
+  EXPECT_EQ(y(0), -INFINITY);
+  EXPECT_EQ(y(1), INFINITY);
+}
+
+TEST(OpsGradcheck, RowMaxAwayFromTies) {
+  ag::Rng rng(131);
+  // Each row's values at least 0.1 apart: columns j are j * 0.3 plus noise below 0.1, shuffled per row.
+  Mat<double> v(4, 5);
+  for (Eigen::Index i = 0; i < 4; ++i)
+    for (Eigen::Index j = 0; j < 5; ++j) v(i, (j + 2 * i) % 5) = 0.3 * static_cast<double>(j) + rng.uniform(0.0, 0.1);
+  P x("x", v);
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::row_max(t.param(x)); }, {&x}));
+  Tape<double> t;
+  EXPECT_TRUE(ag::row_max(t.constant(v)).value() == v.rowwise().maxCoeff());
+}
+
+TEST(OpsGradcheck, RowMaxSplitsTheGradientAmongTies) {
+  Mat<double> v(3, 4);
+  v << 1.0, 2.0, 2.0, -1.0,   // two-way tie
+       0.5, 0.5, 0.5, 0.1,    // three-way tie
+       3.0, -2.0, 0.0, 1.0;   // no tie
+  P x("x", v);
+  Tape<double> t;
+  x.zero_grad();
+  t.backward(ag::row_max(t.param(x)), Mat<double>::Ones(3, 1));
+  Mat<double> expected(3, 4);
+  expected << 0, 0.5, 0.5, 0, 1.0 / 3, 1.0 / 3, 1.0 / 3, 0, 1, 0, 0, 0;
+  EXPECT_LT(ag::test::max_abs_diff(x.grad, expected), 1e-15) << x.grad;
+  // A two-way tie's half is the central difference, so gradcheck checks it
+  // directly (the three-way row is left out: there the central difference of
+  // one element is 1/2 while its share is 1/3).
+  P two("two", v.topRows(1));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& tp) { return ag::row_max(tp.param(two)); }, {&two}));
+  // Moving all three tied values together moves the max one for one: the
+  // shares sum to the derivative along that direction.
+  P offset("offset", Mat<double>::Zero(1, 1));
+  const Mat<double> tied = v.middleRows(1, 1);
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& tp) { return ag::row_max(ag::add(tp.constant(tied), tp.param(offset))); }, {&offset}));
 }
 
 TEST(OpsGradcheck, SoftplusAtLargeMagnitudes) {
@@ -408,6 +612,36 @@ TEST(OpsGradcheck, TanhLogDetJacobianStaysFiniteWhereTheNaiveFormFails) {
   EXPECT_NEAR(y, -4 * std::log(std::cosh(20.0)), 1e-12);
   P p("u", u);
   EXPECT_TRUE(gradcheck_passes([&](Tape<double>& tp) { return ag::tanh_log_det_jacobian(tp.param(p)); }, {&p}));
+}
+
+// ---------------------------------------------------------------- operators
+
+TEST(OpsGradcheck, OperatorsAreTheNamedElementwiseOps) {
+  ag::Rng rng(132);
+  P a("a", normal_matrix(rng, 3, 4)), b("b", uniform_matrix(rng, 3, 4, 0.5, 2.0)), c("c", normal_matrix(rng, 3, 1));
+  Tape<double> t;
+  const Var<double> va = t.param(a), vb = t.param(b), vc = t.param(c);
+  EXPECT_TRUE((va + vb).value() == ag::add(va, vb).value());
+  EXPECT_TRUE((va - vb).value() == ag::sub(va, vb).value());
+  EXPECT_TRUE((va * vb).value() == ag::mul(va, vb).value());  // elementwise, not matmul
+  EXPECT_TRUE((va / vb).value() == ag::div(va, vb).value());
+  EXPECT_TRUE((va * vc).value() == ag::mul(va, vc).value());  // with the ops' broadcasting
+  EXPECT_TRUE((-va).value() == ag::neg(va).value());
+  EXPECT_TRUE((2.0 * va).value() == ag::scale(va, 2.0).value());
+  EXPECT_TRUE((va * 2.0).value() == ag::scale(va, 2.0).value());
+  EXPECT_TRUE((va / 4.0).value() == ag::scale(va, 0.25).value());
+  EXPECT_TRUE((va + 1.5).value() == ag::shift(va, 1.5).value());
+  EXPECT_TRUE((1.5 + va).value() == ag::shift(va, 1.5).value());
+  EXPECT_TRUE((va - 1.5).value() == ag::shift(va, -1.5).value());
+  const Mat<double> one_minus = (1.5 - a.value.array()).matrix();
+  EXPECT_LT(ag::test::max_abs_diff((1.5 - va).value(), one_minus), 1e-15);
+  // And their gradients, in one formula that uses each.
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& tp) {
+        const Var<double> x = tp.param(a), y = tp.param(b), z = tp.param(c);
+        return (x * y - x / y + z) * 0.5 + (1.0 - y) / 3.0 - (2.0 * x + 1.0) * z;
+      },
+      {&a, &b, &c}));
 }
 
 }  // namespace

@@ -345,8 +345,18 @@ TEST(TapeContract, ShapeMismatchesNameBothShapes) {
   expect_invalid_argument_naming([&] { ag::add(a23, c32); }, {"add", "2x3", "3x2"});
   expect_invalid_argument_naming([&] { ag::sub(a23, c32); }, {"sub", "2x3", "3x2"});
   expect_invalid_argument_naming([&] { ag::mul(a23, c32); }, {"mul", "2x3", "3x2"});
-  expect_invalid_argument_naming([&] { ag::div(a23, s11); }, {"div", "2x3", "1x1"});  // div does not broadcast
+  expect_invalid_argument_naming([&] { ag::div(a23, c32); }, {"div", "2x3", "3x2"});
   expect_invalid_argument_naming([&] { ag::minimum(a23, c32); }, {"minimum", "2x3", "3x2"});
+  // A column broadcasts against a matrix with as many rows, and only for add/sub/mul/div.
+  const Var<double> c21 = t.constant(Mat<double>::Ones(2, 1)), c31 = t.constant(Mat<double>::Ones(3, 1)),
+                    r13 = t.constant(Mat<double>::Ones(1, 3));
+  EXPECT_NO_THROW(ag::div(a23, s11));
+  EXPECT_NO_THROW(ag::add(c21, a23));
+  expect_invalid_argument_naming([&] { ag::add(a23, c31); }, {"add", "2x3", "3x1", "column"});
+  expect_invalid_argument_naming([&] { ag::mul(c21, r13); }, {"mul", "2x1", "1x3"});
+  expect_invalid_argument_naming([&] { ag::maximum(a23, c21); }, {"maximum", "2x3", "2x1"});
+  expect_invalid_argument_naming([&] { ag::logsumexp(t.constant(Mat<double>(2, 0))); }, {"logsumexp", "2x0", "empty"});
+  expect_invalid_argument_naming([&] { ag::row_max(t.constant(Mat<double>(2, 0))); }, {"row_max", "2x0", "empty"});
   expect_invalid_argument_naming([&] { ag::add_rowwise(a23, r14); }, {"add_rowwise", "2x3", "1x4"});
   expect_invalid_argument_naming([&] { ag::linear(a23, c32, r14); }, {"linear", "3x2", "1x4"});
   expect_invalid_argument_naming([&] { ag::concat_cols(a23, c32); }, {"concat_cols", "2x3", "3x2"});

@@ -1,7 +1,7 @@
-// Each op: check shapes, push a node, compute its value, and (when an input
-// needs a gradient) record a backward closure that adds each input's share of
-// the output gradient g. Closures capture node indices only.
+// Each op: check shapes, then record (autograd/op.hpp) its forward value and
+// the backward closure that adds each input's share of the output gradient.
 #include <autograd/ops.hpp>
+#include <autograd/op.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -22,18 +22,19 @@ template <class T>
                               ": " + rule);
 }
 
+// Validates the inputs before the shape checks read them, so that a stale or
+// foreign Var is reported with the op's name.
 template <class T>
-Tape<T>& tape_of(const char* op, const Var<T>& a) {
+void expect_inputs(const char* op, const Var<T>& a) {
   if (!a.tape) throw std::invalid_argument(std::string(op) + ": input is an empty Var");
   a.tape->expect_live(a, op);
-  return *a.tape;
 }
 
 template <class T>
-Tape<T>& tape_of(const char* op, const Var<T>& a, const Var<T>& b) {
-  Tape<T>& t = tape_of(op, a);
-  if (&tape_of(op, b) != &t) throw std::invalid_argument(std::string(op) + ": inputs are on different tapes");
-  return t;
+void expect_inputs(const char* op, const Var<T>& a, const Var<T>& b) {
+  expect_inputs(op, a);
+  expect_inputs(op, b);
+  if (a.tape != b.tape) throw std::invalid_argument(std::string(op) + ": inputs are on different tapes");
 }
 
 template <class T>
@@ -57,30 +58,15 @@ void check_elementwise(const char* op, const Var<T>& a, const Var<T>& b, bool al
                            : "need equal shapes or a 1x1 operand");
 }
 
-// The shape of a broadcast elementwise result: the larger extent of each.
-template <class T>
-void resize_broadcast(Mat<T>& out, const Var<T>& a, const Var<T>& b) {
-  out.resize(std::max(a.rows(), b.rows()), std::max(a.cols(), b.cols()));
-}
-
-// Unary elementwise op: value = f(x); dx = g * dfdx(x, out).
+// Unary elementwise op: value = f(x); dx = g * dfdx(x, y), the derivative
+// given as a function of the input x and the output y.
 template <class T, class Forward, class Derivative>
 Var<T> unary(const char* op, Var<T> x, Forward f, Derivative) {
-  Tape<T>& t = tape_of(op, x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.noalias() = f(t.value(x.id).array()).matrix();
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      t.accumulate(x, (t.grad(o).array() * Derivative{}(t.value(x).array(), t.value(o).array())).matrix());
-    });
-  return {&t, o};
-}
-
-// The gradient arriving at a 1x1 node (a loss or a reduction), as a scalar.
-template <class T>
-T scalar_grad(Tape<T>& t, int o) {
-  return t.grad(o)(0, 0);
+  return record(
+      op, {x}, [&](auto& fw) { fw.value().noalias() = f(fw.in(0).array()).matrix(); },
+      [](auto& bw) {
+        bw.add(0, (bw.grad().array() * Derivative{}(bw.in(0).array(), bw.value().array())).matrix());
+      });
 }
 
 }  // namespace
@@ -89,18 +75,14 @@ T scalar_grad(Tape<T>& t, int o) {
 
 template <class T>
 Var<T> matmul(Var<T> a, Var<T> b) {
-  Tape<T>& t = tape_of("matmul", a, b);
+  expect_inputs("matmul", a, b);
   if (a.cols() != b.rows()) shape_error("matmul", a, b, "columns of the first must equal rows of the second");
-  const int o = t.push(t.any_requires_grad(a, b));
-  Node<T>& out = t.node(o);
-  out.value.noalias() = t.value(a.id) * t.value(b.id);
-  if (out.requires_grad)
-    out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
-      const Mat<T>& g = t.grad(o);
-      if (t.requires_grad(a)) t.accumulate(a, g * t.value(b).transpose());
-      if (t.requires_grad(b)) t.accumulate(b, t.value(a).transpose() * g);
-    });
-  return {&t, o};
+  return record(
+      "matmul", {a, b}, [](auto& fw) { fw.value().noalias() = fw.in(0) * fw.in(1); },
+      [](auto& bw) {
+        bw.add(0, bw.grad() * bw.in(1).transpose());
+        bw.add(1, bw.in(0).transpose() * bw.grad());
+      });
 }
 
 // out = x w + b (b broadcast over rows). Eigen's `=` product zeroes its
@@ -122,23 +104,26 @@ void affine(const Mat<T>& x, const Mat<T>& w, const Mat<T>& b, Mat<T>& out) {
   }
 }
 
+namespace {
+template <class T>
+void check_linear(const char* op, const Var<T>& x, const Var<T>& w, const Var<T>& b) {
+  expect_inputs(op, x, w);
+  expect_inputs(op, x, b);
+  if (x.cols() != w.rows()) shape_error(op, x, w, "input columns must equal weight rows");
+  if (b.rows() != 1 || b.cols() != w.cols()) shape_error(op, w, b, "bias must be (1 x weight columns)");
+}
+}  // namespace
+
 template <class T>
 Var<T> linear(Var<T> x, Var<T> w, Var<T> b) {
-  Tape<T>& t = tape_of("linear", x, w);
-  tape_of("linear", x, b);
-  if (x.cols() != w.rows()) shape_error("linear", x, w, "input columns must equal weight rows");
-  if (b.rows() != 1 || b.cols() != w.cols()) shape_error("linear", w, b, "bias must be (1 x weight columns)");
-  const int o = t.push(t.any_requires_grad(x, w, b));
-  Node<T>& out = t.node(o);
-  affine(t.value(x.id), t.value(w.id), t.value(b.id), out.value);
-  if (out.requires_grad)
-    out.backward.set([x = x.id, w = w.id, b = b.id, o](Tape<T>& t) {
-      const Mat<T>& g = t.grad(o);
-      if (t.requires_grad(x)) t.accumulate(x, g * t.value(w).transpose());
-      if (t.requires_grad(w)) t.accumulate(w, t.value(x).transpose() * g);
-      if (t.requires_grad(b)) t.accumulate(b, g.colwise().sum());
-    });
-  return {&t, o};
+  check_linear("linear", x, w, b);
+  return record(
+      "linear", {x, w, b}, [](auto& fw) { affine(fw.in(0), fw.in(1), fw.in(2), fw.value()); },
+      [](auto& bw) {
+        bw.add(0, bw.grad() * bw.in(1).transpose());
+        bw.add(1, bw.in(0).transpose() * bw.grad());
+        bw.add(2, bw.grad().colwise().sum());
+      });
 }
 
 // A hidden layer as one node: the activation is applied in place and the
@@ -147,183 +132,186 @@ Var<T> linear(Var<T> x, Var<T> w, Var<T> b) {
 // most of what a small network's update spends outside the products).
 template <class T>
 Var<T> linear_relu(Var<T> x, Var<T> w, Var<T> b) {
-  Tape<T>& t = tape_of("linear_relu", x, w);
-  tape_of("linear_relu", x, b);
-  if (x.cols() != w.rows()) shape_error("linear_relu", x, w, "input columns must equal weight rows");
-  if (b.rows() != 1 || b.cols() != w.cols()) shape_error("linear_relu", w, b, "bias must be (1 x weight columns)");
-  const int o = t.push(t.any_requires_grad(x, w, b));
-  Node<T>& out = t.node(o);
-  affine(t.value(x.id), t.value(w.id), t.value(b.id), out.value);
-  out.value = out.value.cwiseMax(T(0));
-  if (out.requires_grad)
-    out.backward.set([x = x.id, w = w.id, b = b.id, o](Tape<T>& t) {
-      const Mat<T>& g = t.grad(o);
-      auto masked = t.scratch(g.rows(), g.cols());
-      const T* y = t.value(o).data();
-      const T* gp = g.data();
-      T* gm = masked.data();
-      for (Eigen::Index i = 0; i < g.size(); ++i) gm[i] = y[i] > T(0) ? gp[i] : T(0);
-      if (t.requires_grad(x)) t.accumulate(x, masked * t.value(w).transpose());
-      if (t.requires_grad(w)) t.accumulate(w, t.value(x).transpose() * masked);
-      if (t.requires_grad(b)) t.accumulate(b, masked.colwise().sum());
-    });
-  return {&t, o};
+  check_linear("linear_relu", x, w, b);
+  return record(
+      "linear_relu", {x, w, b},
+      [](auto& fw) {
+        affine(fw.in(0), fw.in(1), fw.in(2), fw.value());
+        fw.value() = fw.value().cwiseMax(T(0));
+      },
+      [](auto& bw) {
+        const Mat<T>& g = bw.grad();
+        auto masked = bw.scratch(g.rows(), g.cols());
+        const T* y = bw.value().data();
+        const T* gp = g.data();
+        T* gm = masked.data();
+        for (Eigen::Index i = 0; i < g.size(); ++i) gm[i] = y[i] > T(0) ? gp[i] : T(0);
+        bw.add(0, masked * bw.in(1).transpose());
+        bw.add(1, bw.in(0).transpose() * masked);
+        bw.add(2, masked.colwise().sum());
+      });
 }
 
 template <class T>
 Var<T> add_rowwise(Var<T> x, Var<T> row) {
-  Tape<T>& t = tape_of("add_rowwise", x, row);
+  expect_inputs("add_rowwise", x, row);
   if (row.rows() != 1 || row.cols() != x.cols())
     shape_error("add_rowwise", x, row, "the row must be (1 x columns of the matrix)");
-  const int o = t.push(t.any_requires_grad(x, row));
-  Node<T>& out = t.node(o);
-  out.value = t.value(x.id);
-  out.value.rowwise() += t.value(row.id).row(0);
-  if (out.requires_grad)
-    out.backward.set([x = x.id, row = row.id, o](Tape<T>& t) {
-      const Mat<T>& g = t.grad(o);
-      if (t.requires_grad(x)) t.accumulate(x, g);
-      if (t.requires_grad(row)) t.accumulate(row, g.colwise().sum());
-    });
-  return {&t, o};
+  return record(
+      "add_rowwise", {x, row},
+      [](auto& fw) {
+        fw.value() = fw.in(0);
+        fw.value().rowwise() += fw.in(1).row(0);
+      },
+      [](auto& bw) {
+        bw.add(0, bw.grad());
+        bw.add(1, bw.grad().colwise().sum());
+      });
 }
 
 // ---------------------------------------------------------------- elementwise binaries
 
-// The gradient share of a broadcast operand is its elementwise share summed
-// over the broadcast dimension: all of it for a 1x1 operand, along each row
-// for a column; an operand of the output's shape takes its share as is.
-#define AG_ACCUMULATE_SHARE(t, id, expr)                              \
-  do {                                                                \
-    if ((t).requires_grad(id)) {                                      \
-      if (is_scalar_id((t), (id), o))                                 \
-        (t).accumulate((id), Mat<T>::Constant(1, 1, (expr).sum()));   \
-      else if (is_column_id((t), (id), o))                            \
-        (t).accumulate((id), (expr).matrix().rowwise().sum());        \
-      else                                                            \
-        (t).accumulate((id), (expr).matrix());                        \
-    }                                                                 \
-  } while (0)
-
 namespace {
-// An operand is broadcast when it is 1x1 and the output is not ...
+// The shape of a broadcast elementwise result: the larger extent of each.
 template <class T>
-bool is_scalar_id(Tape<T>& t, int id, int o) {
-  return t.value(id).size() == 1 && t.value(o).size() != 1;
-}
-// ... or when it is a column and the output has more columns.
-template <class T>
-bool is_column_id(Tape<T>& t, int id, int o) {
-  return t.value(id).cols() == 1 && t.value(o).cols() != 1;
+void resize_broadcast(Mat<T>& out, const Mat<T>& a, const Mat<T>& b) {
+  out.resize(std::max(a.rows(), b.rows()), std::max(a.cols(), b.cols()));
 }
 
-// The value of operand `id` as an array broadcast to the output's shape.
+// Operand v as an array of the output's shape: repeated along a dimension in
+// which it has extent 1 and the output does not.
 template <class T>
-auto broadcast(Tape<T>& t, int id, int o) {
-  const Mat<T>& v = t.value(id);
-  const Mat<T>& out = t.value(o);
+auto broadcast(const Mat<T>& v, const Mat<T>& out) {
   return v.replicate(v.rows() == 1 && out.rows() != 1 ? out.rows() : 1,
                      v.cols() == 1 && out.cols() != 1 ? out.cols() : 1)
       .array();
+}
+
+// Adds the elementwise share of input k. A broadcast operand's share is
+// summed over the dimension it was repeated along: all of it for a 1x1
+// operand (the output being larger), along each row for a column.
+template <class T, std::size_t N, class Share>
+void add_share(OpBackward<T, N>& bw, std::size_t k, const Share& share) {
+  if (!bw.needs(k)) return;
+  const Mat<T>& v = bw.in(k);
+  const Mat<T>& out = bw.value();
+  if (v.size() == 1 && out.size() != 1)
+    bw.add(k, Mat<T>::Constant(1, 1, share.sum()));
+  else if (v.cols() == 1 && out.cols() != 1)
+    bw.add(k, share.matrix().rowwise().sum());
+  else
+    bw.add(k, share.matrix());
 }
 }  // namespace
 
 template <class T>
 Var<T> add(Var<T> a, Var<T> b) {
-  Tape<T>& t = tape_of("add", a, b);
+  expect_inputs("add", a, b);
   check_elementwise("add", a, b, true);
-  const int o = t.push(t.any_requires_grad(a, b));
-  Node<T>& out = t.node(o);
-  if (same_shape(a, b)) {
-    out.value.noalias() = t.value(a.id) + t.value(b.id);
-  } else if (is_scalar(a)) {
-    out.value = (t.value(b.id).array() + t.value(a.id)(0, 0)).matrix();
-  } else if (is_scalar(b)) {
-    out.value = (t.value(a.id).array() + t.value(b.id)(0, 0)).matrix();
-  } else {
-    resize_broadcast(out.value, a, b);
-    out.value = (broadcast(t, a.id, o) + broadcast(t, b.id, o)).matrix();
-  }
-  if (out.requires_grad)
-    out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
-      const auto g = t.grad(o).array();
-      AG_ACCUMULATE_SHARE(t, a, g);
-      AG_ACCUMULATE_SHARE(t, b, g);
-    });
-  return {&t, o};
+  const bool same = same_shape(a, b), a_scalar = is_scalar(a), b_scalar = is_scalar(b);
+  return record(
+      "add", {a, b},
+      [&](auto& fw) {
+        const Mat<T>& av = fw.in(0);
+        const Mat<T>& bv = fw.in(1);
+        if (same) {
+          fw.value().noalias() = av + bv;
+        } else if (a_scalar) {
+          fw.value() = (bv.array() + av(0, 0)).matrix();
+        } else if (b_scalar) {
+          fw.value() = (av.array() + bv(0, 0)).matrix();
+        } else {
+          resize_broadcast(fw.value(), av, bv);
+          fw.value() = (broadcast(av, fw.value()) + broadcast(bv, fw.value())).matrix();
+        }
+      },
+      [](auto& bw) {
+        const auto g = bw.grad().array();
+        add_share(bw, 0, g);
+        add_share(bw, 1, g);
+      });
 }
 
 template <class T>
 Var<T> sub(Var<T> a, Var<T> b) {
-  Tape<T>& t = tape_of("sub", a, b);
+  expect_inputs("sub", a, b);
   check_elementwise("sub", a, b, true);
-  const int o = t.push(t.any_requires_grad(a, b));
-  Node<T>& out = t.node(o);
-  if (same_shape(a, b)) {
-    out.value.noalias() = t.value(a.id) - t.value(b.id);
-  } else if (is_scalar(a)) {
-    out.value = (t.value(a.id)(0, 0) - t.value(b.id).array()).matrix();
-  } else if (is_scalar(b)) {
-    out.value = (t.value(a.id).array() - t.value(b.id)(0, 0)).matrix();
-  } else {
-    resize_broadcast(out.value, a, b);
-    out.value = (broadcast(t, a.id, o) - broadcast(t, b.id, o)).matrix();
-  }
-  if (out.requires_grad)
-    out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
-      const auto g = t.grad(o).array();
-      AG_ACCUMULATE_SHARE(t, a, g);
-      AG_ACCUMULATE_SHARE(t, b, -g);
-    });
-  return {&t, o};
+  const bool same = same_shape(a, b), a_scalar = is_scalar(a), b_scalar = is_scalar(b);
+  return record(
+      "sub", {a, b},
+      [&](auto& fw) {
+        const Mat<T>& av = fw.in(0);
+        const Mat<T>& bv = fw.in(1);
+        if (same) {
+          fw.value().noalias() = av - bv;
+        } else if (a_scalar) {
+          fw.value() = (av(0, 0) - bv.array()).matrix();
+        } else if (b_scalar) {
+          fw.value() = (av.array() - bv(0, 0)).matrix();
+        } else {
+          resize_broadcast(fw.value(), av, bv);
+          fw.value() = (broadcast(av, fw.value()) - broadcast(bv, fw.value())).matrix();
+        }
+      },
+      [](auto& bw) {
+        const auto g = bw.grad().array();
+        add_share(bw, 0, g);
+        add_share(bw, 1, -g);
+      });
 }
 
 template <class T>
 Var<T> mul(Var<T> a, Var<T> b) {
-  Tape<T>& t = tape_of("mul", a, b);
+  expect_inputs("mul", a, b);
   check_elementwise("mul", a, b, true);
-  const int o = t.push(t.any_requires_grad(a, b));
-  Node<T>& out = t.node(o);
-  if (same_shape(a, b)) {
-    out.value.noalias() = t.value(a.id).cwiseProduct(t.value(b.id));
-  } else if (is_scalar(a)) {
-    out.value = t.value(b.id) * t.value(a.id)(0, 0);
-  } else if (is_scalar(b)) {
-    out.value = t.value(a.id) * t.value(b.id)(0, 0);
-  } else {
-    resize_broadcast(out.value, a, b);
-    out.value = (broadcast(t, a.id, o) * broadcast(t, b.id, o)).matrix();
-  }
-  if (out.requires_grad)
-    out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
-      const auto g = t.grad(o).array();
-      AG_ACCUMULATE_SHARE(t, a, g * broadcast(t, b, o));
-      AG_ACCUMULATE_SHARE(t, b, g * broadcast(t, a, o));
-    });
-  return {&t, o};
+  const bool same = same_shape(a, b), a_scalar = is_scalar(a), b_scalar = is_scalar(b);
+  return record(
+      "mul", {a, b},
+      [&](auto& fw) {
+        const Mat<T>& av = fw.in(0);
+        const Mat<T>& bv = fw.in(1);
+        if (same) {
+          fw.value().noalias() = av.cwiseProduct(bv);
+        } else if (a_scalar) {
+          fw.value() = bv * av(0, 0);
+        } else if (b_scalar) {
+          fw.value() = av * bv(0, 0);
+        } else {
+          resize_broadcast(fw.value(), av, bv);
+          fw.value() = (broadcast(av, fw.value()) * broadcast(bv, fw.value())).matrix();
+        }
+      },
+      [](auto& bw) {
+        const auto g = bw.grad().array();
+        add_share(bw, 0, g * broadcast(bw.in(1), bw.value()));
+        add_share(bw, 1, g * broadcast(bw.in(0), bw.value()));
+      });
 }
 
 // d(a/b)/da = 1/b and d(a/b)/db = -a/b^2 = -out/b.
 template <class T>
 Var<T> div(Var<T> a, Var<T> b) {
-  Tape<T>& t = tape_of("div", a, b);
+  expect_inputs("div", a, b);
   check_elementwise("div", a, b, true);
-  const int o = t.push(t.any_requires_grad(a, b));
-  Node<T>& out = t.node(o);
-  if (same_shape(a, b)) {
-    out.value.noalias() = t.value(a.id).cwiseQuotient(t.value(b.id));
-  } else {
-    resize_broadcast(out.value, a, b);
-    out.value = (broadcast(t, a.id, o) / broadcast(t, b.id, o)).matrix();
-  }
-  if (out.requires_grad)
-    out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
-      const auto g = t.grad(o).array();
-      const auto bv = broadcast(t, b, o);
-      AG_ACCUMULATE_SHARE(t, a, g / bv);
-      AG_ACCUMULATE_SHARE(t, b, -g * t.value(o).array() / bv);
-    });
-  return {&t, o};
+  const bool same = same_shape(a, b);
+  return record(
+      "div", {a, b},
+      [&](auto& fw) {
+        const Mat<T>& av = fw.in(0);
+        const Mat<T>& bv = fw.in(1);
+        if (same) {
+          fw.value().noalias() = av.cwiseQuotient(bv);
+        } else {
+          resize_broadcast(fw.value(), av, bv);
+          fw.value() = (broadcast(av, fw.value()) / broadcast(bv, fw.value())).matrix();
+        }
+      },
+      [](auto& bw) {
+        const auto g = bw.grad().array();
+        const auto bv = broadcast(bw.in(1), bw.value());
+        add_share(bw, 0, g / bv);
+        add_share(bw, 1, -g * bw.value().array() / bv);
+      });
 }
 
 namespace {
@@ -332,32 +320,35 @@ namespace {
 // a central difference measures there.
 template <class T, bool kMin>
 Var<T> min_or_max(const char* op, Var<T> a, Var<T> b) {
-  Tape<T>& t = tape_of(op, a, b);
+  expect_inputs(op, a, b);
   check_elementwise(op, a, b, false);
-  const int o = t.push(t.any_requires_grad(a, b));
-  Node<T>& out = t.node(o);
-  if (same_shape(a, b)) {
-    if constexpr (kMin)
-      out.value.noalias() = t.value(a.id).cwiseMin(t.value(b.id));
-    else
-      out.value.noalias() = t.value(a.id).cwiseMax(t.value(b.id));
-  } else {
-    resize_broadcast(out.value, a, b);
-    if constexpr (kMin)
-      out.value = broadcast(t, a.id, o).min(broadcast(t, b.id, o)).matrix();
-    else
-      out.value = broadcast(t, a.id, o).max(broadcast(t, b.id, o)).matrix();
-  }
-  if (out.requires_grad)
-    out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
-      const auto g = t.grad(o).array();
-      const auto av = broadcast(t, a, o);
-      const auto bv = broadcast(t, b, o);
-      const auto a_share = (kMin ? (av < bv) : (av > bv)).template cast<T>() + T(0.5) * (av == bv).template cast<T>();
-      AG_ACCUMULATE_SHARE(t, a, g * a_share);
-      AG_ACCUMULATE_SHARE(t, b, g * (T(1) - a_share));
-    });
-  return {&t, o};
+  const bool same = same_shape(a, b);
+  return record(
+      op, {a, b},
+      [&](auto& fw) {
+        const Mat<T>& av = fw.in(0);
+        const Mat<T>& bv = fw.in(1);
+        if (same) {
+          if constexpr (kMin)
+            fw.value().noalias() = av.cwiseMin(bv);
+          else
+            fw.value().noalias() = av.cwiseMax(bv);
+        } else {
+          resize_broadcast(fw.value(), av, bv);
+          if constexpr (kMin)
+            fw.value() = broadcast(av, fw.value()).min(broadcast(bv, fw.value())).matrix();
+          else
+            fw.value() = broadcast(av, fw.value()).max(broadcast(bv, fw.value())).matrix();
+        }
+      },
+      [](auto& bw) {
+        const auto g = bw.grad().array();
+        const auto av = broadcast(bw.in(0), bw.value());
+        const auto bv = broadcast(bw.in(1), bw.value());
+        const auto a_share = (kMin ? (av < bv) : (av > bv)).template cast<T>() + T(0.5) * (av == bv).template cast<T>();
+        add_share(bw, 0, g * a_share);
+        add_share(bw, 1, g * (T(1) - a_share));
+      });
 }
 }  // namespace
 
@@ -374,22 +365,16 @@ Var<T> maximum(Var<T> a, Var<T> b) {
 
 template <class T>
 Var<T> scale(Var<T> x, T s) {
-  Tape<T>& t = tape_of("scale", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.noalias() = s * t.value(x.id);
-  if (out.requires_grad) out.backward.set([x = x.id, o, s](Tape<T>& t) { t.accumulate(x, s * t.grad(o)); });
-  return {&t, o};
+  return record(
+      "scale", {x}, [s](auto& fw) { fw.value().noalias() = s * fw.in(0); },
+      [s](auto& bw) { bw.add(0, s * bw.grad()); });
 }
 
 template <class T>
 Var<T> shift(Var<T> x, T s) {
-  Tape<T>& t = tape_of("shift", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value = (t.value(x.id).array() + s).matrix();
-  if (out.requires_grad) out.backward.set([x = x.id, o](Tape<T>& t) { t.accumulate(x, t.grad(o)); });
-  return {&t, o};
+  return record(
+      "shift", {x}, [s](auto& fw) { fw.value() = (fw.in(0).array() + s).matrix(); },
+      [](auto& bw) { bw.add(0, bw.grad()); });
 }
 
 template <class T>
@@ -397,100 +382,68 @@ Var<T> neg(Var<T> x) {
   return scale(x, T(-1));
 }
 
-// Derivatives of the unary ops, as functions of the input x and output y.
-namespace {
-struct TanhDerivative {
-  template <class X, class Y>
-  auto operator()(const X&, const Y& y) const { return 1 - y.square(); }
-};
-struct SigmoidDerivative {
-  template <class X, class Y>
-  auto operator()(const X&, const Y& y) const { return y * (1 - y); }
-};
-struct ExpDerivative {
-  template <class X, class Y>
-  auto operator()(const X&, const Y& y) const { return y; }
-};
-struct LogDerivative {
-  template <class X, class Y>
-  auto operator()(const X& x, const Y&) const { return x.inverse(); }
-};
-struct SoftplusDerivative {  // sigmoid(x)
-  template <class X, class Y>
-  auto operator()(const X& x, const Y&) const { return (1 + (-x).exp()).inverse(); }
-};
-struct SquareDerivative {
-  template <class X, class Y>
-  auto operator()(const X& x, const Y&) const { return 2 * x; }
-};
-struct SqrtDerivative {
-  template <class X, class Y>
-  auto operator()(const X&, const Y& y) const { return (2 * y).inverse(); }
-};
-}  // namespace
-
+// The unary elementwise ops give their derivative beside the forward, as a
+// function of the input x and the output y.
 template <class T>
 Var<T> relu(Var<T> x) {
-  Tape<T>& t = tape_of("relu", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.noalias() = t.value(x.id).cwiseMax(T(0));
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      // The mask is y > 0 (exactly where x > 0), written as a loop: the hidden
-      // layers' ReLU backward is the largest elementwise pass of an update.
-      const T* y = t.value(o).data();
-      const T* g = t.grad(o).data();
-      t.accumulate_each(x, [y, g](Eigen::Index i) { return y[i] > T(0) ? g[i] : T(0); });
-    });
-  return {&t, o};
+  return record(
+      "relu", {x}, [](auto& fw) { fw.value().noalias() = fw.in(0).cwiseMax(T(0)); },
+      [](auto& bw) {
+        // The mask is y > 0 (exactly where x > 0), written as a loop: the hidden
+        // layers' ReLU backward is the largest elementwise pass of an update.
+        const T* y = bw.value().data();
+        const T* g = bw.grad().data();
+        bw.add_each(0, [y, g](Eigen::Index i) { return y[i] > T(0) ? g[i] : T(0); });
+      });
 }
 template <class T>
 Var<T> tanh(Var<T> x) {
-  return unary("tanh", x, [](const auto& v) { return v.tanh(); }, TanhDerivative{});
+  return unary("tanh", x, [](const auto& v) { return v.tanh(); },
+               [](const auto&, const auto& y) { return 1 - y.square(); });
 }
 template <class T>
 Var<T> sigmoid(Var<T> x) {
   // 1/(1+e^-x) overflows gracefully to 0 for very negative x; no NaN.
-  return unary("sigmoid", x, [](const auto& v) { return (1 + (-v).exp()).inverse(); }, SigmoidDerivative{});
+  return unary("sigmoid", x, [](const auto& v) { return (1 + (-v).exp()).inverse(); },
+               [](const auto&, const auto& y) { return y * (1 - y); });
 }
 template <class T>
 Var<T> exp(Var<T> x) {
-  return unary("exp", x, [](const auto& v) { return v.exp(); }, ExpDerivative{});
+  return unary("exp", x, [](const auto& v) { return v.exp(); }, [](const auto&, const auto& y) { return y; });
 }
 template <class T>
 Var<T> log(Var<T> x) {
-  return unary("log", x, [](const auto& v) { return v.log(); }, LogDerivative{});
+  return unary("log", x, [](const auto& v) { return v.log(); },
+               [](const auto& xv, const auto&) { return xv.inverse(); });
 }
 template <class T>
 Var<T> softplus(Var<T> x) {
-  // max(x, 0) + log1p(exp(-|x|)): never overflows.
+  // max(x, 0) + log1p(exp(-|x|)): never overflows. Its derivative is sigmoid(x).
   return unary("softplus", x, [](const auto& v) { return v.max(T(0)) + (-v.abs()).exp().log1p(); },
-               SoftplusDerivative{});
+               [](const auto& xv, const auto&) { return (1 + (-xv).exp()).inverse(); });
 }
 template <class T>
 Var<T> square(Var<T> x) {
-  return unary("square", x, [](const auto& v) { return v.square(); }, SquareDerivative{});
+  return unary("square", x, [](const auto& v) { return v.square(); },
+               [](const auto& xv, const auto&) { return 2 * xv; });
 }
 template <class T>
 Var<T> sqrt(Var<T> x) {
-  return unary("sqrt", x, [](const auto& v) { return v.sqrt(); }, SqrtDerivative{});
+  return unary("sqrt", x, [](const auto& v) { return v.sqrt(); },
+               [](const auto&, const auto& y) { return (2 * y).inverse(); });
 }
 
 template <class T>
 Var<T> clamp(Var<T> x, T lo, T hi) {
-  Tape<T>& t = tape_of("clamp", x);
+  expect_inputs("clamp", x);
   if (!(lo <= hi))
     throw std::invalid_argument("clamp: lo = " + std::to_string(lo) + " must not exceed hi = " + std::to_string(hi));
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value = t.value(x.id).cwiseMax(lo).cwiseMin(hi);
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o, lo, hi](Tape<T>& t) {
-      const auto xv = t.value(x).array();
-      t.accumulate(x, (t.grad(o).array() * ((xv >= lo) && (xv <= hi)).template cast<T>()).matrix());
-    });
-  return {&t, o};
+  return record(
+      "clamp", {x}, [lo, hi](auto& fw) { fw.value() = fw.in(0).cwiseMax(lo).cwiseMin(hi); },
+      [lo, hi](auto& bw) {
+        const auto xv = bw.in(0).array();
+        bw.add(0, (bw.grad().array() * ((xv >= lo) && (xv <= hi)).template cast<T>()).matrix());
+      });
 }
 
 template <class T>
@@ -502,64 +455,53 @@ Var<T> abs(Var<T> x) {
 
 template <class T>
 Var<T> pow(Var<T> x, T p) {
-  Tape<T>& t = tape_of("pow", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
   // std::pow per element (libm's, nearly correctly rounded) rather than
   // Eigen's vectorised pow: the results are those of the scalar formula.
-  out.value = t.value(x.id).unaryExpr([p](T v) { return std::pow(v, p); });
-  // x^0 = 1 everywhere, x = 0 included, where p x^(p-1) would be 0 * inf.
-  if (out.requires_grad && p != T(0))
-    out.backward.set([x = x.id, o, p](Tape<T>& t) {
-      const auto slope = t.value(x).unaryExpr([p](T v) { return p * std::pow(v, p - T(1)); });
-      t.accumulate(x, t.grad(o).cwiseProduct(slope));
-    });
-  return {&t, o};
+  return record(
+      "pow", {x}, [p](auto& fw) { fw.value() = fw.in(0).unaryExpr([p](T v) { return std::pow(v, p); }); },
+      [p](auto& bw) {
+        // x^0 = 1 everywhere, x = 0 included, where p x^(p-1) would be 0 * inf.
+        if (p == T(0)) return;
+        const auto slope = bw.in(0).unaryExpr([p](T v) { return p * std::pow(v, p - T(1)); });
+        bw.add(0, bw.grad().cwiseProduct(slope));
+      });
 }
 
 // ---------------------------------------------------------------- reductions
 
 template <class T>
 Var<T> sum(Var<T> x) {
-  Tape<T>& t = tape_of("sum", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.resize(1, 1);
-  out.value(0, 0) = t.value(x.id).sum();
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      const Mat<T>& xv = t.value(x);
-      t.accumulate(x, Mat<T>::Constant(xv.rows(), xv.cols(), scalar_grad(t, o)));
-    });
-  return {&t, o};
+  return record(
+      "sum", {x},
+      [](auto& fw) {
+        fw.value().resize(1, 1);
+        fw.value()(0, 0) = fw.in(0).sum();
+      },
+      [](auto& bw) {
+        const Mat<T>& xv = bw.in(0);
+        bw.add(0, Mat<T>::Constant(xv.rows(), xv.cols(), bw.grad()(0, 0)));
+      });
 }
 
 template <class T>
 Var<T> mean(Var<T> x) {
-  Tape<T>& t = tape_of("mean", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.resize(1, 1);
-  out.value(0, 0) = t.value(x.id).mean();
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      const Mat<T>& xv = t.value(x);
-      t.accumulate(x, Mat<T>::Constant(xv.rows(), xv.cols(), scalar_grad(t, o) / T(xv.size())));
-    });
-  return {&t, o};
+  return record(
+      "mean", {x},
+      [](auto& fw) {
+        fw.value().resize(1, 1);
+        fw.value()(0, 0) = fw.in(0).mean();
+      },
+      [](auto& bw) {
+        const Mat<T>& xv = bw.in(0);
+        bw.add(0, Mat<T>::Constant(xv.rows(), xv.cols(), bw.grad()(0, 0) / T(xv.size())));
+      });
 }
 
 template <class T>
 Var<T> row_sum(Var<T> x) {
-  Tape<T>& t = tape_of("row_sum", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.noalias() = t.value(x.id).rowwise().sum();
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      t.accumulate(x, t.grad(o).replicate(1, t.value(x).cols()));
-    });
-  return {&t, o};
+  return record(
+      "row_sum", {x}, [](auto& fw) { fw.value().noalias() = fw.in(0).rowwise().sum(); },
+      [](auto& bw) { bw.add(0, bw.grad().replicate(1, bw.in(0).cols())); });
 }
 
 template <class T>
@@ -569,15 +511,9 @@ Var<T> row_mean(Var<T> x) {
 
 template <class T>
 Var<T> col_sum(Var<T> x) {
-  Tape<T>& t = tape_of("col_sum", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.noalias() = t.value(x.id).colwise().sum();
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      t.accumulate(x, t.grad(o).replicate(t.value(x).rows(), 1));
-    });
-  return {&t, o};
+  return record(
+      "col_sum", {x}, [](auto& fw) { fw.value().noalias() = fw.in(0).colwise().sum(); },
+      [](auto& bw) { bw.add(0, bw.grad().replicate(bw.in(0).rows(), 1)); });
 }
 
 template <class T>
@@ -588,6 +524,7 @@ Var<T> col_mean(Var<T> x) {
 namespace {
 template <class T>
 void expect_nonempty(const char* op, const Var<T>& x) {
+  expect_inputs(op, x);
   if (x.cols() == 0 || x.rows() == 0) throw std::invalid_argument(std::string(op) + ": input " + shape(x) + " is empty");
 }
 
@@ -610,265 +547,247 @@ auto stable_logsumexp(const Row& v) {
 
 template <class T>
 Var<T> logsumexp(Var<T> x) {
-  Tape<T>& t = tape_of("logsumexp", x);
   expect_nonempty("logsumexp", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.resize(1, 1);
-  out.value(0, 0) = stable_logsumexp(t.value(x.id));
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      // d/dx_j = exp(x_j - lse): the softmax, at most 1, so it cannot overflow.
-      t.accumulate(x, exp_minus(t.value(x), t.value(o)(0, 0)) * scalar_grad(t, o));
-    });
-  return {&t, o};
+  return record(
+      "logsumexp", {x},
+      [](auto& fw) {
+        fw.value().resize(1, 1);
+        fw.value()(0, 0) = stable_logsumexp(fw.in(0));
+      },
+      [](auto& bw) {
+        // d/dx_j = exp(x_j - lse): the softmax, at most 1, so it cannot overflow.
+        bw.add(0, exp_minus(bw.in(0), bw.value()(0, 0)) * bw.grad()(0, 0));
+      });
 }
 
 template <class T>
 Var<T> row_logsumexp(Var<T> x) {
-  Tape<T>& t = tape_of("row_logsumexp", x);
   expect_nonempty("row_logsumexp", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  const Mat<T>& xv = t.value(x.id);
-  out.value.resize(xv.rows(), 1);
-  for (Eigen::Index i = 0; i < xv.rows(); ++i) out.value(i, 0) = stable_logsumexp(xv.row(i));
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      const Mat<T>& xv = t.value(x);
-      const auto softmax =
-          xv.binaryExpr(t.value(o).replicate(1, xv.cols()), [](T v, T lse) { return std::exp(v - lse); });
-      t.accumulate(x, (softmax.array().colwise() * t.grad(o).col(0).array()).matrix());
-    });
-  return {&t, o};
+  return record(
+      "row_logsumexp", {x},
+      [](auto& fw) {
+        const Mat<T>& xv = fw.in(0);
+        fw.value().resize(xv.rows(), 1);
+        for (Eigen::Index i = 0; i < xv.rows(); ++i) fw.value()(i, 0) = stable_logsumexp(xv.row(i));
+      },
+      [](auto& bw) {
+        const Mat<T>& xv = bw.in(0);
+        const auto softmax =
+            xv.binaryExpr(bw.value().replicate(1, xv.cols()), [](T v, T lse) { return std::exp(v - lse); });
+        bw.add(0, (softmax.array().colwise() * bw.grad().col(0).array()).matrix());
+      });
 }
 
 template <class T>
 Var<T> row_max(Var<T> x) {
-  Tape<T>& t = tape_of("row_max", x);
   expect_nonempty("row_max", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value.noalias() = t.value(x.id).rowwise().maxCoeff();
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      // k tied maxima get 1/k each: the shares sum to the row's derivative
-      // along a move of all of them together, and for k = 2 each equals the
-      // midpoint of the one-sided derivatives 0 and 1, as for maximum().
-      Node<T>& n = t.node(o);
-      const Mat<T>& xv = t.value(x);
-      const auto is_max = (xv.array() == n.value.replicate(1, xv.cols()).array()).template cast<T>();
-      n.saved.noalias() = is_max.matrix().rowwise().sum();
-      n.saved.array() = t.grad(o).array() / n.saved.array();
-      t.accumulate(x, (is_max * n.saved.replicate(1, xv.cols()).array()).matrix());
-    });
-  return {&t, o};
+  return record(
+      "row_max", {x}, [](auto& fw) { fw.value().noalias() = fw.in(0).rowwise().maxCoeff(); },
+      [](auto& bw) {
+        // k tied maxima get 1/k each: the shares sum to the row's derivative
+        // along a move of all of them together, and for k = 2 each equals the
+        // midpoint of the one-sided derivatives 0 and 1, as for maximum().
+        const Mat<T>& xv = bw.in(0);
+        const auto is_max = (xv.array() == bw.value().replicate(1, xv.cols()).array()).template cast<T>();
+        Mat<T>& per_tie = bw.saved();
+        per_tie.noalias() = is_max.matrix().rowwise().sum();
+        per_tie.array() = bw.grad().array() / per_tie.array();
+        bw.add(0, (is_max * per_tie.replicate(1, xv.cols()).array()).matrix());
+      });
 }
 
 // ---------------------------------------------------------------- structure
 
 template <class T>
 Var<T> concat_cols(Var<T> a, Var<T> b) {
-  Tape<T>& t = tape_of("concat_cols", a, b);
+  expect_inputs("concat_cols", a, b);
   if (a.rows() != b.rows()) shape_error("concat_cols", a, b, "need the same number of rows");
-  const int o = t.push(t.any_requires_grad(a, b));
-  Node<T>& out = t.node(o);
-  const Mat<T>& av = t.value(a.id);
-  const Mat<T>& bv = t.value(b.id);
-  out.value.resize(av.rows(), av.cols() + bv.cols());
-  out.value.leftCols(av.cols()) = av;
-  out.value.rightCols(bv.cols()) = bv;
-  if (out.requires_grad)
-    out.backward.set([a = a.id, b = b.id, o](Tape<T>& t) {
-      const Mat<T>& g = t.grad(o);
-      if (t.requires_grad(a)) t.accumulate(a, g.leftCols(t.value(a).cols()));
-      if (t.requires_grad(b)) t.accumulate(b, g.rightCols(t.value(b).cols()));
-    });
-  return {&t, o};
+  return record(
+      "concat_cols", {a, b},
+      [](auto& fw) {
+        const Mat<T>& av = fw.in(0);
+        const Mat<T>& bv = fw.in(1);
+        fw.value().resize(av.rows(), av.cols() + bv.cols());
+        fw.value().leftCols(av.cols()) = av;
+        fw.value().rightCols(bv.cols()) = bv;
+      },
+      [](auto& bw) {
+        bw.add(0, bw.grad().leftCols(bw.in(0).cols()));
+        bw.add(1, bw.grad().rightCols(bw.in(1).cols()));
+      });
 }
 
 template <class T>
 Var<T> slice_cols(Var<T> x, Eigen::Index start, Eigen::Index count) {
-  Tape<T>& t = tape_of("slice_cols", x);
+  expect_inputs("slice_cols", x);
   if (start < 0 || count < 0 || start + count > x.cols())
     throw std::invalid_argument("slice_cols: columns [" + std::to_string(start) + ", " +
                                 std::to_string(start + count) + ") outside " + shape(x));
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.value = t.value(x.id).middleCols(start, count);
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o, start, count](Tape<T>& t) {
-      t.grad_buffer(x).middleCols(start, count) += t.grad(o);
-    });
-  return {&t, o};
+  return record(
+      "slice_cols", {x}, [start, count](auto& fw) { fw.value() = fw.in(0).middleCols(start, count); },
+      [start, count](auto& bw) { bw.buffer(0).middleCols(start, count) += bw.grad(); });
 }
 
 template <class T>
 Var<T> gather_rows(Var<T> x, std::span<const int> index) {
-  Tape<T>& t = tape_of("gather_rows", x);
+  expect_inputs("gather_rows", x);
   if (static_cast<Eigen::Index>(index.size()) != x.rows())
     throw std::invalid_argument("gather_rows: " + std::to_string(index.size()) + " indices for " + shape(x));
   for (std::size_t i = 0; i < index.size(); ++i)
     if (index[i] < 0 || index[i] >= x.cols())
       throw std::invalid_argument("gather_rows: index[" + std::to_string(i) + "] = " + std::to_string(index[i]) +
                                   " outside [0, " + std::to_string(x.cols()) + ")");
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  out.index.assign(index.begin(), index.end());
-  const Mat<T>& xv = t.value(x.id);
-  out.value.resize(xv.rows(), 1);
-  for (Eigen::Index i = 0; i < xv.rows(); ++i) out.value(i, 0) = xv(i, index[static_cast<std::size_t>(i)]);
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      Mat<T>& gx = t.grad_buffer(x);
-      const Mat<T>& g = t.grad(o);
-      const std::vector<int>& idx = t.node(o).index;
-      for (Eigen::Index i = 0; i < g.rows(); ++i) gx(i, idx[static_cast<std::size_t>(i)]) += g(i, 0);
-    });
-  return {&t, o};
+  return record(
+      "gather_rows", {x},
+      [index](auto& fw) {
+        fw.index().assign(index.begin(), index.end());
+        const Mat<T>& xv = fw.in(0);
+        fw.value().resize(xv.rows(), 1);
+        for (Eigen::Index i = 0; i < xv.rows(); ++i) fw.value()(i, 0) = xv(i, index[static_cast<std::size_t>(i)]);
+      },
+      [](auto& bw) {
+        Mat<T>& gx = bw.buffer(0);
+        const Mat<T>& g = bw.grad();
+        const std::vector<int>& idx = bw.index();
+        for (Eigen::Index i = 0; i < g.rows(); ++i) gx(i, idx[static_cast<std::size_t>(i)]) += g(i, 0);
+      });
 }
 
 template <class T>
 Var<T> detach(Var<T> x) {
-  Tape<T>& t = tape_of("detach", x);
-  const int o = t.push(false);
-  t.node(o).value = t.value(x.id);
-  return {&t, o};
+  return record_constant("detach", {x}, [](auto& fw) { fw.value() = fw.in(0); });
 }
 
 // ---------------------------------------------------------------- probability and losses
 
 template <class T>
 Var<T> log_softmax(Var<T> x) {
-  Tape<T>& t = tape_of("log_softmax", x);
-  const int o = t.push(t.any_requires_grad(x));
-  Node<T>& out = t.node(o);
-  const Mat<T>& xv = t.value(x.id);
-  out.value.resize(xv.rows(), xv.cols());
-  for (Eigen::Index i = 0; i < xv.rows(); ++i) {
-    const T m = xv.row(i).maxCoeff();
-    const T lse = m + std::log((xv.row(i).array() - m).exp().sum());
-    out.value.row(i) = (xv.row(i).array() - lse).matrix();
-  }
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<T>& t) {
-      // d/dx_j = g_j - softmax_j * sum_k g_k
-      Node<T>& n = t.node(o);
-      const Mat<T>& g = t.grad(o);
-      n.saved.noalias() = g.rowwise().sum();
-      t.accumulate(x, (g.array() - n.value.array().exp().colwise() * n.saved.col(0).array()).matrix());
-    });
-  return {&t, o};
+  return record(
+      "log_softmax", {x},
+      [](auto& fw) {
+        const Mat<T>& xv = fw.in(0);
+        Mat<T>& y = fw.value();
+        y.resize(xv.rows(), xv.cols());
+        for (Eigen::Index i = 0; i < xv.rows(); ++i) {
+          const T m = xv.row(i).maxCoeff();
+          const T lse = m + std::log((xv.row(i).array() - m).exp().sum());
+          y.row(i) = (xv.row(i).array() - lse).matrix();
+        }
+      },
+      [](auto& bw) {
+        // d/dx_j = g_j - softmax_j * sum_k g_k
+        const Mat<T>& g = bw.grad();
+        Mat<T>& g_sum = bw.saved();
+        g_sum.noalias() = g.rowwise().sum();
+        bw.add(0, (g.array() - bw.value().array().exp().colwise() * g_sum.col(0).array()).matrix());
+      });
 }
 
 template <class T>
 Var<T> mse_loss(Var<T> pred, Var<T> target) {
-  Tape<T>& t = tape_of("mse_loss", pred, target);
+  expect_inputs("mse_loss", pred, target);
   if (!same_shape(pred, target)) shape_error("mse_loss", pred, target, "need equal shapes");
-  const int o = t.push(t.any_requires_grad(pred, target));
-  Node<T>& out = t.node(o);
-  out.value.resize(1, 1);
-  out.value(0, 0) = (t.value(pred.id) - t.value(target.id)).squaredNorm() / T(pred.value().size());
-  if (out.requires_grad)
-    out.backward.set([p = pred.id, q = target.id, o](Tape<T>& t) {
-      const T c = T(2) * scalar_grad(t, o) / T(t.value(p).size());
-      if (t.requires_grad(p)) t.accumulate(p, c * (t.value(p) - t.value(q)));
-      if (t.requires_grad(q)) t.accumulate(q, c * (t.value(q) - t.value(p)));
-    });
-  return {&t, o};
+  return record(
+      "mse_loss", {pred, target},
+      [](auto& fw) {
+        fw.value().resize(1, 1);
+        fw.value()(0, 0) = (fw.in(0) - fw.in(1)).squaredNorm() / T(fw.in(0).size());
+      },
+      [](auto& bw) {
+        const T c = T(2) * bw.grad()(0, 0) / T(bw.in(0).size());
+        bw.add(0, c * (bw.in(0) - bw.in(1)));
+        bw.add(1, c * (bw.in(1) - bw.in(0)));
+      });
 }
 
 template <class T>
 Var<T> huber_loss(Var<T> pred, Var<T> target, T delta) {
-  Tape<T>& t = tape_of("huber_loss", pred, target);
+  expect_inputs("huber_loss", pred, target);
   if (!same_shape(pred, target)) shape_error("huber_loss", pred, target, "need equal shapes");
   if (!(delta > 0)) throw std::invalid_argument("huber_loss: delta = " + std::to_string(delta) + " must be > 0");
-  const int o = t.push(t.any_requires_grad(pred, target));
-  Node<T>& out = t.node(o);
-  const auto r = (t.value(pred.id) - t.value(target.id)).array();
-  const auto a = r.abs();
-  out.value.resize(1, 1);
-  out.value(0, 0) = (a <= delta).select(T(0.5) * r.square(), delta * (a - T(0.5) * delta)).sum() /
-                    T(pred.value().size());
-  if (out.requires_grad)
-    out.backward.set([p = pred.id, q = target.id, o, d = delta](Tape<T>& t) {
-      const T c = scalar_grad(t, o) / T(t.value(p).size());
-      const auto dr = (t.value(p) - t.value(q)).array().max(-d).min(d) * c;  // d huber / d r
-      if (t.requires_grad(p)) t.accumulate(p, dr.matrix());
-      if (t.requires_grad(q)) t.accumulate(q, (-dr).matrix());
-    });
-  return {&t, o};
+  return record(
+      "huber_loss", {pred, target},
+      [delta](auto& fw) {
+        const auto r = (fw.in(0) - fw.in(1)).array();
+        const auto a = r.abs();
+        fw.value().resize(1, 1);
+        fw.value()(0, 0) = (a <= delta).select(T(0.5) * r.square(), delta * (a - T(0.5) * delta)).sum() /
+                           T(fw.in(0).size());
+      },
+      [d = delta](auto& bw) {
+        const T c = bw.grad()(0, 0) / T(bw.in(0).size());
+        const auto dr = (bw.in(0) - bw.in(1)).array().max(-d).min(d) * c;  // d huber / d r
+        bw.add(0, dr.matrix());
+        bw.add(1, (-dr).matrix());
+      });
 }
 
 template <class T>
 Var<T> gaussian_log_prob(Var<T> x, Var<T> mean, Var<T> log_std) {
-  Tape<T>& t = tape_of("gaussian_log_prob", x, mean);
-  tape_of("gaussian_log_prob", x, log_std);
+  expect_inputs("gaussian_log_prob", x, mean);
+  expect_inputs("gaussian_log_prob", x, log_std);
   if (!same_shape(x, mean)) shape_error("gaussian_log_prob", x, mean, "x and mean need equal shapes");
   const bool broadcast_std = log_std.rows() == 1 && x.rows() != 1;
   if (log_std.cols() != x.cols() || (!broadcast_std && log_std.rows() != x.rows()))
     shape_error("gaussian_log_prob", x, log_std, "log_std must match x or be one row");
-  const int o = t.push(t.any_requires_grad(x, mean, log_std));
-  Node<T>& out = t.node(o);
-  const Mat<T>& xv = t.value(x.id);
-  const Mat<T>& mv = t.value(mean.id);
-  const Mat<T>& lv = t.value(log_std.id);
-  // saved = z = (x - mean) / sigma, kept for backward.
-  out.saved.resize(xv.rows(), xv.cols());
-  for (Eigen::Index j = 0; j < xv.cols(); ++j)
-    for (Eigen::Index i = 0; i < xv.rows(); ++i)
-      out.saved(i, j) = (xv(i, j) - mv(i, j)) * std::exp(-lv(broadcast_std ? 0 : i, j));
-  const T half_log_2pi = T(0.5) * std::log(T(2) * std::numbers::pi_v<T>);
-  out.value.resize(xv.rows(), 1);
-  for (Eigen::Index i = 0; i < xv.rows(); ++i) {
-    T s = 0;
-    for (Eigen::Index j = 0; j < xv.cols(); ++j)
-      s += T(-0.5) * out.saved(i, j) * out.saved(i, j) - lv(broadcast_std ? 0 : i, j) - half_log_2pi;
-    out.value(i, 0) = s;
-  }
-  if (out.requires_grad)
-    out.backward.set([x = x.id, m = mean.id, l = log_std.id, o](Tape<T>& t) {
-      const Mat<T>& z = t.node(o).saved;
-      const Mat<T>& g = t.grad(o);
-      const Mat<T>& lv = t.value(l);
-      const bool bc = lv.rows() == 1 && z.rows() != 1;
-      const bool gx = t.requires_grad(x), gm = t.requires_grad(m), gl = t.requires_grad(l);
-      Mat<T>* dx = gx ? &t.grad_buffer(x) : nullptr;
-      Mat<T>* dm = gm ? &t.grad_buffer(m) : nullptr;
-      Mat<T>* dl = gl ? &t.grad_buffer(l) : nullptr;
-      for (Eigen::Index j = 0; j < z.cols(); ++j)
-        for (Eigen::Index i = 0; i < z.rows(); ++i) {
-          const Eigen::Index li = bc ? 0 : i;
-          const T dmean = g(i, 0) * z(i, j) * std::exp(-lv(li, j));  // d/dmean = z / sigma
-          if (dx) (*dx)(i, j) -= dmean;
-          if (dm) (*dm)(i, j) += dmean;
-          if (dl) (*dl)(li, j) += g(i, 0) * (z(i, j) * z(i, j) - T(1));
+  return record(
+      "gaussian_log_prob", {x, mean, log_std},
+      [broadcast_std](auto& fw) {
+        const Mat<T>& xv = fw.in(0);
+        const Mat<T>& mv = fw.in(1);
+        const Mat<T>& lv = fw.in(2);
+        // saved = z = (x - mean) / sigma, kept for backward.
+        Mat<T>& z = fw.saved();
+        z.resize(xv.rows(), xv.cols());
+        for (Eigen::Index j = 0; j < xv.cols(); ++j)
+          for (Eigen::Index i = 0; i < xv.rows(); ++i)
+            z(i, j) = (xv(i, j) - mv(i, j)) * std::exp(-lv(broadcast_std ? 0 : i, j));
+        const T half_log_2pi = T(0.5) * std::log(T(2) * std::numbers::pi_v<T>);
+        Mat<T>& y = fw.value();
+        y.resize(xv.rows(), 1);
+        for (Eigen::Index i = 0; i < xv.rows(); ++i) {
+          T s = 0;
+          for (Eigen::Index j = 0; j < xv.cols(); ++j)
+            s += T(-0.5) * z(i, j) * z(i, j) - lv(broadcast_std ? 0 : i, j) - half_log_2pi;
+          y(i, 0) = s;
         }
-    });
-  return {&t, o};
+      },
+      [](auto& bw) {
+        const Mat<T>& z = bw.saved();
+        const Mat<T>& g = bw.grad();
+        const Mat<T>& lv = bw.in(2);
+        const bool bc = lv.rows() == 1 && z.rows() != 1;
+        Mat<T>* dx = bw.needs(0) ? &bw.buffer(0) : nullptr;
+        Mat<T>* dm = bw.needs(1) ? &bw.buffer(1) : nullptr;
+        Mat<T>* dl = bw.needs(2) ? &bw.buffer(2) : nullptr;
+        for (Eigen::Index j = 0; j < z.cols(); ++j)
+          for (Eigen::Index i = 0; i < z.rows(); ++i) {
+            const Eigen::Index li = bc ? 0 : i;
+            const T dmean = g(i, 0) * z(i, j) * std::exp(-lv(li, j));  // d/dmean = z / sigma
+            if (dx) (*dx)(i, j) -= dmean;
+            if (dm) (*dm)(i, j) += dmean;
+            if (dl) (*dl)(li, j) += g(i, 0) * (z(i, j) * z(i, j) - T(1));
+          }
+      });
 }
 
 template <class T>
 Var<T> tanh_log_det_jacobian(Var<T> u) {
-  Tape<T>& t = tape_of("tanh_log_det_jacobian", u);
-  const int o = t.push(t.any_requires_grad(u));
-  Node<T>& out = t.node(o);
-  const auto uv = t.value(u.id).array();
-  const T log2 = std::numbers::ln2_v<T>;
-  // softplus(-2u) = max(-2u, 0) + log1p(exp(-|2u|))
-  out.value.noalias() =
-      (T(2) * (log2 - uv - ((T(-2) * uv).max(T(0)) + (T(-2) * uv.abs()).exp().log1p()))).matrix().rowwise().sum();
-  if (out.requires_grad)
-    out.backward.set([u = u.id, o](Tape<T>& t) {
-      // d/du 2(log 2 - u - softplus(-2u)) = -2 tanh(u)
-      const auto uv = t.value(u).array();
-      t.accumulate(u, ((uv.tanh().colwise() * t.grad(o).col(0).array()) * T(-2)).matrix());
-    });
-  return {&t, o};
+  return record(
+      "tanh_log_det_jacobian", {u},
+      [](auto& fw) {
+        const auto uv = fw.in(0).array();
+        const T log2 = std::numbers::ln2_v<T>;
+        // softplus(-2u) = max(-2u, 0) + log1p(exp(-|2u|))
+        fw.value().noalias() =
+            (T(2) * (log2 - uv - ((T(-2) * uv).max(T(0)) + (T(-2) * uv.abs()).exp().log1p()))).matrix().rowwise().sum();
+      },
+      [](auto& bw) {
+        // d/du 2(log 2 - u - softplus(-2u)) = -2 tanh(u)
+        const auto uv = bw.in(0).array();
+        bw.add(0, ((uv.tanh().colwise() * bw.grad().col(0).array()) * T(-2)).matrix());
+      });
 }
-
-#undef AG_ACCUMULATE_SHARE
-
 // ---------------------------------------------------------------- instantiations
 
 #define AG_INSTANTIATE(T)                                                        \

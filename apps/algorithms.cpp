@@ -201,6 +201,14 @@ void validate_algo_config(const std::string& algo, const nlohmann::json& config)
   if (algo == "dqn") parse_config<rl::DqnConfig>(config, "dqn");
 }
 
+nlohmann::json resolved_algo_config(const std::string& algo, const nlohmann::json& config) {
+  check_algorithm(algo);
+  if (algo == "sac") return parse_config<rl::SacConfig>(config, "sac");
+  if (algo == "td3") return parse_config<rl::Td3Config>(config, "td3");
+  if (algo == "ppo") return parse_config<rl::PpoConfig>(config, "ppo");
+  return parse_config<rl::DqnConfig>(config, "dqn");
+}
+
 std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed) {
   check_algorithm(algo);
   if (algo == "sac") return std::make_unique<rl::SacAgent>(parse_config<rl::SacConfig>(config, "sac"), seed);

@@ -33,6 +33,10 @@ void apply_override(nlohmann::json& config, const std::string& key_value);
 // Parses and validates the configuration without building anything.
 void validate_algo_config(const std::string& algo, const nlohmann::json& config);
 
+// The configuration with every key present: a missing key takes its default,
+// as the agent would read it (std::invalid_argument on a bad value).
+nlohmann::json resolved_algo_config(const std::string& algo, const nlohmann::json& config);
+
 // Parses and validates the configuration (std::invalid_argument naming the
 // field on a bad value) and builds the agent.
 std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed);

@@ -64,6 +64,12 @@ rl::EvalSummary evaluate(const BaselineOptions& options) {
 // written as `replay` writes it, and optionally the actions, one a line, in
 // the form `replay --actions` reads back exactly.
 rl::EvalSummary run_scenario(const BaselineOptions& options) {
+  refuse_output_is_input("--out", options.out, {{"--scenario", options.scenario}});
+  if (!options.actions_out.empty()) {
+    refuse_output_is_input("--actions-out", options.actions_out, {{"--scenario", options.scenario}});
+    if (same_file(options.actions_out, options.out))
+      throw std::invalid_argument("--actions-out " + options.actions_out + ": is the same file as --out " + options.out);
+  }
   const env::Scenario scenario = env::load_scenario(options.scenario);
   env::DroneEnv environment(scenario.config, scenario.seed);
   const env::ResetResult start = environment.reset_to(scenario.layout);

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -57,6 +58,7 @@ struct ExperimentOptions {
   StudyOptions study;
   int jobs = 1;
   long checkpoint_every = 10'000;
+  bool force = false;
 };
 
 void run_experiment(ExperimentOptions& o) {
@@ -71,6 +73,22 @@ void run_experiment(ExperimentOptions& o) {
   for (const auto& r : runs) r.spec.validate();
 
   const fs::path root = fs::absolute(o.out);
+  if (fs::exists(root) && !fs::is_directory(root))
+    throw std::invalid_argument("--out " + o.out + ": exists and is not a directory");
+  // A run is complete only for the configuration it was made with: every
+  // run directory is checked against its plan before anything is written.
+  std::set<std::string> forced;
+  for (const auto& r : runs) {
+    RunOptions probe;
+    probe.resume = true;
+    const RunDirectory found = inspect_run_directory(r.spec, root / r.id, probe);
+    if (found.refusal.empty()) continue;
+    if (!o.force || !found.forceable) throw std::invalid_argument("run " + r.id + ": " + found.refusal);
+    probe.force = true;
+    const RunDirectory again = inspect_run_directory(r.spec, root / r.id, probe);
+    if (!again.refusal.empty()) throw std::invalid_argument("run " + r.id + ": " + again.refusal);
+    forced.insert(r.id);
+  }
   fs::create_directories(root / "plan");
   std::string jobs;
   for (const auto& r : runs) {
@@ -80,7 +98,8 @@ void run_experiment(ExperimentOptions& o) {
     const fs::path spec_file = root / "plan" / (flat + ".json");
     write_json_atomic(spec_file, to_json(r.spec));
     jobs += shell_quote(self_exe()) + " run --spec " + shell_quote(spec_file.string()) + " --out " +
-            shell_quote((root / r.id).string()) + " --checkpoint-every " + std::to_string(o.checkpoint_every) + "\n";
+            shell_quote((root / r.id).string()) + " --checkpoint-every " + std::to_string(o.checkpoint_every) +
+            (forced.count(r.id) ? " --force" : "") + "\n";
   }
   const fs::path jobs_file = root / "jobs.txt";
   write_file_atomic(jobs_file, jobs);
@@ -113,6 +132,7 @@ void run_experiment(ExperimentOptions& o) {
     for (std::size_t i = 0; i < runs.size(); ++i) {
       RunOptions options;
       options.resume = true;  // an interrupted study continues each run where it stopped
+      options.force = forced.count(runs[i].id) > 0;
       options.checkpoint_every = o.checkpoint_every;
       const bool ran = execute_run(runs[i].spec, root / runs[i].id, options);
       std::fprintf(stderr, "[%zu/%zu] %s %s\n", i + 1, runs.size(), runs[i].id.c_str(),
@@ -170,6 +190,9 @@ void register_experiment(CLI::App& app) {
                   "Training steps between checkpoints; started again, the study resumes each incomplete run (0: none)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--force", o->force,
+                "Start again from the start the runs whose directory holds another configuration (their job lines "
+                "carry --force); without it such a study is refused. Never deletes another run's checkpoint");
   cmd->add_option("--emit", o->emit, "Write the runs out instead: 'jobs' (one command per line) or 'slurm' (a job array)")
       ->check(CLI::IsMember({"jobs", "slurm"}));
   cmd->callback([o] { run_experiment(*o); });
@@ -184,7 +207,9 @@ void register_experiment(CLI::App& app) {
   run->add_option("--spec", r->spec, "Run spec JSON")->required()->check(CLI::ExistingFile);
   run->add_option("--out", r->out, "Run directory")->required();
   run->add_flag("--quiet", r->quiet, "No progress lines");
-  run->add_flag("--force", r->force, "Run again from the start even if complete");
+  run->add_flag("--force", r->force,
+                "Reuse the run directory: run again from the start even if it is complete, holds another "
+                "configuration or is not a run directory (never deletes another run's checkpoint)");
   run->add_option("--checkpoint-every", r->checkpoint_every,
                   "Training steps between checkpoints; an incomplete run resumes from its checkpoint (0: none)")
       ->capture_default_str()
@@ -196,6 +221,7 @@ void register_experiment(CLI::App& app) {
     options.quiet = r->quiet;
     options.resume = true;
     options.checkpoint_every = r->checkpoint_every;
+    options.inputs = {{"--spec", r->spec}};
     if (!execute_run(spec, r->out, options))
       std::fprintf(stderr, "%s is complete; skipped\n", r->out.c_str());
   });

@@ -12,6 +12,7 @@
 #include <env/scenario.hpp>
 
 #include "commands.hpp"
+#include "run_files.hpp"
 #include "step_csv.hpp"
 
 namespace ag::apps {
@@ -75,6 +76,7 @@ std::vector<env::Vec3> read_actions(const std::string& file, bool discrete) {
 }
 
 void run_replay(const ReplayOptions& opt) {
+  refuse_output_is_input("--out", opt.out, {{"--scenario", opt.scenario}, {"--actions", opt.actions}});
   const env::Scenario scenario = env::load_scenario(opt.scenario);
   const std::vector<env::Vec3> actions = read_actions(opt.actions, opt.discrete);
   env::DroneEnv e(scenario.config, scenario.seed);

@@ -94,6 +94,7 @@ void run_train(const TrainOptions& o) {
   options.quiet = o.quiet;
   options.resume = o.resume;
   options.checkpoint_every = o.checkpoint_every;
+  options.inputs = {{"--config", o.config_file}};
   if (!execute_run(spec, out, options))
     std::fprintf(stderr, "%s is complete; skipped (use --force to run it again)\n", out.c_str());
   std::printf("%s\n", out.c_str());
@@ -134,7 +135,10 @@ void register_train(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   CLI::Option* resume = cmd->add_flag(
       "--resume", o->resume, "Continue an interrupted run from its checkpoint (bit-exact); without one, start afresh");
-  cmd->add_flag("--force", o->force, "Run again from the start even if the run directory is complete")->excludes(resume);
+  cmd->add_flag("--force", o->force,
+                "Reuse the run directory: run again from the start even if it is complete, holds another "
+                "configuration or is not a run directory (never deletes another run's checkpoint)")
+      ->excludes(resume);
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
   cmd->callback([o, cmd] {
     o->trajectories_given = cmd->count("--trajectories") > 0;
@@ -147,19 +151,24 @@ void register_eval(CLI::App& app) {
     std::string run, out;
     int episodes = 40, trajectories = 4;
     EnvOptions env;
-    bool quiet = false;
+    bool quiet = false, force = false;
   };
   auto o = std::make_shared<EvalOptions>();
   CLI::App* cmd = app.add_subcommand(
       "eval", "Evaluate a trained run's weights (deterministic policy) under a given condition, without retraining");
   cmd->add_option("--run", o->run, "A complete training run directory")->required()->check(CLI::ExistingDirectory);
-  cmd->add_option("--out", o->out, "Output run directory")->required();
+  cmd->add_option("--out", o->out,
+                  "Output run directory: new, empty, or an evaluation run of the same configuration (evaluated again)")
+      ->required();
   cmd->add_option("--episodes", o->episodes, "Evaluation episodes")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--trajectories", o->trajectories, "Episodes whose trajectories are kept")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   add_env_options(cmd, o->env);
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
+  cmd->add_flag("--force", o->force,
+                "Reuse the output directory even if it holds another configuration or is not an evaluation run "
+                "(never deletes a training run's checkpoint)");
   cmd->callback([o] {
     if (!run_is_complete(o->run)) throw std::invalid_argument("--run " + o->run + ": not a complete run");
     const RunSpec source = read_run_spec(std::filesystem::path(o->run) / "config.json");
@@ -175,8 +184,10 @@ void register_eval(CLI::App& app) {
     spec.trajectories = std::min(o->trajectories, o->episodes);
     spec.weights_from = o->run;
     RunOptions options;
-    options.force = true;
+    options.force = o->force;
+    options.redo_complete = true;  // evaluating again is cheap and follows the weights as they are now
     options.quiet = o->quiet;
+    options.inputs = {{"--run", o->run}};
     execute_run(spec, o->out, options);
     std::printf("%s\n", o->out.c_str());
   });

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -138,6 +139,39 @@ void find_methods(Study& study) {
       if (m.algo == r.algo && m.preset == r.preset) r.method = m.key;
 }
 
+// A run is complete only for the configuration it was made with: a COMPLETE
+// marker with a hash must vouch for the config.json beside it (a marker
+// without one predates the hash: accepted, unchecked), and the study's plan
+// file of the run (ROOT/plan/<id, '/' as '.'>.json), if there is one, must ask
+// for that configuration. Returns why not, or "".
+std::string stale_reason(const fs::path& root, const Run& run) {
+  const json config = read_json(run.dir / "config.json");
+  std::optional<json> here;
+  try {
+    here = normalised_config(config);
+  } catch (const std::exception&) {
+  }
+  if (const auto hash = completion_hash(run.dir)) {
+    if (!here) return "config.json is not a valid run configuration, so its COMPLETE marker cannot vouch for it";
+    if (*hash != config_hash(config))
+      return "config.json is not the configuration its COMPLETE marker was written for (edited after the run?)";
+  }
+  std::string flat = run.id;
+  std::replace(flat.begin(), flat.end(), '/', '.');
+  const fs::path plan = root / "plan" / (flat + ".json");
+  if (here && fs::is_regular_file(plan)) {
+    try {
+      const json asked = normalised_config(read_json(plan));
+      if (asked != *here)
+        return "the study's plan (plan/" + flat + ".json) asks for another configuration: " +
+               describe_difference(*here, asked);
+    } catch (const std::exception& e) {
+      return "the study's plan (plan/" + flat + ".json) is not a valid run spec: " + e.what();
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 Study load_study(const fs::path& root) {
@@ -167,6 +201,10 @@ Study load_study(const fs::path& root) {
     std::string reason;
     if (!classify(run, reason)) {
       study.ignored.push_back({run.id, reason});
+      continue;
+    }
+    if (const std::string stale = stale_reason(root, run); !stale.empty()) {
+      study.ignored.push_back({run.id, stale});
       continue;
     }
     run.eval = read_score(dir / "eval.json");

@@ -17,10 +17,12 @@
 #include <type_traits>
 #include <optional>
 
+#include <set>
+#include <stdexcept>
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
-#include <stdexcept>
 
 namespace ag::apps {
 namespace fs = std::filesystem;
@@ -193,6 +195,86 @@ RunSpec run_spec_from_json(const json& j) {
   return s;
 }
 
+// ---------------------------------------------------------------- a run's identity
+
+namespace {
+
+// Integers by value whatever their JSON type; a float holding an integer
+// (200000.0) as that integer.
+json normalise_numbers(const json& j) {
+  if (j.is_object()) {
+    json out = json::object();
+    for (const auto& [key, value] : j.items()) out[key] = normalise_numbers(value);
+    return out;
+  }
+  if (j.is_array()) {
+    json out = json::array();
+    for (const auto& v : j) out.push_back(normalise_numbers(v));
+    return out;
+  }
+  if (j.is_number_unsigned() && j.get<std::uint64_t>() <= static_cast<std::uint64_t>(INT64_MAX))
+    return json(j.get<std::int64_t>());
+  if (j.is_number_float()) {
+    const double d = j.get<double>();
+    if (std::isfinite(d) && d == std::floor(d) && std::fabs(d) < 9.0e18) return json(static_cast<std::int64_t>(d));
+  }
+  return j;
+}
+
+std::string short_dump(const json& j) {
+  std::string s = j.dump();
+  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
+bool find_difference(const json& here, const json& asked, const std::string& prefix, std::string& out) {
+  if (here.is_object() && asked.is_object()) {
+    std::set<std::string> keys;
+    for (const auto& [key, value] : here.items()) keys.insert(key);
+    for (const auto& [key, value] : asked.items()) keys.insert(key);
+    for (const auto& key : keys) {
+      const std::string path = prefix.empty() ? key : prefix + "." + key;
+      if (!here.contains(key)) {
+        out = "'" + path + "' differs (absent here, " + short_dump(asked.at(key)) + " asked for)";
+        return true;
+      }
+      if (!asked.contains(key)) {
+        out = "'" + path + "' differs (" + short_dump(here.at(key)) + " here, absent from what is asked for)";
+        return true;
+      }
+      if (find_difference(here.at(key), asked.at(key), path, out)) return true;
+    }
+    return false;
+  }
+  if (here == asked) return false;
+  out = "'" + (prefix.empty() ? std::string("configuration") : prefix) + "' differs (" + short_dump(here) + " here, " +
+        short_dump(asked) + " asked for)";
+  return true;
+}
+
+}  // namespace
+
+json normalised_config(const json& config) {
+  if (!config.is_object()) throw std::invalid_argument("a run configuration must be a JSON object");
+  json j = config;
+  for (const char* provenance : {"version", "commit", "build", "provenance"}) j.erase(provenance);
+  RunSpec spec = run_spec_from_json(j);
+  if (spec.trains()) spec.algo_config = resolved_algo_config(spec.algo, spec.algo_config);
+  return normalise_numbers(to_json(spec));
+}
+
+std::string config_hash(const json& config) {
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx",
+                static_cast<unsigned long long>(nn::fnv1a64(normalised_config(config).dump())));
+  return std::string("fnv1a64:") + hex;
+}
+
+std::string describe_difference(const json& here, const json& asked) {
+  std::string out;
+  find_difference(here, asked, "", out);
+  return out;
+}
+
 // ---------------------------------------------------------------- evaluation
 
 json to_json(const EvalSummary& s) {
@@ -346,17 +428,152 @@ class RunDirectoryLock {
 
 }  // namespace
 
+// ---------------------------------------------------------------- the output directory
+
+namespace {
+
+// The files a run writes into its directory (and their temporaries).
+bool is_run_file_name(const std::string& name) {
+  auto ends_with = [&](const std::string& tail) {
+    return name.size() >= tail.size() && name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  if (ends_with(".tmp")) return true;
+  for (const char* fixed : {"config.json", "episodes.csv", "curve.csv", "weights.safetensors", kCheckpointFile,
+                            kCompleteMarker})
+    if (name == fixed) return true;
+  return (name.rfind("eval", 0) == 0 && ends_with(".json")) || (name.rfind("trajectories", 0) == 0 && ends_with(".csv"));
+}
+
+}  // namespace
+
+RunDirectory inspect_run_directory(const RunSpec& spec, const fs::path& dir, const RunOptions& options) {
+  RunDirectory r;
+  auto refuse = [&](const std::string& why, bool forceable) {
+    r.refusal = dir.string() + ": " + why;
+    r.forceable = forceable;
+    return r;
+  };
+  for (const auto& [option, input] : options.inputs) {
+    if (input.empty()) continue;
+    if (same_file(input, dir))
+      return refuse("is the input " + option + " " + input.string() +
+                        " (after resolving links); an output may never be one of the command's inputs",
+                    false);
+    std::error_code ec;
+    const fs::path resolved = fs::weakly_canonical(fs::absolute(input), ec);
+    if (!ec && is_run_file_name(resolved.filename().string()) && same_file(resolved.parent_path(), dir))
+      return refuse("the run would rewrite its input " + option + " " + input.string() +
+                        "; an output may never be one of the command's inputs",
+                    false);
+  }
+  std::error_code ec;
+  const fs::file_status status = fs::status(dir, ec);
+  if (!fs::exists(status)) return r;
+  if (!fs::is_directory(status)) return refuse("exists and is not a directory", false);
+  if (fs::is_empty(dir, ec)) return r;
+
+  const json asked = normalised_config(to_json(spec));
+  const bool asked_eval = !spec.weights_from.empty();
+  const fs::path checkpoint = dir / kCheckpointFile;
+  // A checkpoint the run would remove or replace must be this run's own.
+  const bool keeps_checkpoint = spec.trains() && options.resume && !options.force;
+  std::string checkpoint_refusal;
+  if (fs::exists(checkpoint) && !keeps_checkpoint) {
+    std::string whose = "of an interrupted training run";
+    bool ours = false;
+    if (spec.trains()) {
+      try {
+        const nn::StateDict dict = nn::load_checkpoint(checkpoint);
+        const json saved = normalised_config(json::parse(dict.get_string("run")));
+        ours = saved == asked;
+        if (!ours) whose = "of an interrupted run of another configuration: " + describe_difference(saved, asked);
+      } catch (const std::exception&) {
+        whose = "that cannot be read, so it may be another run's";
+      }
+    }
+    if (!ours)
+      checkpoint_refusal = "holds a checkpoint (" + std::string(kCheckpointFile) + ") " + whose +
+                           "; a run never deletes another run's checkpoint (not even with --force): resume that "
+                           "run, or give another directory";
+  }
+
+  std::optional<json> here;
+  std::string not_ours;
+  if (!fs::exists(dir / "config.json")) {
+    not_ours = "it holds no config.json";
+  } else {
+    try {
+      const json config = read_json(dir / "config.json");
+      if (!config.is_object() || !config.contains("version") || !config.contains("commit"))
+        not_ours = "its config.json was not written by aerograd";
+      else
+        here = normalised_config(config);
+    } catch (const std::exception&) {
+      not_ours = "its config.json is not a run configuration";
+    }
+  }
+  if (!here) {
+    if (!options.force)
+      return refuse("is not empty and is not an aerograd run directory (" + not_ours +
+                        "); give a new or empty directory, or --force to write into it anyway",
+                    true);
+    if (!checkpoint_refusal.empty()) return refuse(checkpoint_refusal, false);
+    return r;
+  }
+  const bool here_eval = here->value("weights_from", std::string()) != "";
+  if (here_eval != asked_eval && !options.force)
+    return refuse(std::string(here_eval ? "is an evaluation run directory (made by aerograd eval)"
+                                        : "is a training run directory (made by aerograd train or run)") +
+                      "; " + (asked_eval ? "eval writes" : "train and run write") +
+                      " only into a new or empty directory or a run directory of " +
+                      (asked_eval ? "an evaluation" : "a training run") + " (--force to reuse it anyway)",
+                  true);
+  const std::string difference = here_eval != asked_eval ? std::string("another kind of run") : describe_difference(*here, asked);
+  if (run_is_complete(dir)) {
+    const std::optional<std::string> hash = completion_hash(dir);
+    if (!hash) {
+      r.state = RunDirectory::State::complete_unchecked;  // a marker from before the hash: accepted
+    } else if (*hash == config_hash(to_json(spec))) {
+      r.state = RunDirectory::State::complete;
+    } else {
+      r.state = RunDirectory::State::incomplete;
+      if (!options.force)
+        return refuse("is a complete run of another configuration: " +
+                          (difference.empty() ? std::string("its COMPLETE marker was written for another "
+                                                            "configuration than its config.json now holds")
+                                              : difference) +
+                          "; give another directory, or --force to run it again",
+                      true);
+    }
+  } else {
+    r.state = RunDirectory::State::incomplete;
+    if (!difference.empty() && !options.force)
+      return refuse("is an interrupted run of another configuration: " + difference +
+                        "; give another directory, or --force to start it again",
+                    true);
+  }
+  if (!checkpoint_refusal.empty() && (options.force || (r.state != RunDirectory::State::complete &&
+                                                         r.state != RunDirectory::State::complete_unchecked)))
+    return refuse(checkpoint_refusal, false);
+  return r;
+}
+
 bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& options) {
   spec.validate();
   if (spec.trains()) validate_algo_config(spec.algo, spec.algo_config);
   if (options.checkpoint_every < 0)
     throw std::invalid_argument("checkpoint_every = " + std::to_string(options.checkpoint_every) + ": must be >= 0");
-  if (run_is_complete(dir) && !options.force) return false;
   const bool quiet = options.quiet;
   const std::string label = dir.filename().string();
   const fs::path checkpoint = dir / kCheckpointFile;
   RunDirectoryLock lock;
-  if (fs::is_directory(dir)) lock.acquire(dir);  // before the checkpoint is read
+  if (fs::is_directory(dir)) lock.acquire(dir);  // before the directory is inspected and the checkpoint read
+  const RunDirectory found = inspect_run_directory(spec, dir, options);
+  if (!found.refusal.empty()) throw std::invalid_argument(found.refusal);
+  const bool complete = found.state == RunDirectory::State::complete ||
+                        found.state == RunDirectory::State::complete_unchecked;
+  if (complete && !options.force && !options.redo_complete) return false;
+  const std::string hash = config_hash(to_json(spec));
 
   // Everything that can be refused is read and checked before the run
   // directory is created or changed.
@@ -492,7 +709,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   config["provenance"]["finished_at"] = utc_now();
   config["provenance"]["wall_seconds"] = wall;
   write_json_atomic(dir / "config.json", config);
-  mark_run_complete(dir);
+  mark_run_complete(dir, hash);
   fs::remove(checkpoint);  // the weights are the run's product; the checkpoint was only for getting there
   if (!quiet) {
     const auto s = rl::summarize(episodes);

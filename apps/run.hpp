@@ -11,7 +11,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace ag::apps {
@@ -53,15 +55,50 @@ using rl::EvalEpisode;
 using rl::EvalSummary;
 nlohmann::json to_json(const EvalSummary& s);
 
+// A run's identity: its configuration (config.json, or to_json of a spec)
+// without provenance (version, commit, build, provenance), read as a run
+// spec so that a missing key takes its default, the hyperparameters resolved
+// in full, and numbers compared by value (200000 and 200000.0 are the same).
+// std::invalid_argument when it is not a valid run configuration.
+nlohmann::json normalised_config(const nlohmann::json& config);
+// "fnv1a64:<16 hex digits>" of normalised_config(config).dump(): what COMPLETE records.
+std::string config_hash(const nlohmann::json& config);
+// The first key (in sorted order, nested keys dotted: "algo_config.gamma") at
+// which two normalised configurations differ, with both values:
+// "'steps' differs (300 here, 600 asked for)"; empty when they are equal.
+std::string describe_difference(const nlohmann::json& here, const nlohmann::json& asked);
+
 struct RunOptions {
-  bool force = false;             // run again even if the directory is complete
+  bool force = false;             // reuse the directory: run again even if complete, or if it holds
+                                  // another configuration or files of its own (never deletes
+                                  // another run's checkpoint)
   bool quiet = false;             // no progress lines
   bool resume = false;            // continue from dir/checkpoint.agck when there is one
+  bool redo_complete = false;     // a complete run of the same configuration is done again (eval)
   long checkpoint_every = 10'000;  // training steps between checkpoints; 0: none
+  // The command's inputs (option, path): none may be the run directory or a
+  // file the run writes in it.
+  std::vector<std::pair<std::string, std::filesystem::path>> inputs;
 };
 
+// What an output directory holds, checked before anything is written. A
+// run writes only into a new or empty directory, or into a run directory of
+// its own kind (config.json written by aerograd: training runs for train and
+// run, evaluation runs for eval) made with the same configuration; --force
+// lifts the last two conditions, never the rule that an output is not an input
+// nor the one that another run's checkpoint is not deleted.
+struct RunDirectory {
+  enum class State { fresh, incomplete, complete, complete_unchecked };
+  State state = State::fresh;  // complete_unchecked: a COMPLETE marker without a hash
+  std::string refusal;         // non-empty: may not write there (names the directory and why)
+  bool forceable = false;      // --force would lift the refusal
+};
+RunDirectory inspect_run_directory(const RunSpec& spec, const std::filesystem::path& dir, const RunOptions& options);
+
 // Runs (or finishes) the run in `dir`. Returns false when it was already
-// complete and `force` is off.
+// complete (for this configuration, or by a marker without a hash) and
+// `force` is off. A directory that inspect_run_directory refuses is
+// std::invalid_argument before anything is written.
 //
 // Training writes dir/checkpoint.agck every checkpoint_every steps (and
 // removes it once the run is complete). With `resume`, a run that has one

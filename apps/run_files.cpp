@@ -27,7 +27,36 @@ nlohmann::json read_json(const fs::path& file) {
 
 bool run_is_complete(const fs::path& run_dir) { return fs::exists(run_dir / kCompleteMarker); }
 
-void mark_run_complete(const fs::path& run_dir) { write_file_atomic(run_dir / kCompleteMarker, "complete\n"); }
+void mark_run_complete(const fs::path& run_dir, const std::string& config_hash) {
+  write_file_atomic(run_dir / kCompleteMarker, "complete\nconfig " + config_hash + "\n");
+}
+
+std::optional<std::string> completion_hash(const fs::path& run_dir) {
+  std::ifstream in(run_dir / kCompleteMarker);
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("config ", 0) == 0) return line.substr(7);
+  return std::nullopt;
+}
+
+bool same_file(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec)) {
+    const bool same = fs::equivalent(a, b, ec);  // also hard links
+    if (!ec) return same;
+  }
+  const fs::path ca = fs::weakly_canonical(fs::absolute(a), ec);
+  if (ec) return false;
+  const fs::path cb = fs::weakly_canonical(fs::absolute(b), ec);
+  return !ec && ca == cb;
+}
+
+void refuse_output_is_input(const std::string& out_option, const fs::path& out,
+                            const std::vector<std::pair<std::string, fs::path>>& inputs) {
+  for (const auto& [option, input] : inputs)
+    if (!input.empty() && same_file(out, input))
+      throw std::invalid_argument(out_option + " " + out.string() + ": is the input " + option + " " + input.string() +
+                                  " (after resolving links); an output may never be one of the command's inputs");
+}
 
 CsvLog::CsvLog(const fs::path& file, const std::string& header, bool append) : path_(file) {
   const bool fresh = !append || !fs::exists(file);

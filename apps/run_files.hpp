@@ -12,12 +12,17 @@
 //   eval.json            the final evaluation: per-episode results and a summary
 //   trajectories.csv     positions of the first evaluation episodes (for plots)
 //   weights.safetensors  the trained networks
-//   COMPLETE             written last; a run with it is skipped when asked again
+//   COMPLETE             written last: "complete" and the hash of the configuration
+//                        the run was made with (run.hpp: config_hash); a run with it
+//                        is skipped when asked again for that configuration
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace ag::apps {
 
@@ -28,7 +33,18 @@ nlohmann::json read_json(const std::filesystem::path& file);
 
 inline constexpr const char* kCompleteMarker = "COMPLETE";
 bool run_is_complete(const std::filesystem::path& run_dir);
-void mark_run_complete(const std::filesystem::path& run_dir);
+// Writes COMPLETE: "complete\n" then "config <hash>\n".
+void mark_run_complete(const std::filesystem::path& run_dir, const std::string& config_hash);
+// The hash a COMPLETE marker records; nullopt for a marker written before
+// markers carried one (such a run is accepted as complete, unchecked).
+std::optional<std::string> completion_hash(const std::filesystem::path& run_dir);
+
+// Whether two paths name the same file or directory once links are resolved.
+bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
+// Refuses (std::invalid_argument naming both) an output path that is one of
+// the command's inputs; `inputs` pairs each input's option with its path.
+void refuse_output_is_input(const std::string& out_option, const std::filesystem::path& out,
+                            const std::vector<std::pair<std::string, std::filesystem::path>>& inputs);
 
 // A CSV file written row by row; each row is flushed so a killed run keeps
 // every finished row. Opening truncates (a fresh run) unless `append`.

@@ -6,9 +6,15 @@
 
 #include <support/cli_runner.hpp>
 
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -378,6 +384,384 @@ TEST(Cli, ExperimentEmitsOneJobPerRunAndAMatchingSlurmArray) {
   EXPECT_EQ(std::stoul(m[2]), ids.size() - 1);
   EXPECT_NE(script.find("SLURM_ARRAY_TASK_ID"), std::string::npos);
   EXPECT_EQ(lines_of(read_file(study / "jobs.txt")).size(), ids.size());
+}
+
+// ---------------------------------------------------------------- outputs that never clobber
+
+// Every entry under `root` with its bytes, and for a file its modification
+// time and inode too: a refused command may neither change a file nor write
+// it again with the same bytes (a rename over it changes the inode).
+std::map<std::string, std::string> tree_state(const fs::path& root) {
+  std::map<std::string, std::string> state;
+  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
+    const std::string rel = fs::relative(it->path(), root).string();
+    if (it->is_symlink()) {
+      state[rel] = "<link " + fs::read_symlink(it->path()).string() + ">";
+    } else if (it->is_directory()) {
+      state[rel] = "<dir>";
+    } else {
+      struct stat st {};
+      ::stat(it->path().c_str(), &st);
+      state[rel] = read_file(it->path()) + "|mtime " + std::to_string(st.st_mtim.tv_sec) + "." +
+                   std::to_string(st.st_mtim.tv_nsec) + " inode " + std::to_string(st.st_ino);
+    }
+  }
+  return state;
+}
+
+std::string state_changes(const std::map<std::string, std::string>& before,
+                          const std::map<std::string, std::string>& after) {
+  std::string changes;
+  for (const auto& [path, bytes] : before) {
+    const auto it = after.find(path);
+    if (it == after.end()) changes += "removed: " + path + "\n";
+    else if (it->second != bytes) changes += "changed or rewritten: " + path + "\n";
+  }
+  for (const auto& [path, bytes] : after)
+    if (!before.count(path)) changes += "added: " + path + "\n";
+  return changes;
+}
+
+// A complete 300-step DQN run (tiny_dqn, seed 7) and an interrupted one
+// (its checkpoint on disk), made once per test process and copied into each
+// case's inputs.
+struct Fixtures {
+  fs::path complete, interrupted;
+  std::string failure;
+};
+
+std::string fixture_failure(const Scratch& s, const fs::path& dir) {
+  // The interrupted run: trained until its first checkpoint, then SIGKILLed.
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::vector<std::string> args = {"train", "--algo", "dqn", "--seed", "7", "--steps", "100000",
+                                           "--eval-every", "0", "--eval-episodes", "1", "--checkpoint-every", "100",
+                                           "--max-steps", "100", "--set", "warmup=50", "--set", "batch_size=16",
+                                           "--quiet", "--out", dir.string()};
+    std::vector<char*> argv{const_cast<char*>(ag::test::kAerogradBinary.c_str())};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::freopen("/dev/null", "w", stderr);
+    ::execv(ag::test::kAerogradBinary.c_str(), argv.data());
+    ::_exit(127);
+  }
+  for (int i = 0; i < 60'000 && !fs::exists(dir / "checkpoint.agck"); ++i) ::usleep(1000);
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  fs::remove(dir / "checkpoint.agck.tmp");
+  (void)s;
+  return fs::exists(dir / "checkpoint.agck") ? "" : "the interrupted fixture run has no checkpoint";
+}
+
+const Fixtures& fixtures() {
+  static const Fixtures f = [] {
+    Fixtures x;
+    static const Scratch s("CliOutputs.fixtures." + std::to_string(::getpid()));
+    const CliResult r = s.run(tiny_dqn(7, "complete"));
+    x.complete = s.work() / "complete";
+    x.interrupted = s.work() / "interrupted";
+    if (r.exit_code != 0) x.failure = "training the fixture failed: " + r.err;
+    else x.failure = fixture_failure(s, x.interrupted);
+    return x;
+  }();
+  return f;
+}
+
+const std::string kScenarioJson = R"({"obstacles": [[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]],
+ "start": [-3.0, 0.0, 0.0], "goal": [3.0, 0.0, 0.0]})";
+
+// A small study: main with DQN (`steps` steps) and A*+P, seeds 1 (or `seeds`).
+std::vector<std::string> small_study(const std::string& out, const std::string& steps, const std::string& seeds = "1") {
+  return {"experiment", "main", "--algos", "dqn", "--seeds", seeds, "--steps", steps, "--eval-every", "100",
+          "--curve-episodes", "1", "--eval-episodes", "2", "--set", "dqn.warmup=50", "--set", "dqn.batch_size=16",
+          "--out", out};
+}
+
+struct RefusedOutput {
+  std::string name;
+  // Prepares the inputs (and the working directory) and returns the command;
+  // {IN} and {OUT} as in the bad-input table.
+  std::function<std::vector<std::string>(const Scratch&)> setup;
+  std::vector<std::string> mention;
+};
+
+std::ostream& operator<<(std::ostream& os, const RefusedOutput& c) { return os << c.name; }
+
+class CliRefusedOutput : public ::testing::TestWithParam<RefusedOutput> {};
+
+void copy_run(const fs::path& from, const fs::path& to) { fs::copy(from, to, fs::copy_options::recursive); }
+
+// The command is refused (exit 2, the reason named) and nothing under the
+// test's inputs or working directory changes: no file written, rewritten,
+// added (no .tmp either) or removed.
+TEST_P(CliRefusedOutput, ExitsTwoNamesThePathAndWhyAndChangesNothing) {
+  const RefusedOutput& c = GetParam();
+  ASSERT_EQ(fixtures().failure, "");
+  const Scratch s(current_test_name());
+  write_file(s.inputs() / "scenario.json", kScenarioJson);
+  write_file(s.inputs() / "actions.txt", "0 0 0\n1 0 0\n");
+  const std::vector<std::string> args = substitute(c.setup(s), s);
+  const auto before_inputs = tree_state(s.inputs()), before_work = tree_state(s.work());
+  const CliResult r = s.run(args);
+  EXPECT_EQ(r.exit_code, 2) << "stderr: " << r.err;
+  for (const auto& m : c.mention) EXPECT_NE(r.err.find(m), std::string::npos) << "stderr lacks '" << m << "': " << r.err;
+  EXPECT_LT(lines_of(r.err).size(), 6u) << r.err;
+  EXPECT_EQ(state_changes(before_inputs, tree_state(s.inputs())), "");
+  EXPECT_EQ(state_changes(before_work, tree_state(s.work())), "");
+}
+
+std::vector<std::string> with(std::vector<std::string> args, const std::vector<std::string>& more) {
+  args.insert(args.end(), more.begin(), more.end());
+  return args;
+}
+
+std::vector<std::string> eval_into(const std::string& out, const std::vector<std::string>& more = {}) {
+  return with({"eval", "--run", "{IN}/run", "--episodes", "2", "--trajectories", "0", "--quiet", "--out", out}, more);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, CliRefusedOutput,
+    ::testing::Values(
+        RefusedOutput{"eval_out_is_its_run",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        return eval_into("{IN}/run");
+                      },
+                      {"/run", "--run", "an output may never be one of the command's inputs"}},
+        RefusedOutput{"eval_out_is_its_run_through_a_link",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        fs::create_directory_symlink(s.inputs() / "run", s.inputs() / "link");
+                        return eval_into("{IN}/link");
+                      },
+                      {"link", "--run", "after resolving links"}},
+        RefusedOutput{"eval_out_is_another_training_run",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        copy_run(fixtures().complete, s.inputs() / "other");
+                        return eval_into("{IN}/other");
+                      },
+                      {"other", "is a training run directory", "eval writes only into"}},
+        RefusedOutput{"eval_out_is_an_interrupted_run",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        copy_run(fixtures().interrupted, s.inputs() / "interrupted");
+                        return eval_into("{IN}/interrupted");
+                      },
+                      {"interrupted", "is a training run directory"}},
+        RefusedOutput{"eval_forced_into_an_interrupted_run_keeps_its_checkpoint",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        copy_run(fixtures().interrupted, s.inputs() / "interrupted");
+                        return eval_into("{IN}/interrupted", {"--force"});
+                      },
+                      {"interrupted", "checkpoint.agck", "never deletes another run's checkpoint"}},
+        RefusedOutput{"eval_with_another_condition_into_its_own_eval_run",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        const CliResult made = s.run(substitute(eval_into("{IN}/eval"), s));
+                        EXPECT_EQ(made.exit_code, 0) << made.err;
+                        return eval_into("{IN}/eval", {"--noise", "0.1"});
+                      },
+                      {"/eval", "another configuration", "'eval_env.sensor_noise' differs", "0.1"}},
+        RefusedOutput{"train_into_an_eval_run",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        const CliResult made = s.run(substitute(eval_into("{IN}/eval"), s));
+                        EXPECT_EQ(made.exit_code, 0) << made.err;
+                        return tiny_dqn(7, s.inputs().string() + "/eval");
+                      },
+                      {"/eval", "is an evaluation run directory", "train and run write only into"}},
+        RefusedOutput{"train_with_other_steps_into_a_complete_run",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        auto args = tiny_dqn(7, s.inputs().string() + "/run");
+                        args[std::find(args.begin(), args.end(), "300") - args.begin()] = "600";
+                        return args;
+                      },
+                      {"/run", "complete run of another configuration", "'steps' differs (300 here, 600 asked for)",
+                       "--force"}},
+        RefusedOutput{"train_with_other_hyperparameter_into_an_interrupted_run",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().interrupted, s.inputs() / "interrupted");
+                        return with(tiny_dqn(7, s.inputs().string() + "/interrupted"), {"--resume"});
+                      },
+                      {"interrupted", "interrupted run of another configuration", "differs"}},
+        RefusedOutput{"train_forced_into_an_interrupted_run_of_another_configuration",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().interrupted, s.inputs() / "interrupted");
+                        return with(tiny_dqn(8, s.inputs().string() + "/interrupted"), {"--force"});
+                      },
+                      {"interrupted", "checkpoint.agck", "another configuration", "differs",
+                       "never deletes another run's checkpoint"}},
+        RefusedOutput{"train_into_a_users_directory",
+                      [](const Scratch& s) {
+                        write_file(s.inputs() / "mine" / "config.json", R"({"gamma": 0.9})");
+                        write_file(s.inputs() / "mine" / "episodes.csv", "my own notes\n");
+                        return tiny_dqn(7, s.inputs().string() + "/mine");
+                      },
+                      {"mine", "not an aerograd run directory", "--force"}},
+        RefusedOutput{"train_into_the_working_directory",
+                      [](const Scratch& s) {
+                        write_file(s.work() / "notes.txt", "mine\n");
+                        return tiny_dqn(7, ".");
+                      },
+                      {".: is not empty and is not an aerograd run directory"}},
+        RefusedOutput{"train_out_is_a_file",
+                      [](const Scratch&) { return tiny_dqn(7, "{IN}/actions.txt"); },
+                      {"actions.txt", "exists and is not a directory"}},
+        RefusedOutput{"train_config_inside_the_run_it_rewrites",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        write_file(s.inputs() / "run" / "curve.csv", R"({"gamma": 0.9})");
+                        return with(tiny_dqn(7, s.inputs().string() + "/run"),
+                                    {"--force", "--config", s.inputs().string() + "/run/curve.csv"});
+                      },
+                      {"curve.csv", "would rewrite its input --config"}},
+        RefusedOutput{"run_spec_is_the_runs_own_config",
+                      [](const Scratch& s) {
+                        copy_run(fixtures().complete, s.inputs() / "run");
+                        fs::remove(s.inputs() / "run" / "COMPLETE");
+                        return std::vector<std::string>{"run", "--spec", "{IN}/run/config.json", "--quiet", "--out",
+                                                        "{IN}/run"};
+                      },
+                      {"config.json", "would rewrite its input --spec"}},
+        RefusedOutput{"replay_out_is_its_actions",
+                      [](const Scratch&) {
+                        return std::vector<std::string>{"replay", "--scenario", "{IN}/scenario.json", "--actions",
+                                                        "{IN}/actions.txt", "--out", "{IN}/actions.txt"};
+                      },
+                      {"--out", "actions.txt", "is the input --actions"}},
+        RefusedOutput{"replay_out_is_its_scenario_through_a_link",
+                      [](const Scratch& s) {
+                        fs::create_symlink(s.inputs() / "scenario.json", s.inputs() / "link.csv");
+                        return std::vector<std::string>{"replay", "--scenario", "{IN}/scenario.json", "--actions",
+                                                        "{IN}/actions.txt", "--out", "{IN}/link.csv"};
+                      },
+                      {"link.csv", "is the input --scenario", "after resolving links"}},
+        RefusedOutput{"baseline_out_is_its_scenario",
+                      [](const Scratch&) {
+                        return std::vector<std::string>{"baseline", "--scenario", "{IN}/scenario.json", "--out",
+                                                        "{IN}/scenario.json"};
+                      },
+                      {"--out", "scenario.json", "is the input --scenario"}},
+        RefusedOutput{"baseline_actions_out_is_its_out",
+                      [](const Scratch&) {
+                        return std::vector<std::string>{"baseline", "--scenario", "{IN}/scenario.json", "--out",
+                                                        "{OUT}", "--actions-out", "{OUT}"};
+                      },
+                      {"--actions-out", "same file as --out"}},
+        RefusedOutput{"experiment_with_other_steps_in_the_same_study",
+                      [](const Scratch& s) {
+                        const CliResult made = s.run(small_study((s.inputs() / "study").string(), "300"));
+                        EXPECT_EQ(made.exit_code, 0) << made.err;
+                        return small_study("{IN}/study", "600");
+                      },
+                      {"main/dqn_s1", "complete run of another configuration", "'steps' differs (300 here, 600 asked for)"}},
+        RefusedOutput{"experiment_emit_with_other_steps_in_the_same_study",
+                      [](const Scratch& s) {
+                        const CliResult made = s.run(small_study((s.inputs() / "study").string(), "300"));
+                        EXPECT_EQ(made.exit_code, 0) << made.err;
+                        return with(small_study("{IN}/study", "600"), {"--emit", "jobs"});
+                      },
+                      {"main/dqn_s1", "'steps' differs"}}),
+    [](const ::testing::TestParamInfo<RefusedOutput>& info) { return info.param.name; });
+
+// What --force allows: a complete run of another configuration is run again
+// (and its marker then vouches for the new one); the same study with other
+// steps reruns only the runs that differ.
+TEST(CliOutputs, ForceRunsAnotherConfigurationAgainAndTheMarkerFollows) {
+  ASSERT_EQ(fixtures().failure, "");
+  const Scratch s(current_test_name());
+  copy_run(fixtures().complete, s.work() / "run");
+  const std::string marker = read_file(s.work() / "run" / "COMPLETE");
+  EXPECT_EQ(marker.rfind("complete\nconfig fnv1a64:", 0), 0u) << marker;
+  auto args = tiny_dqn(7, "run");
+  args[std::find(args.begin(), args.end(), "300") - args.begin()] = "600";
+  const CliResult forced = s.run(with(args, {"--force"}));
+  ASSERT_EQ(forced.exit_code, 0) << forced.err;
+  EXPECT_EQ(json::parse(read_file(s.work() / "run" / "config.json")).at("steps"), 600);
+  EXPECT_NE(read_file(s.work() / "run" / "COMPLETE"), marker);
+  const CliResult again = s.run(args);  // now complete for 600 steps: skipped
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.err.find("skipped"), std::string::npos) << again.err;
+}
+
+TEST(CliOutputs, ExperimentWithForceRerunsOnlyTheRunsOfAnotherConfiguration) {
+  const Scratch s(current_test_name());
+  ASSERT_EQ(s.run(small_study("study", "300")).exit_code, 0);
+  const std::string astar = read_file(s.work() / "study" / "main" / "astar_s1" / "eval.json");
+  const CliResult r = s.run(with(small_study("study", "600"), {"--force"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("main/astar_s1 already complete, skipped"), std::string::npos) << r.err;
+  EXPECT_EQ(json::parse(read_file(s.work() / "study" / "main" / "dqn_s1" / "config.json")).at("steps"), 600);
+  EXPECT_EQ(read_file(s.work() / "study" / "main" / "astar_s1" / "eval.json"), astar);
+}
+
+// The configuration is compared by value and with defaults filled in: an
+// integer written as a float, or a key left out that takes its default, is
+// the same configuration, so the complete run is skipped.
+TEST(CliOutputs, SameConfigurationWrittenDifferentlyIsTheSameRun) {
+  ASSERT_EQ(fixtures().failure, "");
+  const Scratch s(current_test_name());
+  copy_run(fixtures().complete, s.work() / "run");
+  json spec = json::parse(read_file(s.work() / "run" / "config.json"));
+  for (const char* provenance : {"version", "commit", "build", "provenance"}) spec.erase(provenance);
+  spec["algo_config"]["gamma"] = 0.99;                   // the paper value, as given
+  spec["algo_config"]["reward_scale"] = 1;               // 1.0 written as an integer
+  spec["algo_config"].erase("double_dqn");               // a missing key takes its default
+  spec["train_env"]["obstacle_radius"] = spec["train_env"]["obstacle_radius"].get<double>();
+  write_file(s.inputs() / "spec.json", spec.dump());
+  const CliResult r = s.run({"run", "--spec", (s.inputs() / "spec.json").string(), "--quiet", "--out", "run"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("is complete; skipped"), std::string::npos) << r.err;
+  // ... and a real difference is one.
+  spec["algo_config"]["reward_scale"] = 2;
+  write_file(s.inputs() / "spec.json", spec.dump());
+  const CliResult other = s.run({"run", "--spec", (s.inputs() / "spec.json").string(), "--quiet", "--out", "run"});
+  EXPECT_EQ(other.exit_code, 2) << other.err;
+  EXPECT_NE(other.err.find("'algo_config.reward_scale' differs"), std::string::npos) << other.err;
+}
+
+// A COMPLETE marker written before markers carried the configuration's hash
+// (runs made by older builds, committed studies) is accepted as it was:
+// complete, its configuration not checked.
+TEST(CliOutputs, MarkerWithoutAHashIsAcceptedUnchecked) {
+  ASSERT_EQ(fixtures().failure, "");
+  const Scratch s(current_test_name());
+  copy_run(fixtures().complete, s.work() / "run");
+  write_file(s.work() / "run" / "COMPLETE", "complete\n");
+  auto args = tiny_dqn(7, "run");
+  args[std::find(args.begin(), args.end(), "300") - args.begin()] = "600";
+  const CliResult r = s.run(args);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("is complete; skipped"), std::string::npos) << r.err;
+  EXPECT_EQ(read_file(s.work() / "run" / "COMPLETE"), "complete\n");
+}
+
+// The report applies the same rule: a run whose config.json no longer is the
+// configuration its marker vouches for, or that its study's plan no longer
+// asks for, is left out and named with the reason.
+TEST(CliOutputs, ReportLeavesOutRunsThatNoLongerMatchTheirMarkerOrPlan) {
+  const Scratch s(current_test_name());
+  ASSERT_EQ(s.run(small_study("study", "300", "1,2")).exit_code, 0);
+  json plan = json::parse(read_file(s.work() / "study" / "plan" / "main.dqn_s1.json"));
+  plan["steps"] = 600;
+  write_file(s.work() / "study" / "plan" / "main.dqn_s1.json", plan.dump(2));
+  json config = json::parse(read_file(s.work() / "study" / "main" / "astar_s1" / "config.json"));
+  config["eval_episodes"] = 3;
+  write_file(s.work() / "study" / "main" / "astar_s1" / "config.json", config.dump(2));
+  const CliResult r = s.run({"report", "study", "--no-figures", "--resamples", "100"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string md = read_file(s.work() / "study" / "report" / "report.md");
+  EXPECT_NE(md.find("main/dqn_s1: the study's plan (plan/main.dqn_s1.json) asks for another configuration: 'steps' "
+                    "differs (300 here, 600 asked for)"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("main/astar_s1: config.json is not the configuration its COMPLETE marker was written for"),
+            std::string::npos)
+      << md;
 }
 
 }  // namespace

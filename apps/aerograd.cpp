@@ -6,6 +6,7 @@
 
 #include "aerograd_version.hpp"
 #include "commands.hpp"
+#include "run.hpp"
 
 #include <rl/agent.hpp>
 
@@ -57,6 +58,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);  // prints CLI11's message naming the option
     return 2;
+  } catch (const ag::apps::Interrupted& e) {
+    // SIGTERM or SIGINT: the conventional 128 + signal (143, 130), after a checkpoint.
+    std::fprintf(stderr, "aerograd: %s\n", e.what());
+    return 128 + e.signal;
   } catch (const ag::rl::NonFiniteError& e) {
     // Not bad input: training diverged. The last good checkpoint is kept.
     std::fprintf(stderr, "aerograd: training diverged: %s\n", e.what());

@@ -129,7 +129,12 @@ void run_experiment(ExperimentOptions& o) {
   std::fprintf(stderr, "experiment %s: %zu runs in %s (%d at a time)\n", o.name.c_str(), runs.size(), root.c_str(),
                o.jobs);
   if (o.jobs == 1) {
+    const StopSignals signals;  // SIGTERM/SIGINT: the run in progress checkpoints, no next run starts
     for (std::size_t i = 0; i < runs.size(); ++i) {
+      if (const int sig = stop_signal(); sig != 0)
+        throw Interrupted(sig, "experiment " + o.name + ": stopped by " + signal_name(sig) + " before run " +
+                                   std::to_string(i + 1) + " of " + std::to_string(runs.size()) +
+                                   "; start it again to continue");
       RunOptions options;
       options.resume = true;  // an interrupted study continues each run where it stopped
       options.force = forced.count(runs[i].id) > 0;

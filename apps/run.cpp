@@ -17,10 +17,12 @@
 #include <type_traits>
 #include <optional>
 
+#include <csignal>
 #include <set>
 #include <stdexcept>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -428,6 +430,42 @@ class RunDirectoryLock {
 
 }  // namespace
 
+// ---------------------------------------------------------------- stopping on a signal
+
+namespace {
+volatile std::sig_atomic_t g_stop_signal = 0;
+void record_stop_signal(int signal_number) { g_stop_signal = signal_number; }
+}  // namespace
+
+struct StopSignals::Saved {
+  struct sigaction term {}, interrupt {};
+  bool term_set = false, interrupt_set = false;
+};
+
+StopSignals::StopSignals() : saved_(new Saved) {
+  struct sigaction sa {};
+  sa.sa_handler = record_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;  // an interrupted write or fsync goes on
+  saved_->term_set = ::sigaction(SIGTERM, &sa, &saved_->term) == 0;
+  // A SIGINT ignored by whoever started us (a background job of a shell) stays ignored.
+  struct sigaction current {};
+  if (::sigaction(SIGINT, nullptr, &current) == 0 && current.sa_handler != SIG_IGN)
+    saved_->interrupt_set = ::sigaction(SIGINT, &sa, &saved_->interrupt) == 0;
+}
+
+StopSignals::~StopSignals() {
+  if (saved_->term_set) ::sigaction(SIGTERM, &saved_->term, nullptr);
+  if (saved_->interrupt_set) ::sigaction(SIGINT, &saved_->interrupt, nullptr);
+  delete saved_;
+}
+
+int stop_signal() { return g_stop_signal; }
+
+const char* signal_name(int signal_number) {
+  return signal_number == SIGTERM ? "SIGTERM" : signal_number == SIGINT ? "SIGINT" : "a signal";
+}
+
 // ---------------------------------------------------------------- the output directory
 
 namespace {
@@ -563,6 +601,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   if (spec.trains()) validate_algo_config(spec.algo, spec.algo_config);
   if (options.checkpoint_every < 0)
     throw std::invalid_argument("checkpoint_every = " + std::to_string(options.checkpoint_every) + ": must be >= 0");
+  const StopSignals signals;
   const bool quiet = options.quiet;
   const std::string label = dir.filename().string();
   const fs::path checkpoint = dir / kCheckpointFile;
@@ -673,12 +712,27 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
       long chunk = spec.steps - done_before;
       for (long period : {spec.eval_every, options.checkpoint_every})
         if (period > 0) chunk = std::min(chunk, period - done_before % period);
-      agent->train(env, chunk, callbacks);
+      // One step at a time, so that SIGTERM or SIGINT stops training after
+      // the current step (train(env, n) continues where the last call ended:
+      // the steps are the same however they are split).
+      for (long k = 0; k < chunk && stop_signal() == 0; ++k) agent->train(env, 1, callbacks);
       const long done = agent->steps_done();
       rl::require_finite_parameters(agent->parameters(), done);
-      if (spec.eval_every > 0 && (at(done, spec.eval_every) || done == spec.steps)) curve_point(done);
-      if (at(done, options.checkpoint_every) && done < spec.steps)
-        write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
+      bool checkpointed = false;
+      if (done > done_before) {
+        if (spec.eval_every > 0 && (at(done, spec.eval_every) || done == spec.steps)) curve_point(done);
+        if (at(done, options.checkpoint_every) && done < spec.steps) {
+          write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
+          checkpointed = true;
+        }
+      }
+      if (const int sig = stop_signal(); sig != 0 && done < spec.steps) {
+        if (!checkpointed)
+          write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
+        throw Interrupted(sig, dir.string() + ": stopped by " + signal_name(sig) + " after step " +
+                                   std::to_string(done) + " of " + std::to_string(spec.steps) +
+                                   "; checkpoint written, continue with --resume");
+      }
     }
     if (!quiet) progress.finish("episodes " + std::to_string(n_episodes));
     nn::save_safetensors(dir / "weights.safetensors", agent->parameters(),
@@ -716,6 +770,8 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
     std::fprintf(stderr, "%s: success %.1f%% battery %.1f%% return %.1f (%d episodes, %.1f s)\n", label.c_str(),
                  100 * s.success_rate, s.battery_used, s.mean_return, s.episodes, wall);
   }
+  if (const int sig = stop_signal(); sig != 0)
+    throw Interrupted(sig, dir.string() + ": " + signal_name(sig) + " received after training; the run completed");
   return true;
 }
 

@@ -95,6 +95,27 @@ struct RunDirectory {
 };
 RunDirectory inspect_run_directory(const RunSpec& spec, const std::filesystem::path& dir, const RunOptions& options);
 
+// SIGTERM or SIGINT received while a StopSignals is alive: training
+// finishes its current step, writes a checkpoint and throws Interrupted;
+// tools exit with 128 + the signal (143, 130).
+struct Interrupted : std::runtime_error {
+  Interrupted(int signal_number, const std::string& what) : std::runtime_error(what), signal(signal_number) {}
+  int signal;
+};
+class StopSignals {
+ public:
+  StopSignals();   // catches SIGTERM and SIGINT (an ignored SIGINT stays ignored)
+  ~StopSignals();  // restores what was there before
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct Saved;
+  Saved* saved_;
+};
+int stop_signal();  // the signal received (0: none)
+const char* signal_name(int signal);  // "SIGTERM", "SIGINT"
+
 // Runs (or finishes) the run in `dir`. Returns false when it was already
 // complete (for this configuration, or by a marker without a hash) and
 // `force` is off. A directory that inspect_run_directory refuses is
@@ -108,7 +129,9 @@ RunDirectory inspect_run_directory(const RunSpec& spec, const std::filesystem::p
 // is broken or belongs to another run configuration is refused
 // (std::runtime_error naming the file and the entry) before anything in
 // `dir` changes. A NaN or infinity in training throws rl::NonFiniteError,
-// leaving the last good checkpoint in place.
+// leaving the last good checkpoint in place. SIGTERM/SIGINT during the run:
+// training stops after its current step, a checkpoint is written and
+// Interrupted is thrown (a run past its training finishes first).
 bool execute_run(const RunSpec& spec, const std::filesystem::path& dir, const RunOptions& options);
 
 // The git commit and version compiled into the tool.

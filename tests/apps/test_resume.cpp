@@ -197,6 +197,74 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
                                            ResumeCase{"td3", 9000, 1001, "tuned"}),
                          [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.name(); });
 
+// ---------------------------------------------------------------- signals
+
+// SIGTERM (what Slurm and `kill` send first) and SIGINT (Ctrl-C): training
+// finishes its current step, writes a checkpoint and exits with 128 + the
+// signal; --resume then finishes a run byte-identical to an uninterrupted
+// one. No periodic checkpoints here (--checkpoint-every 0), so the checkpoint
+// resumed from can only be the one the signal wrote.
+struct SignalCase {
+  std::string algo;
+  long steps;
+  int signal;
+  std::string name() const { return algo + (signal == SIGTERM ? "_sigterm" : "_sigint"); }
+};
+
+std::ostream& operator<<(std::ostream& os, const SignalCase& c) { return os << c.name(); }
+
+class ResumeAfterSignal : public ::testing::TestWithParam<SignalCase> {};
+
+long lines_in(const fs::path& file) {
+  std::ifstream in(file);
+  long n = 0;
+  for (std::string line; std::getline(in, line);) ++n;
+  return n;
+}
+
+TEST_P(ResumeAfterSignal, StopsWithACheckpointAndTheConventionalCodeAndResumesByteIdentically) {
+  const SignalCase& c = GetParam();
+  const fs::path root = scratch(c.name());
+  const ResumeCase run{c.algo, c.steps, 0};
+  ASSERT_EQ(run_tool(train_args(run, root / "uninterrupted", 0), root / "uninterrupted.log"), 0)
+      << bytes_of(root / "uninterrupted.log");
+
+  // The signal lands once a few episodes are logged, after a random delay in
+  // [0, 0.3 s) (seeded, so a failure can be replayed).
+  ag::Rng rng(std::hash<std::string>{}(c.name()));
+  const fs::path part = root / "interrupted";
+  const pid_t pid = spawn(train_args(run, part, 0), root / "interrupted.log");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (lines_in(part / "episodes.csv") < 3 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(rng.uniform(0, 300))));
+  kill(pid, c.signal);
+  const std::string log_name = root / "interrupted.log";
+  ASSERT_EQ(wait_exit(pid), 128 + c.signal) << bytes_of(log_name);
+  EXPECT_NE(bytes_of(log_name).find(std::string("stopped by ") + (c.signal == SIGTERM ? "SIGTERM" : "SIGINT")),
+            std::string::npos)
+      << bytes_of(log_name);
+  ASSERT_FALSE(fs::exists(part / "COMPLETE"));
+  ASSERT_TRUE(fs::exists(part / "checkpoint.agck"));
+  for (const auto& e : fs::directory_iterator(part))
+    EXPECT_NE(e.path().extension(), ".tmp") << "left behind: " << e.path();
+
+  std::vector<std::string> resume = train_args(run, part, 0);
+  resume.push_back("--resume");
+  ASSERT_EQ(run_tool(resume, root / "resumed.log"), 0) << bytes_of(root / "resumed.log");
+  expect_same_run(root / "uninterrupted", part);
+  const json provenance = json::parse(bytes_of(part / "config.json"))["provenance"];
+  ASSERT_TRUE(provenance.contains("resumed_at")) << provenance.dump();
+  EXPECT_EQ(provenance.at("resumed_at").size(), 1u) << provenance.dump();
+}
+
+INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSignal,
+                         ::testing::Values(SignalCase{"sac", 6000, SIGTERM}, SignalCase{"ppo", 40000, SIGTERM},
+                                           SignalCase{"dqn", 12000, SIGTERM}, SignalCase{"td3", 8000, SIGTERM},
+                                           SignalCase{"sac", 6000, SIGINT}, SignalCase{"ppo", 40000, SIGINT},
+                                           SignalCase{"dqn", 12000, SIGINT}, SignalCase{"td3", 8000, SIGINT}),
+                         [](const ::testing::TestParamInfo<SignalCase>& info) { return info.param.name(); });
+
 // ---------------------------------------------------------------- experiments
 
 std::vector<std::string> study_args(const fs::path& out, int jobs) {

@@ -5,6 +5,8 @@
 #include <rl/sac.hpp>
 #include <rl/td3.hpp>
 
+#include "run_files.hpp"
+
 #include <algorithm>
 #include <climits>
 #include <cstdint>
@@ -174,7 +176,8 @@ void apply_override(nlohmann::json& config, const std::string& key_value) {
     for (const auto& [k, v] : config.items()) keys.push_back(k);
     throw std::invalid_argument("unknown hyperparameter '" + key + "' (allowed: " + joined(keys) + ")");
   }
-  nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  nlohmann::json value = nlohmann::json::parse(text, json_depth_limit("hyperparameter '" + key + "'"),
+                                               /*allow_exceptions=*/false);
   if (value.is_discarded()) {
     value = text;  // a bare word: a string
     try {

@@ -169,7 +169,8 @@ void register_baseline(CLI::App& app) {
   CLI::Option* episodes =
       cmd->add_option("--episodes", options->episodes, "number of episodes (>= 1)")->capture_default_str();
   cmd->add_option("--seed", options->seed, "environment seed (with --scenario: the random policy's)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(whole_number(0, UINT64_MAX));
   CLI::Option* obstacles = cmd->add_option("--obstacles", options->obstacles, "obstacles per arena")->capture_default_str();
   CLI::Option* reward_mode =
       cmd->add_option("--reward-mode", options->reward_mode, "full, no_energy, no_bat_scale or standard")

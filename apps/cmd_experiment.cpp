@@ -165,7 +165,9 @@ void register_experiment(CLI::App& app) {
       ->check(CLI::IsMember(experiment_names()));
   cmd->add_option("--out", o->out, "Root directory of the study's runs")->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "Comma-separated seeds (default: the paper's 42,123,456,789,1011)");
-  cmd->add_option("--steps", o->study.steps, "Training steps per run")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--steps", o->study.steps, "Training steps per run")
+      ->capture_default_str()
+      ->check(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--preset", o->presets,
                   "Hyperparameter preset, or a comma list (paper,tuned): every learned run once per preset, "
                   "its id then carrying the preset (main/sac-tuned_s42; A*+P once)")
@@ -175,7 +177,7 @@ void register_experiment(CLI::App& app) {
                   "Override a hyperparameter of one algorithm: algo.key=value, e.g. sac.auto_alpha=true (repeatable)");
   cmd->add_option("--eval-every", o->study.eval_every, "Learning-curve period in steps")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--curve-episodes", o->study.curve_episodes, "Episodes per learning-curve point")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -194,7 +196,7 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("--checkpoint-every", o->checkpoint_every,
                   "Training steps between checkpoints; started again, the study resumes each incomplete run (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_flag("--force", o->force,
                 "Start again from the start the runs whose directory holds another configuration (their job lines "
                 "carry --force); without it such a study is refused. Never deletes another run's checkpoint");
@@ -218,7 +220,7 @@ void register_experiment(CLI::App& app) {
   run->add_option("--checkpoint-every", r->checkpoint_every,
                   "Training steps between checkpoints; an incomplete run resumes from its checkpoint (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   run->callback([r] {
     const RunSpec spec = read_run_spec(r->spec);
     RunOptions options;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <set>
 
 namespace ag::apps {
 namespace {
@@ -85,6 +86,11 @@ void run_train(const TrainOptions& o) {
         throw std::invalid_argument(o.config_file + ": " + e.what());
       }
     }
+    std::set<std::string> keys;
+    for (const auto& kv : o.overrides)
+      if (!keys.insert(kv.substr(0, kv.find('='))).second)
+        throw std::invalid_argument("--set " + kv.substr(0, kv.find('=')) +
+                                    ": given twice; give each hyperparameter once");
     for (const auto& kv : o.overrides) apply_override(spec.algo_config, kv);
   }
   const std::string out =
@@ -111,14 +117,18 @@ void register_train(CLI::App& app) {
   cmd->add_option("--preset", o->preset, "Hyperparameter preset")
       ->capture_default_str()
       ->check(CLI::IsMember({"paper", "tuned"}));
-  cmd->add_option("--seed", o->seed, "Seed of the environment and the agent")->capture_default_str();
-  cmd->add_option("--steps", o->steps, "Training steps")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o->seed, "Seed of the environment and the agent")
+      ->capture_default_str()
+      ->check(whole_number(0, UINT64_MAX));
+  cmd->add_option("--steps", o->steps, "Training steps")
+      ->capture_default_str()
+      ->check(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--set", o->overrides, "Override a hyperparameter: key=value (repeatable)");
   cmd->add_option("--config", o->config_file, "JSON file of hyperparameter overrides")->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Run directory (default runs/ALGO_PRESET_sSEED)");
   cmd->add_option("--eval-every", o->eval_every, "Learning-curve evaluation period in steps (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--curve-episodes", o->curve_episodes, "Episodes per learning-curve point")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -132,7 +142,7 @@ void register_train(CLI::App& app) {
   cmd->add_option("--checkpoint-every", o->checkpoint_every,
                   "Training steps between checkpoints (OUT/checkpoint.agck, removed when the run completes; 0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   CLI::Option* resume = cmd->add_flag(
       "--resume", o->resume, "Continue an interrupted run from its checkpoint (bit-exact); without one, start afresh");
   cmd->add_flag("--force", o->force,

@@ -5,7 +5,29 @@
 // into a one-line message and exit code 2.
 #include <CLI/CLI.hpp>
 
+#include <charconv>
+#include <cstdint>
+#include <string>
+
 namespace ag::apps {
+
+// A whole number in [min, max] written as decimal digits only: no sign, no
+// exponent, no hex, nothing that a conversion would wrap (-5 as a seed) or
+// clamp (9223372036854775808 as a step count). The message names the value.
+inline CLI::Validator whole_number(std::uint64_t min, std::uint64_t max) {
+  const std::string range = "[" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  return CLI::Validator(
+      [min, max, range](std::string& text) -> std::string {
+        std::uint64_t v = 0;
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+        const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+        if (!digits || ec != std::errc() || ptr != end || v < min || v > max)
+          return "'" + text + "' is not a whole number in " + range;
+        return std::string();
+      },
+      "INT in " + range);
+}
 
 void register_replay(CLI::App& app);
 void register_baseline(CLI::App& app);

@@ -114,7 +114,8 @@ void StudyOptions::validate() const {
   for (auto seed : seeds)
     if (!seen.insert(seed).second)
       throw std::invalid_argument("seeds: seed " + std::to_string(seed) + " is listed twice");
-  if (steps < 1) throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be >= 1");
+  if (steps < 1 || steps > kMaxSteps)
+    throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be in [1, " + std::to_string(kMaxSteps) + "]");
   if (robustness_seeds < 1 || density_seeds < 1) throw std::invalid_argument("seed counts must be >= 1");
   if (presets.empty()) throw std::invalid_argument("presets: need at least one preset (allowed: paper, tuned)");
   std::set<std::string> seen_presets;
@@ -123,6 +124,10 @@ void StudyOptions::validate() const {
     if (!seen_presets.insert(p).second) throw std::invalid_argument("presets: preset '" + p + "' is listed twice");
   }
   for (const auto& a : algos) check_algorithm(a);
+  std::set<std::string> override_keys;
+  for (const auto& ov : overrides)
+    if (!override_keys.insert(ov.substr(0, ov.find('='))).second)
+      throw std::invalid_argument("--set " + ov.substr(0, ov.find('=')) + ": given twice; give each hyperparameter once");
   for (const auto& ov : overrides) {
     const auto dot = ov.substr(0, ov.find('=')).find('.');  // the dot of the key, not of the value
     if (dot == std::string::npos || dot == 0)

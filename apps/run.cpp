@@ -125,6 +125,11 @@ void RunSpec::validate() const {
   if (std::find(kPolicies.begin(), kPolicies.end(), algo) == kPolicies.end())
     throw std::invalid_argument("unknown algorithm '" + algo + "' (allowed: sac, td3, ppo, dqn, astar, random)");
   if (trains() && steps < 1) throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be >= 1");
+  if (steps > kMaxSteps)
+    throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be at most " + std::to_string(kMaxSteps));
+  if (eval_every > kMaxSteps)
+    throw std::invalid_argument("eval_every = " + std::to_string(eval_every) + ": must be at most " +
+                                std::to_string(kMaxSteps));
   if (!trains() && steps != 0 && weights_from.empty())
     throw std::invalid_argument("steps = " + std::to_string(steps) + ": " + algo + " does not train (use 0)");
   if (eval_every < 0) throw std::invalid_argument("eval_every = " + std::to_string(eval_every) + ": must be >= 0");
@@ -378,7 +383,7 @@ TrainingState read_checkpoint(const fs::path& file, const RunSpec& spec, rl::Age
   if (algo != spec.algo)
     throw std::runtime_error(file.string() + ": entry 'algo': checkpoint of a " + algo + " run, this run is " +
                              spec.algo);
-  const json saved = json::parse(dict.get_string("run"), nullptr, /*allow_exceptions=*/false);
+  const json saved = parse_json_text(dict.get_string("run"), file.string() + ": entry 'run'");
   const json wanted = to_json(spec);
   if (saved != wanted) {
     std::string field = "run";
@@ -522,7 +527,7 @@ RunDirectory inspect_run_directory(const RunSpec& spec, const fs::path& dir, con
     if (spec.trains()) {
       try {
         const nn::StateDict dict = nn::load_checkpoint(checkpoint);
-        const json saved = normalised_config(json::parse(dict.get_string("run")));
+        const json saved = normalised_config(parse_json_text(dict.get_string("run"), "checkpoint entry 'run'"));
         ours = saved == asked;
         if (!ours) whose = "of an interrupted run of another configuration: " + describe_difference(saved, asked);
       } catch (const std::exception&) {

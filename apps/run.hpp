@@ -18,6 +18,10 @@
 
 namespace ag::apps {
 
+// The most training steps (and the longest periods) a run takes: far more
+// than a run can be given time for, and far from overflowing the counters.
+inline constexpr long kMaxSteps = 1'000'000'000'000;
+
 // Everything that determines a run's results; written as config.json.
 struct RunSpec {
   std::string algo = "sac";   // sac | td3 | ppo | dqn | astar | random

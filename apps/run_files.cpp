@@ -15,11 +15,29 @@ void write_file_atomic(const fs::path& file, const std::string& text) { nn::writ
 
 void write_json_atomic(const fs::path& file, const nlohmann::json& j) { write_file_atomic(file, j.dump(2) + "\n"); }
 
+nlohmann::json::parser_callback_t json_depth_limit(const std::string& what) {
+  return [what](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
+    if ((event == nlohmann::json::parse_event_t::object_start || event == nlohmann::json::parse_event_t::array_start) &&
+        depth >= kMaxJsonDepth)
+      throw std::invalid_argument(what + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    return true;
+  };
+}
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& what) {
+  try {
+    return nlohmann::json::parse(text, json_depth_limit(what));
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(what + ": not valid JSON: " + e.what());
+  }
+}
+
 nlohmann::json read_json(const fs::path& file) {
+  if (fs::is_directory(file)) throw std::runtime_error(file.string() + ": is a directory, expected a JSON file");
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file.string() + ": cannot open");
   try {
-    return nlohmann::json::parse(in);
+    return nlohmann::json::parse(in, json_depth_limit(file.string()));
   } catch (const nlohmann::json::exception& e) {  // parse errors, and numbers beyond double such as 1e999
     throw std::runtime_error(file.string() + ": not valid JSON: " + e.what());
   }

@@ -29,7 +29,14 @@ namespace ag::apps {
 // Writes `text` to `file` atomically: file.tmp, flush and fsync, rename.
 void write_file_atomic(const std::filesystem::path& file, const std::string& text);
 void write_json_atomic(const std::filesystem::path& file, const nlohmann::json& j);
+// JSON files and texts are read at most kMaxJsonDepth arrays/objects deep
+// (deeper ones are refused naming `what`, instead of overflowing the stack
+// when they are written out again).
+inline constexpr int kMaxJsonDepth = 64;
 nlohmann::json read_json(const std::filesystem::path& file);
+nlohmann::json parse_json_text(const std::string& text, const std::string& what);  // std::invalid_argument
+// The callback that refuses deeper nesting (for nlohmann::json::parse).
+nlohmann::json::parser_callback_t json_depth_limit(const std::string& what);
 
 inline constexpr const char* kCompleteMarker = "COMPLETE";
 bool run_is_complete(const std::filesystem::path& run_dir);

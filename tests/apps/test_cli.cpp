@@ -61,6 +61,11 @@ TEST_P(CliBadInput, ExitsTwoNamesTheValueAndWritesNothing) {
   const Scratch s(current_test_name());
   write_file(s.inputs() / "bad.json", "{\"gamma\": 0.9,");  // cut off mid-object
   write_file(s.inputs() / "actions.txt", "0 0 0\n");
+  // 100,000 objects deep: enough to overflow the stack of a recursive writer.
+  std::string deep;
+  for (int i = 0; i < 100'000; ++i) deep += "{\"a\":";
+  deep += "1" + std::string(100'000, '}');
+  write_file(s.inputs() / "deep.json", deep);
   const CliResult r = s.run(substitute(c.args, s));
   EXPECT_EQ(r.exit_code, 2) << "stderr: " << r.err;
   for (const auto& m : c.mention) EXPECT_NE(r.err.find(m), std::string::npos) << "stderr lacks '" << m << "': " << r.err;
@@ -107,6 +112,35 @@ INSTANTIATE_TEST_SUITE_P(
                  {"nosuch.json"}},
         BadInput{"train_config_bad_json", train({"--algo", "dqn", "--config", "{IN}/bad.json"}), {"bad.json", "JSON"}},
         BadInput{"train_bad_seed", train({"--algo", "dqn", "--seed", "x7"}), {"--seed", "x7"}},
+        BadInput{"train_negative_seed", train({"--algo", "dqn", "--seed", "-5"}), {"--seed", "'-5'", "[0, "}},
+        BadInput{"train_overflowing_seed", train({"--algo", "dqn", "--seed", "18446744073709551616"}),
+                 {"--seed", "18446744073709551616", "18446744073709551615]"}},
+        BadInput{"train_seed_in_hex", train({"--algo", "dqn", "--seed", "0x10"}), {"--seed", "0x10"}},
+        BadInput{"baseline_negative_seed", {"baseline", "--seed", "-3", "--episodes", "1", "--json", "{OUT}"},
+                 {"--seed", "'-3'"}},
+        BadInput{"train_overflowing_steps", train({"--algo", "dqn", "--steps", "9223372036854775808"}),
+                 {"--steps", "9223372036854775808", "1000000000000]"}},
+        BadInput{"train_steps_beyond_the_limit", train({"--algo", "dqn", "--steps", "1000000000001"}),
+                 {"--steps", "1000000000001", "[1, 1000000000000]"}},
+        BadInput{"train_overflowing_checkpoint_period",
+                 train({"--algo", "dqn", "--checkpoint-every", "99999999999999999999"}),
+                 {"--checkpoint-every", "99999999999999999999"}},
+        BadInput{"train_duplicate_override", train({"--algo", "dqn", "--set", "gamma=0.9", "--set", "gamma=0.8"}),
+                 {"--set gamma", "given twice"}},
+        BadInput{"train_config_nested_too_deep", train({"--algo", "dqn", "--config", "{IN}/deep.json"}),
+                 {"deep.json", "nested deeper than 64 levels"}},
+        BadInput{"train_override_nested_too_deep",
+                 train({"--algo", "dqn", "--set", "hidden=" + std::string(50000, '[') + std::string(50000, ']')}),
+                 {"hidden", "nested deeper than 64 levels"}},
+        BadInput{"run_spec_nested_too_deep", {"run", "--spec", "{IN}/deep.json", "--out", "{OUT}"},
+                 {"deep.json", "nested deeper than 64 levels"}},
+        BadInput{"experiment_overflowing_steps",
+                 {"experiment", "main", "--steps", "9223372036854775808", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--steps", "9223372036854775808"}},
+        BadInput{"experiment_duplicate_override",
+                 {"experiment", "main", "--set", "sac.gamma=0.9", "--set", "sac.gamma=0.8", "--emit", "jobs", "--out",
+                  "{OUT}"},
+                 {"--set sac.gamma", "given twice"}},
         BadInput{"experiment_bad_seed_list",
                  {"experiment", "main", "--seeds", "42,abc", "--emit", "jobs", "--out", "{OUT}"},
                  {"abc", "42,abc"}},

@@ -176,7 +176,7 @@ void apply_override(nlohmann::json& config, const std::string& key_value) {
     for (const auto& [k, v] : config.items()) keys.push_back(k);
     throw std::invalid_argument("unknown hyperparameter '" + key + "' (allowed: " + joined(keys) + ")");
   }
-  nlohmann::json value = nlohmann::json::parse(text, json_depth_limit("hyperparameter '" + key + "'"),
+  nlohmann::json value = nlohmann::json::parse(text, json_read_limits("hyperparameter '" + key + "'"),
                                                /*allow_exceptions=*/false);
   if (value.is_discarded()) {
     value = text;  // a bare word: a string

@@ -67,6 +67,9 @@ void run_train(const TrainOptions& o) {
   spec.trajectories = o.trajectories_given ? o.trajectories : std::min(o.trajectories, o.eval_episodes);
   spec.train_env = spec.eval_env = env_config(o.env);
   if (spec.algo == "astar" || spec.algo == "random") {
+    if (!o.overrides.empty() || !o.config_file.empty())
+      throw std::invalid_argument(std::string(o.overrides.empty() ? "--config " + o.config_file : "--set " + o.overrides[0]) +
+                                  ": " + o.algo + " has no hyperparameters");
     spec.steps = 0;
   } else {
     spec.algo_config = preset_config(o.algo, o.preset);

@@ -5,6 +5,9 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <memory>
+#include <set>
+#include <vector>
 #include <sstream>
 #include <stdexcept>
 
@@ -15,18 +18,26 @@ void write_file_atomic(const fs::path& file, const std::string& text) { nn::writ
 
 void write_json_atomic(const fs::path& file, const nlohmann::json& j) { write_file_atomic(file, j.dump(2) + "\n"); }
 
-nlohmann::json::parser_callback_t json_depth_limit(const std::string& what) {
-  return [what](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
-    if ((event == nlohmann::json::parse_event_t::object_start || event == nlohmann::json::parse_event_t::array_start) &&
-        depth >= kMaxJsonDepth)
+nlohmann::json::parser_callback_t json_read_limits(const std::string& what) {
+  // The keys seen so far in each object being read (nlohmann keeps the last
+  // of two equal keys without a word).
+  auto keys = std::make_shared<std::vector<std::set<std::string>>>();
+  return [what, keys](int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using Event = nlohmann::json::parse_event_t;
+    if ((event == Event::object_start || event == Event::array_start) && depth >= kMaxJsonDepth)
       throw std::invalid_argument(what + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    if (event == Event::object_start) keys->emplace_back();
+    if (event == Event::object_end && !keys->empty()) keys->pop_back();
+    if (event == Event::key && !keys->empty() && parsed.is_string() &&
+        !keys->back().insert(parsed.get<std::string>()).second)
+      throw std::invalid_argument(what + ": key '" + parsed.get<std::string>() + "' appears twice in one object");
     return true;
   };
 }
 
 nlohmann::json parse_json_text(const std::string& text, const std::string& what) {
   try {
-    return nlohmann::json::parse(text, json_depth_limit(what));
+    return nlohmann::json::parse(text, json_read_limits(what));
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(what + ": not valid JSON: " + e.what());
   }
@@ -37,7 +48,7 @@ nlohmann::json read_json(const fs::path& file) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file.string() + ": cannot open");
   try {
-    return nlohmann::json::parse(in, json_depth_limit(file.string()));
+    return nlohmann::json::parse(in, json_read_limits(file.string()));
   } catch (const nlohmann::json::exception& e) {  // parse errors, and numbers beyond double such as 1e999
     throw std::runtime_error(file.string() + ": not valid JSON: " + e.what());
   }

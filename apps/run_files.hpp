@@ -31,12 +31,12 @@ void write_file_atomic(const std::filesystem::path& file, const std::string& tex
 void write_json_atomic(const std::filesystem::path& file, const nlohmann::json& j);
 // JSON files and texts are read at most kMaxJsonDepth arrays/objects deep
 // (deeper ones are refused naming `what`, instead of overflowing the stack
-// when they are written out again).
+// when they are written out again), and an object may not give a key twice.
 inline constexpr int kMaxJsonDepth = 64;
 nlohmann::json read_json(const std::filesystem::path& file);
 nlohmann::json parse_json_text(const std::string& text, const std::string& what);  // std::invalid_argument
-// The callback that refuses deeper nesting (for nlohmann::json::parse).
-nlohmann::json::parser_callback_t json_depth_limit(const std::string& what);
+// The callback that refuses both (for nlohmann::json::parse); one per parse.
+nlohmann::json::parser_callback_t json_read_limits(const std::string& what);
 
 inline constexpr const char* kCompleteMarker = "COMPLETE";
 bool run_is_complete(const std::filesystem::path& run_dir);

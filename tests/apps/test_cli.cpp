@@ -66,6 +66,8 @@ TEST_P(CliBadInput, ExitsTwoNamesTheValueAndWritesNothing) {
   for (int i = 0; i < 100'000; ++i) deep += "{\"a\":";
   deep += "1" + std::string(100'000, '}');
   write_file(s.inputs() / "deep.json", deep);
+  write_file(s.inputs() / "dup.json", R"({"gamma": 0.9, "gamma": 0.8})");
+  write_file(s.inputs() / "spec_dup.json", R"({"algo": "astar", "steps": 0, "eval_episodes": 2, "eval_episodes": 3})");
   const CliResult r = s.run(substitute(c.args, s));
   EXPECT_EQ(r.exit_code, 2) << "stderr: " << r.err;
   for (const auto& m : c.mention) EXPECT_NE(r.err.find(m), std::string::npos) << "stderr lacks '" << m << "': " << r.err;
@@ -134,6 +136,14 @@ INSTANTIATE_TEST_SUITE_P(
                  {"hidden", "nested deeper than 64 levels"}},
         BadInput{"run_spec_nested_too_deep", {"run", "--spec", "{IN}/deep.json", "--out", "{OUT}"},
                  {"deep.json", "nested deeper than 64 levels"}},
+        BadInput{"train_config_duplicate_key", train({"--algo", "dqn", "--config", "{IN}/dup.json"}),
+                 {"dup.json", "key 'gamma' appears twice"}},
+        BadInput{"run_spec_duplicate_key", {"run", "--spec", "{IN}/spec_dup.json", "--out", "{OUT}"},
+                 {"spec_dup.json", "key 'eval_episodes' appears twice"}},
+        BadInput{"train_override_for_astar", train({"--algo", "astar", "--set", "gamma=0.9"}),
+                 {"--set gamma=0.9", "astar has no hyperparameters"}},
+        BadInput{"train_config_for_random", train({"--algo", "random", "--config", "{IN}/dup.json"}),
+                 {"dup.json", "random has no hyperparameters"}},
         BadInput{"experiment_overflowing_steps",
                  {"experiment", "main", "--steps", "9223372036854775808", "--emit", "jobs", "--out", "{OUT}"},
                  {"--steps", "9223372036854775808"}},

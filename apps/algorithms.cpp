@@ -5,6 +5,8 @@
 #include <rl/sac.hpp>
 #include <rl/td3.hpp>
 
+#include "run_files.hpp"
+
 #include <algorithm>
 #include <climits>
 #include <cstdint>
@@ -174,7 +176,8 @@ void apply_override(nlohmann::json& config, const std::string& key_value) {
     for (const auto& [k, v] : config.items()) keys.push_back(k);
     throw std::invalid_argument("unknown hyperparameter '" + key + "' (allowed: " + joined(keys) + ")");
   }
-  nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  nlohmann::json value = nlohmann::json::parse(text, json_read_limits("hyperparameter '" + key + "'"),
+                                               /*allow_exceptions=*/false);
   if (value.is_discarded()) {
     value = text;  // a bare word: a string
     try {
@@ -199,6 +202,14 @@ void validate_algo_config(const std::string& algo, const nlohmann::json& config)
   if (algo == "td3") parse_config<rl::Td3Config>(config, "td3");
   if (algo == "ppo") parse_config<rl::PpoConfig>(config, "ppo");
   if (algo == "dqn") parse_config<rl::DqnConfig>(config, "dqn");
+}
+
+nlohmann::json resolved_algo_config(const std::string& algo, const nlohmann::json& config) {
+  check_algorithm(algo);
+  if (algo == "sac") return parse_config<rl::SacConfig>(config, "sac");
+  if (algo == "td3") return parse_config<rl::Td3Config>(config, "td3");
+  if (algo == "ppo") return parse_config<rl::PpoConfig>(config, "ppo");
+  return parse_config<rl::DqnConfig>(config, "dqn");
 }
 
 std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed) {

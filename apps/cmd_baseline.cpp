@@ -64,6 +64,12 @@ rl::EvalSummary evaluate(const BaselineOptions& options) {
 // written as `replay` writes it, and optionally the actions, one a line, in
 // the form `replay --actions` reads back exactly.
 rl::EvalSummary run_scenario(const BaselineOptions& options) {
+  refuse_output_is_input("--out", options.out, {{"--scenario", options.scenario}});
+  if (!options.actions_out.empty()) {
+    refuse_output_is_input("--actions-out", options.actions_out, {{"--scenario", options.scenario}});
+    if (same_file(options.actions_out, options.out))
+      throw std::invalid_argument("--actions-out " + options.actions_out + ": is the same file as --out " + options.out);
+  }
   const env::Scenario scenario = env::load_scenario(options.scenario);
   env::DroneEnv environment(scenario.config, scenario.seed);
   const env::ResetResult start = environment.reset_to(scenario.layout);
@@ -163,7 +169,8 @@ void register_baseline(CLI::App& app) {
   CLI::Option* episodes =
       cmd->add_option("--episodes", options->episodes, "number of episodes (>= 1)")->capture_default_str();
   cmd->add_option("--seed", options->seed, "environment seed (with --scenario: the random policy's)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(whole_number(0, UINT64_MAX));
   CLI::Option* obstacles = cmd->add_option("--obstacles", options->obstacles, "obstacles per arena")->capture_default_str();
   CLI::Option* reward_mode =
       cmd->add_option("--reward-mode", options->reward_mode, "full, no_energy, no_bat_scale or standard")

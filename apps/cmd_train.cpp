@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <set>
 
 namespace ag::apps {
 namespace {
@@ -66,6 +67,9 @@ void run_train(const TrainOptions& o) {
   spec.trajectories = o.trajectories_given ? o.trajectories : std::min(o.trajectories, o.eval_episodes);
   spec.train_env = spec.eval_env = env_config(o.env);
   if (spec.algo == "astar" || spec.algo == "random") {
+    if (!o.overrides.empty() || !o.config_file.empty())
+      throw std::invalid_argument(std::string(o.overrides.empty() ? "--config " + o.config_file : "--set " + o.overrides[0]) +
+                                  ": " + o.algo + " has no hyperparameters");
     spec.steps = 0;
   } else {
     spec.algo_config = preset_config(o.algo, o.preset);
@@ -85,6 +89,11 @@ void run_train(const TrainOptions& o) {
         throw std::invalid_argument(o.config_file + ": " + e.what());
       }
     }
+    std::set<std::string> keys;
+    for (const auto& kv : o.overrides)
+      if (!keys.insert(kv.substr(0, kv.find('='))).second)
+        throw std::invalid_argument("--set " + kv.substr(0, kv.find('=')) +
+                                    ": given twice; give each hyperparameter once");
     for (const auto& kv : o.overrides) apply_override(spec.algo_config, kv);
   }
   const std::string out =
@@ -94,6 +103,7 @@ void run_train(const TrainOptions& o) {
   options.quiet = o.quiet;
   options.resume = o.resume;
   options.checkpoint_every = o.checkpoint_every;
+  options.inputs = {{"--config", o.config_file}};
   if (!execute_run(spec, out, options))
     std::fprintf(stderr, "%s is complete; skipped (use --force to run it again)\n", out.c_str());
   std::printf("%s\n", out.c_str());
@@ -110,14 +120,18 @@ void register_train(CLI::App& app) {
   cmd->add_option("--preset", o->preset, "Hyperparameter preset")
       ->capture_default_str()
       ->check(CLI::IsMember({"paper", "tuned"}));
-  cmd->add_option("--seed", o->seed, "Seed of the environment and the agent")->capture_default_str();
-  cmd->add_option("--steps", o->steps, "Training steps")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o->seed, "Seed of the environment and the agent")
+      ->capture_default_str()
+      ->check(whole_number(0, UINT64_MAX));
+  cmd->add_option("--steps", o->steps, "Training steps")
+      ->capture_default_str()
+      ->check(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--set", o->overrides, "Override a hyperparameter: key=value (repeatable)");
   cmd->add_option("--config", o->config_file, "JSON file of hyperparameter overrides")->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Run directory (default runs/ALGO_PRESET_sSEED)");
   cmd->add_option("--eval-every", o->eval_every, "Learning-curve evaluation period in steps (0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--curve-episodes", o->curve_episodes, "Episodes per learning-curve point")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -131,10 +145,13 @@ void register_train(CLI::App& app) {
   cmd->add_option("--checkpoint-every", o->checkpoint_every,
                   "Training steps between checkpoints (OUT/checkpoint.agck, removed when the run completes; 0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   CLI::Option* resume = cmd->add_flag(
       "--resume", o->resume, "Continue an interrupted run from its checkpoint (bit-exact); without one, start afresh");
-  cmd->add_flag("--force", o->force, "Run again from the start even if the run directory is complete")->excludes(resume);
+  cmd->add_flag("--force", o->force,
+                "Reuse the run directory: run again from the start even if it is complete, holds another "
+                "configuration or is not a run directory (never deletes another run's checkpoint)")
+      ->excludes(resume);
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
   cmd->callback([o, cmd] {
     o->trajectories_given = cmd->count("--trajectories") > 0;
@@ -147,19 +164,24 @@ void register_eval(CLI::App& app) {
     std::string run, out;
     int episodes = 40, trajectories = 4;
     EnvOptions env;
-    bool quiet = false;
+    bool quiet = false, force = false;
   };
   auto o = std::make_shared<EvalOptions>();
   CLI::App* cmd = app.add_subcommand(
       "eval", "Evaluate a trained run's weights (deterministic policy) under a given condition, without retraining");
   cmd->add_option("--run", o->run, "A complete training run directory")->required()->check(CLI::ExistingDirectory);
-  cmd->add_option("--out", o->out, "Output run directory")->required();
+  cmd->add_option("--out", o->out,
+                  "Output run directory: new, empty, or an evaluation run of the same configuration (evaluated again)")
+      ->required();
   cmd->add_option("--episodes", o->episodes, "Evaluation episodes")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--trajectories", o->trajectories, "Episodes whose trajectories are kept")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   add_env_options(cmd, o->env);
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
+  cmd->add_flag("--force", o->force,
+                "Reuse the output directory even if it holds another configuration or is not an evaluation run "
+                "(never deletes a training run's checkpoint)");
   cmd->callback([o] {
     if (!run_is_complete(o->run)) throw std::invalid_argument("--run " + o->run + ": not a complete run");
     const RunSpec source = read_run_spec(std::filesystem::path(o->run) / "config.json");
@@ -175,8 +197,10 @@ void register_eval(CLI::App& app) {
     spec.trajectories = std::min(o->trajectories, o->episodes);
     spec.weights_from = o->run;
     RunOptions options;
-    options.force = true;
+    options.force = o->force;
+    options.redo_complete = true;  // evaluating again is cheap and follows the weights as they are now
     options.quiet = o->quiet;
+    options.inputs = {{"--run", o->run}};
     execute_run(spec, o->out, options);
     std::printf("%s\n", o->out.c_str());
   });

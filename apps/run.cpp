@@ -17,10 +17,14 @@
 #include <type_traits>
 #include <optional>
 
+#include <csignal>
+#include <set>
+#include <stdexcept>
+
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
-#include <stdexcept>
 
 namespace ag::apps {
 namespace fs = std::filesystem;
@@ -121,6 +125,11 @@ void RunSpec::validate() const {
   if (std::find(kPolicies.begin(), kPolicies.end(), algo) == kPolicies.end())
     throw std::invalid_argument("unknown algorithm '" + algo + "' (allowed: sac, td3, ppo, dqn, astar, random)");
   if (trains() && steps < 1) throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be >= 1");
+  if (steps > kMaxSteps)
+    throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be at most " + std::to_string(kMaxSteps));
+  if (eval_every > kMaxSteps)
+    throw std::invalid_argument("eval_every = " + std::to_string(eval_every) + ": must be at most " +
+                                std::to_string(kMaxSteps));
   if (!trains() && steps != 0 && weights_from.empty())
     throw std::invalid_argument("steps = " + std::to_string(steps) + ": " + algo + " does not train (use 0)");
   if (eval_every < 0) throw std::invalid_argument("eval_every = " + std::to_string(eval_every) + ": must be >= 0");
@@ -191,6 +200,86 @@ RunSpec run_spec_from_json(const json& j) {
   }
   s.validate();
   return s;
+}
+
+// ---------------------------------------------------------------- a run's identity
+
+namespace {
+
+// Integers by value whatever their JSON type; a float holding an integer
+// (200000.0) as that integer.
+json normalise_numbers(const json& j) {
+  if (j.is_object()) {
+    json out = json::object();
+    for (const auto& [key, value] : j.items()) out[key] = normalise_numbers(value);
+    return out;
+  }
+  if (j.is_array()) {
+    json out = json::array();
+    for (const auto& v : j) out.push_back(normalise_numbers(v));
+    return out;
+  }
+  if (j.is_number_unsigned() && j.get<std::uint64_t>() <= static_cast<std::uint64_t>(INT64_MAX))
+    return json(j.get<std::int64_t>());
+  if (j.is_number_float()) {
+    const double d = j.get<double>();
+    if (std::isfinite(d) && d == std::floor(d) && std::fabs(d) < 9.0e18) return json(static_cast<std::int64_t>(d));
+  }
+  return j;
+}
+
+std::string short_dump(const json& j) {
+  std::string s = j.dump();
+  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
+bool find_difference(const json& here, const json& asked, const std::string& prefix, std::string& out) {
+  if (here.is_object() && asked.is_object()) {
+    std::set<std::string> keys;
+    for (const auto& [key, value] : here.items()) keys.insert(key);
+    for (const auto& [key, value] : asked.items()) keys.insert(key);
+    for (const auto& key : keys) {
+      const std::string path = prefix.empty() ? key : prefix + "." + key;
+      if (!here.contains(key)) {
+        out = "'" + path + "' differs (absent here, " + short_dump(asked.at(key)) + " asked for)";
+        return true;
+      }
+      if (!asked.contains(key)) {
+        out = "'" + path + "' differs (" + short_dump(here.at(key)) + " here, absent from what is asked for)";
+        return true;
+      }
+      if (find_difference(here.at(key), asked.at(key), path, out)) return true;
+    }
+    return false;
+  }
+  if (here == asked) return false;
+  out = "'" + (prefix.empty() ? std::string("configuration") : prefix) + "' differs (" + short_dump(here) + " here, " +
+        short_dump(asked) + " asked for)";
+  return true;
+}
+
+}  // namespace
+
+json normalised_config(const json& config) {
+  if (!config.is_object()) throw std::invalid_argument("a run configuration must be a JSON object");
+  json j = config;
+  for (const char* provenance : {"version", "commit", "build", "provenance"}) j.erase(provenance);
+  RunSpec spec = run_spec_from_json(j);
+  if (spec.trains()) spec.algo_config = resolved_algo_config(spec.algo, spec.algo_config);
+  return normalise_numbers(to_json(spec));
+}
+
+std::string config_hash(const json& config) {
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx",
+                static_cast<unsigned long long>(nn::fnv1a64(normalised_config(config).dump())));
+  return std::string("fnv1a64:") + hex;
+}
+
+std::string describe_difference(const json& here, const json& asked) {
+  std::string out;
+  find_difference(here, asked, "", out);
+  return out;
 }
 
 // ---------------------------------------------------------------- evaluation
@@ -294,7 +383,7 @@ TrainingState read_checkpoint(const fs::path& file, const RunSpec& spec, rl::Age
   if (algo != spec.algo)
     throw std::runtime_error(file.string() + ": entry 'algo': checkpoint of a " + algo + " run, this run is " +
                              spec.algo);
-  const json saved = json::parse(dict.get_string("run"), nullptr, /*allow_exceptions=*/false);
+  const json saved = parse_json_text(dict.get_string("run"), file.string() + ": entry 'run'");
   const json wanted = to_json(spec);
   if (saved != wanted) {
     std::string field = "run";
@@ -346,17 +435,189 @@ class RunDirectoryLock {
 
 }  // namespace
 
+// ---------------------------------------------------------------- stopping on a signal
+
+namespace {
+volatile std::sig_atomic_t g_stop_signal = 0;
+void record_stop_signal(int signal_number) { g_stop_signal = signal_number; }
+}  // namespace
+
+struct StopSignals::Saved {
+  struct sigaction term {}, interrupt {};
+  bool term_set = false, interrupt_set = false;
+};
+
+StopSignals::StopSignals() : saved_(new Saved) {
+  struct sigaction sa {};
+  sa.sa_handler = record_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;  // an interrupted write or fsync goes on
+  saved_->term_set = ::sigaction(SIGTERM, &sa, &saved_->term) == 0;
+  // A SIGINT ignored by whoever started us (a background job of a shell) stays ignored.
+  struct sigaction current {};
+  if (::sigaction(SIGINT, nullptr, &current) == 0 && current.sa_handler != SIG_IGN)
+    saved_->interrupt_set = ::sigaction(SIGINT, &sa, &saved_->interrupt) == 0;
+}
+
+StopSignals::~StopSignals() {
+  if (saved_->term_set) ::sigaction(SIGTERM, &saved_->term, nullptr);
+  if (saved_->interrupt_set) ::sigaction(SIGINT, &saved_->interrupt, nullptr);
+  delete saved_;
+}
+
+int stop_signal() { return g_stop_signal; }
+
+const char* signal_name(int signal_number) {
+  return signal_number == SIGTERM ? "SIGTERM" : signal_number == SIGINT ? "SIGINT" : "a signal";
+}
+
+// ---------------------------------------------------------------- the output directory
+
+namespace {
+
+// The files a run writes into its directory (and their temporaries).
+bool is_run_file_name(const std::string& name) {
+  auto ends_with = [&](const std::string& tail) {
+    return name.size() >= tail.size() && name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  if (ends_with(".tmp")) return true;
+  for (const char* fixed : {"config.json", "episodes.csv", "curve.csv", "weights.safetensors", kCheckpointFile,
+                            kCompleteMarker})
+    if (name == fixed) return true;
+  return (name.rfind("eval", 0) == 0 && ends_with(".json")) || (name.rfind("trajectories", 0) == 0 && ends_with(".csv"));
+}
+
+}  // namespace
+
+RunDirectory inspect_run_directory(const RunSpec& spec, const fs::path& dir, const RunOptions& options) {
+  RunDirectory r;
+  auto refuse = [&](const std::string& why, bool forceable) {
+    r.refusal = dir.string() + ": " + why;
+    r.forceable = forceable;
+    return r;
+  };
+  for (const auto& [option, input] : options.inputs) {
+    if (input.empty()) continue;
+    if (same_file(input, dir))
+      return refuse("is the input " + option + " " + input.string() +
+                        " (after resolving links); an output may never be one of the command's inputs",
+                    false);
+    std::error_code ec;
+    const fs::path resolved = fs::weakly_canonical(fs::absolute(input), ec);
+    if (!ec && is_run_file_name(resolved.filename().string()) && same_file(resolved.parent_path(), dir))
+      return refuse("the run would rewrite its input " + option + " " + input.string() +
+                        "; an output may never be one of the command's inputs",
+                    false);
+  }
+  std::error_code ec;
+  const fs::file_status status = fs::status(dir, ec);
+  if (!fs::exists(status)) return r;
+  if (!fs::is_directory(status)) return refuse("exists and is not a directory", false);
+  if (fs::is_empty(dir, ec)) return r;
+
+  const json asked = normalised_config(to_json(spec));
+  const bool asked_eval = !spec.weights_from.empty();
+  const fs::path checkpoint = dir / kCheckpointFile;
+  // A checkpoint the run would remove or replace must be this run's own.
+  const bool keeps_checkpoint = spec.trains() && options.resume && !options.force;
+  std::string checkpoint_refusal;
+  if (fs::exists(checkpoint) && !keeps_checkpoint) {
+    std::string whose = "of an interrupted training run";
+    bool ours = false;
+    if (spec.trains()) {
+      try {
+        const nn::StateDict dict = nn::load_checkpoint(checkpoint);
+        const json saved = normalised_config(parse_json_text(dict.get_string("run"), "checkpoint entry 'run'"));
+        ours = saved == asked;
+        if (!ours) whose = "of an interrupted run of another configuration: " + describe_difference(saved, asked);
+      } catch (const std::exception&) {
+        whose = "that cannot be read, so it may be another run's";
+      }
+    }
+    if (!ours)
+      checkpoint_refusal = "holds a checkpoint (" + std::string(kCheckpointFile) + ") " + whose +
+                           "; a run never deletes another run's checkpoint (not even with --force): resume that "
+                           "run, or give another directory";
+  }
+
+  std::optional<json> here;
+  std::string not_ours;
+  if (!fs::exists(dir / "config.json")) {
+    not_ours = "it holds no config.json";
+  } else {
+    try {
+      const json config = read_json(dir / "config.json");
+      if (!config.is_object() || !config.contains("version") || !config.contains("commit"))
+        not_ours = "its config.json was not written by aerograd";
+      else
+        here = normalised_config(config);
+    } catch (const std::exception&) {
+      not_ours = "its config.json is not a run configuration";
+    }
+  }
+  if (!here) {
+    if (!options.force)
+      return refuse("is not empty and is not an aerograd run directory (" + not_ours +
+                        "); give a new or empty directory, or --force to write into it anyway",
+                    true);
+    if (!checkpoint_refusal.empty()) return refuse(checkpoint_refusal, false);
+    return r;
+  }
+  const bool here_eval = here->value("weights_from", std::string()) != "";
+  if (here_eval != asked_eval && !options.force)
+    return refuse(std::string(here_eval ? "is an evaluation run directory (made by aerograd eval)"
+                                        : "is a training run directory (made by aerograd train or run)") +
+                      "; " + (asked_eval ? "eval writes" : "train and run write") +
+                      " only into a new or empty directory or a run directory of " +
+                      (asked_eval ? "an evaluation" : "a training run") + " (--force to reuse it anyway)",
+                  true);
+  const std::string difference = here_eval != asked_eval ? std::string("another kind of run") : describe_difference(*here, asked);
+  if (run_is_complete(dir)) {
+    const std::optional<std::string> hash = completion_hash(dir);
+    if (!hash) {
+      r.state = RunDirectory::State::complete_unchecked;  // a marker from before the hash: accepted
+    } else if (*hash == config_hash(to_json(spec))) {
+      r.state = RunDirectory::State::complete;
+    } else {
+      r.state = RunDirectory::State::incomplete;
+      if (!options.force)
+        return refuse("is a complete run of another configuration: " +
+                          (difference.empty() ? std::string("its COMPLETE marker was written for another "
+                                                            "configuration than its config.json now holds")
+                                              : difference) +
+                          "; give another directory, or --force to run it again",
+                      true);
+    }
+  } else {
+    r.state = RunDirectory::State::incomplete;
+    if (!difference.empty() && !options.force)
+      return refuse("is an interrupted run of another configuration: " + difference +
+                        "; give another directory, or --force to start it again",
+                    true);
+  }
+  if (!checkpoint_refusal.empty() && (options.force || (r.state != RunDirectory::State::complete &&
+                                                         r.state != RunDirectory::State::complete_unchecked)))
+    return refuse(checkpoint_refusal, false);
+  return r;
+}
+
 bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& options) {
   spec.validate();
   if (spec.trains()) validate_algo_config(spec.algo, spec.algo_config);
   if (options.checkpoint_every < 0)
     throw std::invalid_argument("checkpoint_every = " + std::to_string(options.checkpoint_every) + ": must be >= 0");
-  if (run_is_complete(dir) && !options.force) return false;
+  const StopSignals signals;
   const bool quiet = options.quiet;
   const std::string label = dir.filename().string();
   const fs::path checkpoint = dir / kCheckpointFile;
   RunDirectoryLock lock;
-  if (fs::is_directory(dir)) lock.acquire(dir);  // before the checkpoint is read
+  if (fs::is_directory(dir)) lock.acquire(dir);  // before the directory is inspected and the checkpoint read
+  const RunDirectory found = inspect_run_directory(spec, dir, options);
+  if (!found.refusal.empty()) throw std::invalid_argument(found.refusal);
+  const bool complete = found.state == RunDirectory::State::complete ||
+                        found.state == RunDirectory::State::complete_unchecked;
+  if (complete && !options.force && !options.redo_complete) return false;
+  const std::string hash = config_hash(to_json(spec));
 
   // Everything that can be refused is read and checked before the run
   // directory is created or changed.
@@ -456,12 +717,27 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
       long chunk = spec.steps - done_before;
       for (long period : {spec.eval_every, options.checkpoint_every})
         if (period > 0) chunk = std::min(chunk, period - done_before % period);
-      agent->train(env, chunk, callbacks);
+      // One step at a time, so that SIGTERM or SIGINT stops training after
+      // the current step (train(env, n) continues where the last call ended:
+      // the steps are the same however they are split).
+      for (long k = 0; k < chunk && stop_signal() == 0; ++k) agent->train(env, 1, callbacks);
       const long done = agent->steps_done();
       rl::require_finite_parameters(agent->parameters(), done);
-      if (spec.eval_every > 0 && (at(done, spec.eval_every) || done == spec.steps)) curve_point(done);
-      if (at(done, options.checkpoint_every) && done < spec.steps)
-        write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
+      bool checkpointed = false;
+      if (done > done_before) {
+        if (spec.eval_every > 0 && (at(done, spec.eval_every) || done == spec.steps)) curve_point(done);
+        if (at(done, options.checkpoint_every) && done < spec.steps) {
+          write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
+          checkpointed = true;
+        }
+      }
+      if (const int sig = stop_signal(); sig != 0 && done < spec.steps) {
+        if (!checkpointed)
+          write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
+        throw Interrupted(sig, dir.string() + ": stopped by " + signal_name(sig) + " after step " +
+                                   std::to_string(done) + " of " + std::to_string(spec.steps) +
+                                   "; checkpoint written, continue with --resume");
+      }
     }
     if (!quiet) progress.finish("episodes " + std::to_string(n_episodes));
     nn::save_safetensors(dir / "weights.safetensors", agent->parameters(),
@@ -492,13 +768,15 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   config["provenance"]["finished_at"] = utc_now();
   config["provenance"]["wall_seconds"] = wall;
   write_json_atomic(dir / "config.json", config);
-  mark_run_complete(dir);
+  mark_run_complete(dir, hash);
   fs::remove(checkpoint);  // the weights are the run's product; the checkpoint was only for getting there
   if (!quiet) {
     const auto s = rl::summarize(episodes);
     std::fprintf(stderr, "%s: success %.1f%% battery %.1f%% return %.1f (%d episodes, %.1f s)\n", label.c_str(),
                  100 * s.success_rate, s.battery_used, s.mean_return, s.episodes, wall);
   }
+  if (const int sig = stop_signal(); sig != 0)
+    throw Interrupted(sig, dir.string() + ": " + signal_name(sig) + " received after training; the run completed");
   return true;
 }
 

@@ -5,6 +5,9 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <memory>
+#include <set>
+#include <vector>
 #include <sstream>
 #include <stdexcept>
 
@@ -15,11 +18,37 @@ void write_file_atomic(const fs::path& file, const std::string& text) { nn::writ
 
 void write_json_atomic(const fs::path& file, const nlohmann::json& j) { write_file_atomic(file, j.dump(2) + "\n"); }
 
+nlohmann::json::parser_callback_t json_read_limits(const std::string& what) {
+  // The keys seen so far in each object being read (nlohmann keeps the last
+  // of two equal keys without a word).
+  auto keys = std::make_shared<std::vector<std::set<std::string>>>();
+  return [what, keys](int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using Event = nlohmann::json::parse_event_t;
+    if ((event == Event::object_start || event == Event::array_start) && depth >= kMaxJsonDepth)
+      throw std::invalid_argument(what + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    if (event == Event::object_start) keys->emplace_back();
+    if (event == Event::object_end && !keys->empty()) keys->pop_back();
+    if (event == Event::key && !keys->empty() && parsed.is_string() &&
+        !keys->back().insert(parsed.get<std::string>()).second)
+      throw std::invalid_argument(what + ": key '" + parsed.get<std::string>() + "' appears twice in one object");
+    return true;
+  };
+}
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& what) {
+  try {
+    return nlohmann::json::parse(text, json_read_limits(what));
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(what + ": not valid JSON: " + e.what());
+  }
+}
+
 nlohmann::json read_json(const fs::path& file) {
+  if (fs::is_directory(file)) throw std::runtime_error(file.string() + ": is a directory, expected a JSON file");
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file.string() + ": cannot open");
   try {
-    return nlohmann::json::parse(in);
+    return nlohmann::json::parse(in, json_read_limits(file.string()));
   } catch (const nlohmann::json::exception& e) {  // parse errors, and numbers beyond double such as 1e999
     throw std::runtime_error(file.string() + ": not valid JSON: " + e.what());
   }
@@ -27,7 +56,36 @@ nlohmann::json read_json(const fs::path& file) {
 
 bool run_is_complete(const fs::path& run_dir) { return fs::exists(run_dir / kCompleteMarker); }
 
-void mark_run_complete(const fs::path& run_dir) { write_file_atomic(run_dir / kCompleteMarker, "complete\n"); }
+void mark_run_complete(const fs::path& run_dir, const std::string& config_hash) {
+  write_file_atomic(run_dir / kCompleteMarker, "complete\nconfig " + config_hash + "\n");
+}
+
+std::optional<std::string> completion_hash(const fs::path& run_dir) {
+  std::ifstream in(run_dir / kCompleteMarker);
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("config ", 0) == 0) return line.substr(7);
+  return std::nullopt;
+}
+
+bool same_file(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec)) {
+    const bool same = fs::equivalent(a, b, ec);  // also hard links
+    if (!ec) return same;
+  }
+  const fs::path ca = fs::weakly_canonical(fs::absolute(a), ec);
+  if (ec) return false;
+  const fs::path cb = fs::weakly_canonical(fs::absolute(b), ec);
+  return !ec && ca == cb;
+}
+
+void refuse_output_is_input(const std::string& out_option, const fs::path& out,
+                            const std::vector<std::pair<std::string, fs::path>>& inputs) {
+  for (const auto& [option, input] : inputs)
+    if (!input.empty() && same_file(out, input))
+      throw std::invalid_argument(out_option + " " + out.string() + ": is the input " + option + " " + input.string() +
+                                  " (after resolving links); an output may never be one of the command's inputs");
+}
 
 CsvLog::CsvLog(const fs::path& file, const std::string& header, bool append) : path_(file) {
   const bool fresh = !append || !fs::exists(file);

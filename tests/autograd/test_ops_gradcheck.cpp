@@ -12,6 +12,13 @@
 #include "tape_test_util.hpp"
 
 namespace {
+
+// The reference sums use std::exp per element: Eigen's vectorised exp trips a
+// false -Wuninitialized in GCC 12's AVX-512 intrinsics.
+template <typename Derived>
+double sum_exp(const Eigen::MatrixBase<Derived>& m) {
+  return m.unaryExpr([](double v) { return std::exp(v); }).sum();
+}
 using ag::Mat;
 using ag::Parameter;
 using ag::Tape;
@@ -292,11 +299,11 @@ TEST(OpsGradcheck, LogsumexpWholeAndPerRow) {
   EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::logsumexp(t.param(x)); }, {&x}));
   EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::row_logsumexp(t.param(x)); }, {&x}));
   Tape<double> t;
-  EXPECT_NEAR(ag::logsumexp(t.constant(x.value)).item(), std::log(x.value.array().exp().sum()), 1e-12);
+  EXPECT_NEAR(ag::logsumexp(t.constant(x.value)).item(), std::log(sum_exp(x.value)), 1e-12);
   const Mat<double> rows = ag::row_logsumexp(t.constant(x.value)).value();
   ASSERT_EQ(rows.rows(), 3);
   ASSERT_EQ(rows.cols(), 1);
-  for (Eigen::Index i = 0; i < 3; ++i) EXPECT_NEAR(rows(i), std::log(x.value.row(i).array().exp().sum()), 1e-12);
+  for (Eigen::Index i = 0; i < 3; ++i) EXPECT_NEAR(rows(i), std::log(sum_exp(x.value.row(i))), 1e-12);
   // log_softmax is x minus the row's logsumexp.
   const Mat<double> via_lse = x.value - rows.replicate(1, 5);
   EXPECT_LT(ag::test::max_abs_diff(ag::log_softmax(t.constant(x.value)).value(), via_lse), 1e-12);
@@ -310,10 +317,10 @@ TEST(OpsGradcheck, LogsumexpOfLargeAndInfiniteInputs) {
   EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::row_logsumexp(t.param(x)); }, {&x}));
   EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::logsumexp(t.param(x)); }, {&x}));
   Tape<double> t;
-  EXPECT_NEAR(ag::logsumexp(t.constant(large)).item(), 1000.0 + std::log(small.array().exp().sum()), 1e-10);
+  EXPECT_NEAR(ag::logsumexp(t.constant(large)).item(), 1000.0 + std::log(sum_exp(small)), 1e-10);
   const Mat<double> rows = ag::row_logsumexp(t.constant(large)).value();
   for (Eigen::Index i = 0; i < 3; ++i)
-    EXPECT_NEAR(rows(i), 1000.0 + std::log(small.row(i).array().exp().sum()), 1e-10);
+    EXPECT_NEAR(rows(i), 1000.0 + std::log(sum_exp(small.row(i))), 1e-10);
   // A row of -inf (every probability 0) gives -inf; a +inf gives +inf.
   Mat<double> inf_rows(2, 3);
   inf_rows << -INFINITY, -INFINITY, -INFINITY, 1.0, INFINITY, 2.0;
@@ -490,7 +497,7 @@ TEST(OpsGradcheck, LogSoftmax) {
   Tape<double> t;
   const Mat<double> y = ag::log_softmax(t.constant(x.value)).value();
   for (Eigen::Index i = 0; i < 3; ++i) {
-    const double log_z = std::log(x.value.row(i).array().exp().sum());  // direct, no max shift
+    const double log_z = std::log(sum_exp(x.value.row(i)));  // direct, no max shift
     for (Eigen::Index j = 0; j < 5; ++j) EXPECT_NEAR(y(i, j), x.value(i, j) - log_z, 1e-12) << i << "," << j;
   }
 }
@@ -504,7 +511,7 @@ TEST(OpsGradcheck, LogSoftmaxOfLargeInputsStaysFinite) {
   ASSERT_TRUE(y.allFinite()) << y;
   // log_softmax(x + c) = log_softmax(x): compare with the direct formula on the unshifted values.
   for (Eigen::Index i = 0; i < 3; ++i) {
-    const double log_z = std::log(small.row(i).array().exp().sum());
+    const double log_z = std::log(sum_exp(small.row(i)));
     for (Eigen::Index j = 0; j < 4; ++j) EXPECT_NEAR(y(i, j), small(i, j) - log_z, 1e-10);
   }
 }

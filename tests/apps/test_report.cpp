@@ -733,13 +733,47 @@ TEST(Report, CompareSetsTheOtherStudysClaimsBesideAndRecordsItsRelativeRoot) {
 // What differs between a committed report directory and one redone from the
 // same runs: report.md, report.json, claims.md and every figure's .dat and .gp
 // (the set of them too). PNGs are not compared (they depend on gnuplot's build).
+// True when a and b hold the same keys, strings, integers and booleans, and
+// floating-point numbers within a few units in the last place.
+bool same_json_up_to_last_bits(const nlohmann::json& a, const nlohmann::json& b) {
+  if (a.is_number_float() || b.is_number_float()) {
+    if (!a.is_number() || !b.is_number()) return false;
+    const double x = a.get<double>(), y = b.get<double>();
+    return x == y || std::abs(x - y) <= 1e-13 * std::max(std::abs(x), std::abs(y));
+  }
+  if (a.type() != b.type() || a.size() != b.size()) return false;
+  if (a.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it)
+      if (!b.contains(it.key()) || !same_json_up_to_last_bits(it.value(), b.at(it.key()))) return false;
+    return true;
+  }
+  if (a.is_array()) {
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (!same_json_up_to_last_bits(a[i], b[i])) return false;
+    return true;
+  }
+  return a == b;
+}
+
 std::vector<std::string> report_differences(const fs::path& committed, const fs::path& redone) {
   std::vector<std::string> diffs;
   for (const char* f : {"report.md", "report.json", "claims.md"}) {
-    if (!fs::exists(committed / f))
+    if (!fs::exists(committed / f)) {
       diffs.push_back(std::string(f) + ": not committed");
-    else if (slurp(committed / f) != slurp(redone / f))
-      diffs.push_back(std::string(f) + ": differs");
+      continue;
+    }
+    if (slurp(committed / f) == slurp(redone / f)) continue;
+#if defined(__clang__)
+    // The committed reports are made by the GCC build, which redoes them byte
+    // for byte. A clang build (the sanitizer build) rounds a few p-values
+    // differently in their last bit; report.json writes every double in full,
+    // so there it is compared number by number. report.md and claims.md, which
+    // print those numbers rounded, still have to match byte for byte.
+    if (std::string(f) == "report.json" &&
+        same_json_up_to_last_bits(nlohmann::json::parse(slurp(committed / f)), nlohmann::json::parse(slurp(redone / f))))
+      continue;
+#endif
+    diffs.push_back(std::string(f) + ": differs");
   }
   auto figure_files = [](const fs::path& dir) {
     std::set<std::string> names;

@@ -453,19 +453,6 @@ std::map<std::string, std::string> tree_state(const fs::path& root) {
   return state;
 }
 
-std::string state_changes(const std::map<std::string, std::string>& before,
-                          const std::map<std::string, std::string>& after) {
-  std::string changes;
-  for (const auto& [path, bytes] : before) {
-    const auto it = after.find(path);
-    if (it == after.end()) changes += "removed: " + path + "\n";
-    else if (it->second != bytes) changes += "changed or rewritten: " + path + "\n";
-  }
-  for (const auto& [path, bytes] : after)
-    if (!before.count(path)) changes += "added: " + path + "\n";
-  return changes;
-}
-
 // A complete 300-step DQN run (tiny_dqn, seed 7) and an interrupted one
 // (its checkpoint on disk), made once per test process and copied into each
 // case's inputs.
@@ -551,8 +538,8 @@ TEST_P(CliRefusedOutput, ExitsTwoNamesThePathAndWhyAndChangesNothing) {
   EXPECT_EQ(r.exit_code, 2) << "stderr: " << r.err;
   for (const auto& m : c.mention) EXPECT_NE(r.err.find(m), std::string::npos) << "stderr lacks '" << m << "': " << r.err;
   EXPECT_LT(lines_of(r.err).size(), 6u) << r.err;
-  EXPECT_EQ(state_changes(before_inputs, tree_state(s.inputs())), "");
-  EXPECT_EQ(state_changes(before_work, tree_state(s.work())), "");
+  EXPECT_EQ(ag::test::tree_changes(before_inputs, tree_state(s.inputs())), "");
+  EXPECT_EQ(ag::test::tree_changes(before_work, tree_state(s.work())), "");
 }
 
 std::vector<std::string> with(std::vector<std::string> args, const std::vector<std::string>& more) {

@@ -149,6 +149,19 @@ std::vector<std::string> train_args(const ResumeCase& c, const fs::path& out, lo
   return args;
 }
 
+// Resumes the interrupted run in `part`: it must end byte-identical to
+// root/uninterrupted, its provenance recording exactly one resume.
+void expect_resumes_as_uninterrupted(const ResumeCase& c, const fs::path& root, const fs::path& part,
+                                     long checkpoint_every) {
+  std::vector<std::string> resume = train_args(c, part, checkpoint_every);
+  resume.push_back("--resume");
+  ASSERT_EQ(run_tool(resume, root / "resumed.log"), 0) << bytes_of(root / "resumed.log");
+  expect_same_run(root / "uninterrupted", part);
+  const json provenance = json::parse(bytes_of(part / "config.json"))["provenance"];
+  ASSERT_TRUE(provenance.contains("resumed_at")) << provenance.dump();
+  EXPECT_EQ(provenance.at("resumed_at").size(), 1u) << provenance.dump();
+}
+
 TEST_P(ResumeAfterSigkill, ResumedRunIsByteIdenticalToAnUninterruptedOne) {
   const ResumeCase& c = GetParam();
   const fs::path root = scratch(c.name());
@@ -169,13 +182,7 @@ TEST_P(ResumeAfterSigkill, ResumedRunIsByteIdenticalToAnUninterruptedOne) {
   ASSERT_FALSE(fs::exists(part / "COMPLETE"));
   ASSERT_TRUE(fs::exists(part / "checkpoint.agck"));
 
-  std::vector<std::string> resume = train_args(c, part, c.checkpoint_every);
-  resume.push_back("--resume");
-  ASSERT_EQ(run_tool(resume, root / "resumed.log"), 0) << bytes_of(root / "resumed.log");
-  expect_same_run(root / "uninterrupted", part);
-  const json provenance = json::parse(bytes_of(part / "config.json"))["provenance"];
-  ASSERT_TRUE(provenance.contains("resumed_at")) << provenance.dump();
-  EXPECT_EQ(provenance.at("resumed_at").size(), 1u) << provenance.dump();
+  expect_resumes_as_uninterrupted(c, root, part, c.checkpoint_every);
 }
 
 // Checkpoints are a side channel: writing none gives the same results.
@@ -249,13 +256,7 @@ TEST_P(ResumeAfterSignal, StopsWithACheckpointAndTheConventionalCodeAndResumesBy
   for (const auto& e : fs::directory_iterator(part))
     EXPECT_NE(e.path().extension(), ".tmp") << "left behind: " << e.path();
 
-  std::vector<std::string> resume = train_args(run, part, 0);
-  resume.push_back("--resume");
-  ASSERT_EQ(run_tool(resume, root / "resumed.log"), 0) << bytes_of(root / "resumed.log");
-  expect_same_run(root / "uninterrupted", part);
-  const json provenance = json::parse(bytes_of(part / "config.json"))["provenance"];
-  ASSERT_TRUE(provenance.contains("resumed_at")) << provenance.dump();
-  EXPECT_EQ(provenance.at("resumed_at").size(), 1u) << provenance.dump();
+  expect_resumes_as_uninterrupted(run, root, part, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSignal,

@@ -9,7 +9,7 @@
 
 namespace ag::apps::report {
 
-// The paper's numbers (paper.txt, Tables 5-10 and the conclusions), copied so
+// The paper's numbers (its Tables 5-10 and the conclusions), copied so
 // that every table sets the measured value beside the claimed one.
 namespace paper {
 

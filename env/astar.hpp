@@ -1,8 +1,8 @@
 #pragma once
-// The classical baseline of ENV.md ("The classical baseline", paper 2.5): A* on
+// The classical baseline of docs/env-contract.md ("The classical baseline", paper 2.5): A* on
 // the 10 x 10 x 10 grid of 1 m cells over the arena, given the true obstacle
 // positions at episode start, followed by a P velocity controller through the
-// path's cell centres. docs/baseline.md explains the choices ENV.md leaves open.
+// path's cell centres. docs/baseline.md explains the choices docs/env-contract.md leaves open.
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -20,7 +20,7 @@ inline constexpr int kGridCellCount = kGridCellsPerAxis * kGridCellsPerAxis * kG
 // obstacle centre: the same clearance the start and goal keep from obstacles.
 inline constexpr double kGridBlockClearance = 0.5;
 
-// The P velocity controller's constants (ENV.md).
+// The P velocity controller's constants (docs/env-contract.md).
 inline constexpr double kBaselineGainKp = 1.5;          // 1/s
 inline constexpr double kBaselineMaxSpeed = 2.0;        // m/s, bound on |v_des|
 inline constexpr double kBaselineControlDt = kDt;       // s, the environment's step

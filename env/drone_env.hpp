@@ -1,5 +1,5 @@
 #pragma once
-// The energy-aware drone navigation environment of the contract (ENV.md).
+// The energy-aware drone navigation environment of the contract (docs/env-contract.md).
 //
 // A point-mass quadcopter in the cube [-5, 5]^3 m flies to a goal among
 // spherical obstacles on a battery that drains with thrust. Every number here
@@ -27,7 +27,7 @@ inline constexpr int kNumRays = 8;
 
 using Observation = Eigen::Matrix<double, kObsDim, 1>;
 
-// The fixed constants of ENV.md, named so that tests and the baseline use the
+// The fixed constants of docs/env-contract.md, named so that tests and the baseline use the
 // same values as the environment.
 inline constexpr double kArenaHalf = 5.0;         // arena is [-5, 5]^3
 inline constexpr double kCentreHalf = 4.0;        // obstacle centres, start, goal in [-4, 4]^3

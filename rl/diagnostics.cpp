@@ -9,7 +9,7 @@ namespace ag::rl {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const double kGoalScale = 5.0 * std::sqrt(3.0);  // the observation's goal-vector divisor (ENV.md)
+const double kGoalScale = 5.0 * std::sqrt(3.0);  // the observation's goal-vector divisor (docs/env-contract.md)
 constexpr double kNear = 2.0;                    // m
 
 // The unit goal direction of each raw observation row (zero where at the goal).

@@ -1,5 +1,5 @@
 """aerograd from Python: the energy-aware drone navigation environment of
-ENV.md with the Gymnasium API, a vectorised form that steps without the GIL
+docs/env-contract.md with the Gymnasium API, a vectorised form that steps without the GIL
 into preallocated arrays, scenarios, and the deterministic policies of trained
 runs (docs/python.md).
 
@@ -60,7 +60,7 @@ _Box = _gym.spaces.Box if _gym is not None else Box
 
 
 def _observation_space():
-    # Every component is clipped to [-1, 1] (ENV.md), noise or not.
+    # Every component is clipped to [-1, 1] (docs/env-contract.md), noise or not.
     return _Box(low=-1.0, high=1.0, shape=(OBS_DIM,), dtype=_np.float64)
 
 
@@ -74,7 +74,7 @@ _DEFAULTS = dict(obstacles=8, reward_mode="full", noise=0.0, wind=0.0, max_steps
 
 
 class DroneEnv(_EnvBase):
-    """The drone environment of ENV.md with the Gymnasium API.
+    """The drone environment of docs/env-contract.md with the Gymnasium API.
 
     DroneEnv(seed=0, obstacles=8, reward_mode="full", noise=0.0, wind=0.0,
              max_steps=400, obstacle_radius=0.6, obstacle_speed=0.0,

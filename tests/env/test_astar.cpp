@@ -1,4 +1,4 @@
-// The A* + P-controller baseline against the rules of ENV.md, each rule
+// The A* + P-controller baseline against the rules of docs/env-contract.md, each rule
 // re-derived here (blocking, cells, shortest length by breadth-first search)
 // rather than taken from the code under test.
 #include <env/astar.hpp>
@@ -34,7 +34,7 @@ Vec3 centre_of(const std::array<int, 3>& c) {
   return Vec3(-4.5 + c[0], -4.5 + c[1], -4.5 + c[2]);
 }
 
-// ENV.md's rule: blocked when the centre is within radius + 0.5 of an obstacle
+// docs/env-contract.md's rule: blocked when the centre is within radius + 0.5 of an obstacle
 // centre, unless the cell holds the start or the goal.
 bool blocked_by_rule(const std::array<int, 3>& c, const Layout& layout, double radius) {
   if (c == cell_coords(layout.start) || c == cell_coords(layout.goal)) return false;

@@ -1,5 +1,5 @@
 // Seeding and the layout sampler: the two streams, what continues and what
-// restarts, the rejection rules of ENV.md on 10,000 arenas, and the sampling
+// restarts, the rejection rules of docs/env-contract.md on 10,000 arenas, and the sampling
 // order re-derived here from the contract with the project's Rng.
 #include <gtest/gtest.h>
 
@@ -103,7 +103,7 @@ TEST(Determinism, ResetToDrawsNothingFromTheLayoutStream) {
   EXPECT_TRUE(same_layout(a.layout(), b.layout()));
 }
 
-// The sampler re-derived from ENV.md: layout stream = Rng::derive(seed, 0);
+// The sampler re-derived from docs/env-contract.md: layout stream = Rng::derive(seed, 0);
 // centres x, y, z uniform in [-4, 4); one draw = start then goal; a draw is
 // accepted when both clear every centre by >= 1.1 and are >= 4 apart; 1,000
 // failures redraw the obstacles.

@@ -1,4 +1,4 @@
-// Dynamics, battery and the discrete action table of ENV.md, each expected
+// Dynamics, battery and the discrete action table of docs/env-contract.md, each expected
 // number worked out by hand from the contract's formulas.
 #include <gtest/gtest.h>
 

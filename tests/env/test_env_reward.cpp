@@ -1,5 +1,5 @@
 // Reward terms in the four modes, each terminal bonus and penalty, every way
-// an episode ends, and the check order of ENV.md. All arenas are explicit
+// an episode ends, and the check order of docs/env-contract.md. All arenas are explicit
 // (reset_to) so every number below is worked out by hand.
 #include <gtest/gtest.h>
 

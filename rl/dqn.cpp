@@ -15,6 +15,8 @@
 #include <rl/dqn.hpp>
 #include <rl/config_check.hpp>
 
+#include <autograd/op.hpp>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -116,24 +118,27 @@ Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const 
                                 std::to_string(terminated.cols()) + ", actions has " +
                                 std::to_string(actions.size()) + "; need n, (n,1), (n,1), n");
 
-  // The target y is a constant of this loss: a node written in place, so a
-  // reused tape allocates nothing for it after the first update.
+  // The target y is a constant of this loss: one node without a gradient,
+  // written into its reused buffer, so a reused tape allocates nothing for it
+  // after the first update. The action is chosen by q_select (the online
+  // network under double DQN) and valued by the target network.
   Var<T> y{};
   {
     NoGradGuard<T> no_grad(tape);
     const Var<T> s2 = tape.constant(next_obs);
-    const Mat<T>& q_next = q_values(target.forward(tape, s2), options.dueling).value();
-    const Mat<T>* q_select = &q_next;
-    if (options.double_dqn) q_select = &q_values(online.forward(tape, s2), options.dueling).value();
-    const int id = tape.push(false);
-    Mat<T>& yv = tape.node(id).value;
-    yv.resize(n, 1);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      Eigen::Index best = 0;
-      q_select->row(i).maxCoeff(&best);
-      yv(i, 0) = reward(i, 0) + options.gamma * (T(1) - terminated(i, 0)) * q_next(i, best);
-    }
-    y = Var<T>{&tape, id};
+    const Var<T> q_next = q_values(target.forward(tape, s2), options.dueling);
+    const Var<T> q_select = options.double_dqn ? q_values(online.forward(tape, s2), options.dueling) : q_next;
+    y = record_constant("dqn_td_target", {q_next, q_select}, [&](auto& fw) {
+      const Mat<T>& qn = fw.in(0);
+      const Mat<T>& qs = fw.in(1);
+      Mat<T>& yv = fw.value();
+      yv.resize(n, 1);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        Eigen::Index best = 0;
+        qs.row(i).maxCoeff(&best);
+        yv(i, 0) = reward(i, 0) + options.gamma * (T(1) - terminated(i, 0)) * qn(i, best);
+      }
+    });
   }
 
   const Var<T> q_sa = gather_rows(q_values(online.forward(tape, tape.constant(obs)), options.dueling), actions);

@@ -50,7 +50,7 @@ GradcheckResult gradcheck(const GradcheckFn& f, const std::vector<Parameter<doub
   //   afterwards, so a closure that assigns into a parameter's gradient instead
   //   of adding to it loses the offset and fails;
   // - every intermediate gradient buffer starts as NaN, so a closure that adds
-  //   into a buffer it never initialised (bypassing accumulate/grad_buffer)
+  //   into a buffer it never initialised (bypassing OpBackward's add/buffer)
   //   turns the result into NaN and fails.
   Tape<double> tape;
   const Var<double> out = f(tape);
@@ -63,7 +63,7 @@ GradcheckResult gradcheck(const GradcheckFn& f, const std::vector<Parameter<doub
     p->grad = offset.back();
   }
   for (int i = 0; i < tape.size(); ++i) {
-    Node<double>& n = tape.node(i);
+    detail::Node<double>& n = detail::TapeAccess<double>::node(tape, i);
     if (!n.param) n.grad.setConstant(n.value.rows(), n.value.cols(), std::nan(""));
   }
   tape.backward(out, upstream);

@@ -37,12 +37,13 @@ template <class T, std::size_t N>
 class OpForward {
  public:
   OpForward(Tape<T>& t, const std::array<int, N>& in, int out) : t_(t), in_(in), out_(out) {}
-  const Mat<T>& in(std::size_t k) const { return t_.value(in_[k]); }
-  Mat<T>& value() { return t_.node(out_).value; }
-  Mat<T>& saved() { return t_.node(out_).saved; }          // data for the backward
-  std::vector<int>& index() { return t_.node(out_).index; }  // integer data for the backward
+  const Mat<T>& in(std::size_t k) const { return A::value(t_, in_[k]); }
+  Mat<T>& value() { return A::node(t_, out_).value; }
+  Mat<T>& saved() { return A::node(t_, out_).saved; }          // data for the backward
+  std::vector<int>& index() { return A::node(t_, out_).index; }  // integer data for the backward
 
  private:
+  using A = detail::TapeAccess<T>;
   Tape<T>& t_;
   const std::array<int, N>& in_;
   int out_;
@@ -54,30 +55,31 @@ template <class T, std::size_t N>
 class OpBackward {
  public:
   OpBackward(Tape<T>& t, const std::array<int, N>& in, int out) : t_(t), in_(in), out_(out) {}
-  const Mat<T>& grad() const { return t_.grad(out_); }
-  const Mat<T>& value() const { return t_.value(out_); }
-  const Mat<T>& in(std::size_t k) const { return t_.value(in_[k]); }
-  Mat<T>& saved() { return t_.node(out_).saved; }
-  const std::vector<int>& index() const { return t_.node(out_).index; }
-  bool needs(std::size_t k) const { return t_.requires_grad(in_[k]); }
+  const Mat<T>& grad() const { return A::grad(t_, out_); }
+  const Mat<T>& value() const { return A::value(t_, out_); }
+  const Mat<T>& in(std::size_t k) const { return A::value(t_, in_[k]); }
+  Mat<T>& saved() { return A::node(t_, out_).saved; }
+  const std::vector<int>& index() const { return A::node(t_, out_).index; }
+  bool needs(std::size_t k) const { return A::requires_grad(t_, in_[k]); }
 
   // Adds g (an expression of input k's shape) to input k's gradient.
   template <class Expr>
   void add(std::size_t k, const Expr& g) {
-    if (needs(k)) t_.accumulate(in_[k], g);
+    if (needs(k)) A::accumulate(t_, in_[k], g);
   }
   // The same, element by element: f(i) is the share of element i (column-major).
   template <class F>
   void add_each(std::size_t k, F f) {
-    if (needs(k)) t_.accumulate_each(in_[k], f);
+    if (needs(k)) A::accumulate_each(t_, in_[k], f);
   }
   // Input k's gradient buffer, zeroed on the pass's first contribution, for
   // shares that cover part of it (slices, gathers): add into it, never assign.
-  Mat<T>& buffer(std::size_t k) { return t_.grad_buffer(in_[k]); }
+  Mat<T>& buffer(std::size_t k) { return A::grad_buffer(t_, in_[k]); }
   // A work matrix valid while this backward runs.
-  typename Tape<T>::ScratchMap scratch(Eigen::Index rows, Eigen::Index cols) { return t_.scratch(rows, cols); }
+  typename Tape<T>::ScratchMap scratch(Eigen::Index rows, Eigen::Index cols) { return A::scratch(t_, rows, cols); }
 
  private:
+  using A = detail::TapeAccess<T>;
   Tape<T>& t_;
   const std::array<int, N>& in_;
   int out_;
@@ -103,15 +105,16 @@ Tape<T>& tape_of(const char* op, const Var<T> (&in)[N], std::array<int, N>& ids)
 // backward(OpBackward&) adds the inputs' shares.
 template <class T, std::size_t N, class Forward, class Backward>
 Var<T> record(const char* op, const Var<T> (&in)[N], Forward&& forward, Backward backward) {
+  using A = detail::TapeAccess<T>;
   std::array<int, N> ids{};
   Tape<T>& t = detail::tape_of(op, in, ids);
   bool rg = false;
-  for (int id : ids) rg = rg || t.requires_grad(id);
-  const int o = t.push(rg);
+  for (int id : ids) rg = rg || A::requires_grad(t, id);
+  const int o = A::push(t, rg);
   OpForward<T, N> f(t, ids, o);
   forward(f);
-  if (t.requires_grad(o))
-    t.node(o).backward.set([ids, o, backward](Tape<T>& tape) {
+  if (A::requires_grad(t, o))
+    A::node(t, o).backward.set([ids, o, backward](Tape<T>& tape) {
       OpBackward<T, N> b(tape, ids, o);
       backward(b);
     });
@@ -123,7 +126,7 @@ template <class T, std::size_t N, class Forward>
 Var<T> record_constant(const char* op, const Var<T> (&in)[N], Forward&& forward) {
   std::array<int, N> ids{};
   Tape<T>& t = detail::tape_of(op, in, ids);
-  const int o = t.push(false);
+  const int o = detail::TapeAccess<T>::push(t, false);
   OpForward<T, N> f(t, ids, o);
   forward(f);
   return {&t, o};

@@ -88,6 +88,8 @@ struct Var {
   Tape<T>& live(const char* who) const;
 };
 
+namespace detail {
+
 // A type-erased backward closure stored inline (no heap): captures must be
 // small and trivially copyable (node indices and scalars).
 template <class T>
@@ -112,6 +114,7 @@ class BackwardFn {
   void (*call_)(const unsigned char*, Tape<T>&) = nullptr;
 };
 
+// One recorded op: its output and, when it needs a gradient, its closure.
 template <class T>
 struct Node {
   Mat<T> value;
@@ -124,6 +127,14 @@ struct Node {
   bool has_grad = false;      // `grad` holds the last backward pass's gradient
   BackwardFn<T> backward;
 };
+
+// What op.hpp's record and gradcheck's traps build on: the nodes, pushing one,
+// and the accumulation rule. Ops go through record instead, so none of this is
+// the user's API; defined after Tape.
+template <class T>
+struct TapeAccess;
+
+}  // namespace detail
 
 template <class T>
 class Tape {
@@ -176,22 +187,31 @@ class Tape {
                                 std::to_string(size_) + " nodes)");
   }
 
-  // ---- the interface ops are written against
+  // What OpBackward::scratch returns (autograd/op.hpp).
+  using ScratchMap = Eigen::Map<Mat<T>, Eigen::AlignedMax>;
+
+ private:
+  template <class U>
+  friend class NoGradGuard;
+  friend struct Var<T>;
+  friend struct detail::TapeAccess<T>;
+
+  // ---- the node level, reached by op.hpp through detail::TapeAccess
   const Mat<T>& value(int id) const {
-    const Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    const detail::Node<T>& n = nodes_[static_cast<std::size_t>(id)];
     return n.param ? n.param->value : n.value;
   }
   bool requires_grad(int id) const { return nodes_[static_cast<std::size_t>(id)].requires_grad; }
   const Mat<T>& grad(int id) const {
-    const Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    const detail::Node<T>& n = nodes_[static_cast<std::size_t>(id)];
     return n.param ? n.param->grad : n.grad;
   }
-  Node<T>& node(int id) { return nodes_[static_cast<std::size_t>(id)]; }
+  detail::Node<T>& node(int id) { return nodes_[static_cast<std::size_t>(id)]; }
 
   // What Var::grad() shows: zero where the last pass did not reach, so that a
   // stale buffer (kept for reuse) never passes for a gradient.
   const Mat<T>& grad_or_zero(int id) {
-    Node<T>& n = node(id);
+    detail::Node<T>& n = node(id);
     if (n.param) return n.param->grad;
     if (!n.has_grad) n.grad.setZero(n.value.rows(), n.value.cols());
     return n.grad;
@@ -201,7 +221,7 @@ class Tape {
   // Nodes live in a deque, so references to earlier nodes stay valid.
   int push(bool requires_grad) {
     if (static_cast<std::size_t>(size_) == nodes_.size()) nodes_.emplace_back();
-    Node<T>& n = nodes_[static_cast<std::size_t>(size_)];
+    detail::Node<T>& n = nodes_[static_cast<std::size_t>(size_)];
     n.param = nullptr;
     n.requires_grad = requires_grad && grad_enabled_;
     n.has_grad = false;
@@ -214,7 +234,7 @@ class Tape {
   // gradients need no zeroing pass.
   template <class Expr>
   void accumulate(int id, const Expr& g) {
-    Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    detail::Node<T>& n = nodes_[static_cast<std::size_t>(id)];
     if (n.param) {
       n.param->grad.noalias() += g;
     } else if (n.has_grad) {
@@ -231,7 +251,7 @@ class Tape {
   // time but the compiler vectorises.
   template <class F>
   void accumulate_each(int id, F f) {
-    Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    detail::Node<T>& n = nodes_[static_cast<std::size_t>(id)];
     Mat<T>* dst = n.param ? &n.param->grad : &n.grad;
     const bool assign = !n.param && !n.has_grad;
     if (assign) {
@@ -250,7 +270,7 @@ class Tape {
   // Node id's gradient buffer for ops that scatter into part of it (slices,
   // gathers): zeroed on the first contribution of a pass.
   Mat<T>& grad_buffer(int id) {
-    Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    detail::Node<T>& n = nodes_[static_cast<std::size_t>(id)];
     if (n.param) return n.param->grad;
     if (!n.has_grad) {
       const Mat<T>& v = n.value;
@@ -265,22 +285,13 @@ class Tape {
   // per node keeps the pass's memory, and so its cache footprint, small. It
   // only grows, so a graph recorded again allocates nothing. Valid until the
   // next call; the contents are unspecified.
-  using ScratchMap = Eigen::Map<Mat<T>, Eigen::AlignedMax>;
   ScratchMap scratch(Eigen::Index rows, Eigen::Index cols) {
     const auto n = static_cast<std::size_t>(rows * cols);
     if (scratch_.size() < n) scratch_.resize(n);
     return ScratchMap(scratch_.data(), rows, cols);
   }
 
-  // The new node's requires_grad when its inputs are `ins`.
-  template <class... V>
-  bool any_requires_grad(const V&... ins) const {
-    return grad_enabled_ && (requires_grad(ins.id) || ...);
-  }
-
- private:
-  template <class U>
-  friend class NoGradGuard;
+  // ---- the reverse pass
 
   const Mat<T>& root_value(Var<T> root) const;
   // `seed` is any Eigen expression of the root's shape, so the unit seed of a
@@ -292,18 +303,41 @@ class Tape {
     if (p.grad.rows() != p.value.rows() || p.grad.cols() != p.value.cols())
       p.grad.setZero(p.value.rows(), p.value.cols());
     const int o = push(rg);
-    Node<T>& n = nodes_[static_cast<std::size_t>(o)];
+    detail::Node<T>& n = nodes_[static_cast<std::size_t>(o)];
     n.param = &p;
     n.param_version = p.version;
     return {this, o};
   }
 
-  std::deque<Node<T>> nodes_;
+  std::deque<detail::Node<T>> nodes_;
   std::vector<T, Eigen::aligned_allocator<T>> scratch_;
   int size_ = 0;
   std::uint64_t generation_ = 0;
   bool grad_enabled_ = true;
 };
+
+namespace detail {
+template <class T>
+struct TapeAccess {
+  static const Mat<T>& value(const Tape<T>& t, int id) { return t.value(id); }
+  static bool requires_grad(const Tape<T>& t, int id) { return t.requires_grad(id); }
+  static const Mat<T>& grad(const Tape<T>& t, int id) { return t.grad(id); }
+  static Node<T>& node(Tape<T>& t, int id) { return t.node(id); }
+  static int push(Tape<T>& t, bool requires_grad) { return t.push(requires_grad); }
+  template <class Expr>
+  static void accumulate(Tape<T>& t, int id, const Expr& g) {
+    t.accumulate(id, g);
+  }
+  template <class F>
+  static void accumulate_each(Tape<T>& t, int id, F f) {
+    t.accumulate_each(id, f);
+  }
+  static Mat<T>& grad_buffer(Tape<T>& t, int id) { return t.grad_buffer(id); }
+  static typename Tape<T>::ScratchMap scratch(Tape<T>& t, Eigen::Index rows, Eigen::Index cols) {
+    return t.scratch(rows, cols);
+  }
+};
+}  // namespace detail
 
 // RAII: while alive, ops on `tape` record values only (no gradient, no
 // closures): for target computations and evaluation.
@@ -372,7 +406,7 @@ void Tape<T>::run_backward(Var<T> root, const Seed& seed) {
   // closures of the ops that consumed them (a critic's weights in the actor's
   // gradient), so a changed frozen parameter would mix values just as silently.
   for (int i = 0; i <= root.id; ++i) {
-    Node<T>& n = nodes_[static_cast<std::size_t>(i)];
+    detail::Node<T>& n = nodes_[static_cast<std::size_t>(i)];
     if (n.param && n.param->version != n.param_version)
       throw std::logic_error("backward(): parameter '" + n.param->name +
                              "' changed after the tape read it; record the graph again");
@@ -383,7 +417,7 @@ void Tape<T>::run_backward(Var<T> root, const Seed& seed) {
   if (!requires_grad(root.id)) return;
   accumulate(root.id, seed);
   for (int i = root.id; i >= 0; --i) {
-    Node<T>& n = nodes_[static_cast<std::size_t>(i)];
+    detail::Node<T>& n = nodes_[static_cast<std::size_t>(i)];
     if (n.has_grad && n.backward) n.backward(*this);
   }
 }

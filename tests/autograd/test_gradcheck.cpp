@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <autograd/gradcheck.hpp>
+#include <autograd/op.hpp>
 #include <autograd/ops.hpp>
 #include <cmath>
 #include <span>
@@ -14,7 +15,6 @@
 
 namespace {
 using ag::Mat;
-using ag::Node;
 using ag::Parameter;
 using ag::Tape;
 using ag::Var;
@@ -22,39 +22,46 @@ using P = Parameter<double>;
 
 // Ways a hand-written backward closure of y = x^2 can be wrong.
 enum class SquareBackward {
-  kCorrect,                  // accumulate(x, 2 x g)
-  kForgetsFactorTwo,         // accumulate(x, x g)
-  kAssignsGradient,          // grad_buffer(x) = 2 x g: overwrites instead of adding
+  kCorrect,                  // add(0, 2 x g)
+  kForgetsFactorTwo,         // add(0, x g)
+  kAssignsGradient,          // buffer(0) = 2 x g: overwrites instead of adding
   kAddsIntoUnclaimedBuffer,  // marks x's buffer as written and adds into it without zeroing
-  kFivePercentTooLarge,      // accumulate(x, 1.05 * 2 x g)
+  kFivePercentTooLarge,      // add(0, 1.05 * 2 x g)
 };
 
-// y = x^2 recorded by hand, the way ops.cpp records its ops.
+// y = x^2 written with ag::record, as an op outside the library is. The last
+// fault cannot be written that way (OpBackward's add and buffer both claim
+// the buffer first), only by code holding the tape's internals, so that one
+// is recorded through detail::TapeAccess: the NaN trap is there for it.
 template <SquareBackward kind>
 Var<double> hand_square(Var<double> x) {
-  Tape<double>& t = *x.tape;
-  const int o = t.push(t.any_requires_grad(x));
-  Node<double>& out = t.node(o);
-  out.value = x.value().array().square().matrix();
-  if (out.requires_grad)
-    out.backward.set([x = x.id, o](Tape<double>& t) {
-      const auto g = t.grad(o).array();
-      const auto xv = t.value(x).array();
-      if constexpr (kind == SquareBackward::kCorrect) {
-        t.accumulate(x, (2 * xv * g).matrix());
-      } else if constexpr (kind == SquareBackward::kForgetsFactorTwo) {
-        t.accumulate(x, (xv * g).matrix());
-      } else if constexpr (kind == SquareBackward::kFivePercentTooLarge) {
-        t.accumulate(x, (1.05 * 2 * xv * g).matrix());
-      } else if constexpr (kind == SquareBackward::kAssignsGradient) {
-        t.grad_buffer(x) = (2 * xv * g).matrix();
-      } else {
-        Node<double>& in = t.node(x);
+  if constexpr (kind == SquareBackward::kAddsIntoUnclaimedBuffer) {
+    using A = ag::detail::TapeAccess<double>;
+    Tape<double>& t = *x.tape;
+    const int o = A::push(t, x.requires_grad());
+    A::node(t, o).value = x.value().array().square().matrix();
+    if (A::requires_grad(t, o))
+      A::node(t, o).backward.set([x = x.id, o](Tape<double>& t) {
+        ag::detail::Node<double>& in = A::node(t, x);
         in.has_grad = true;
-        in.grad.array() += 2 * xv * g;
-      }
+        in.grad.array() += 2 * A::value(t, x).array() * A::grad(t, o).array();
+      });
+    return {&t, o};
+  } else {
+    auto forward = [](auto& fw) { fw.value() = fw.in(0).array().square().matrix(); };
+    return ag::record("hand_square", {x}, forward, [](auto& bw) {
+      const auto g = bw.grad().array();
+      const auto xv = bw.in(0).array();
+      if constexpr (kind == SquareBackward::kCorrect)
+        bw.add(0, (2 * xv * g).matrix());
+      else if constexpr (kind == SquareBackward::kForgetsFactorTwo)
+        bw.add(0, (xv * g).matrix());
+      else if constexpr (kind == SquareBackward::kFivePercentTooLarge)
+        bw.add(0, (1.05 * 2 * xv * g).matrix());
+      else
+        bw.buffer(0) = (2 * xv * g).matrix();
     });
-  return {&t, o};
+  }
 }
 
 TEST(Gradcheck, PassesOnACorrectHandWrittenOp) {

@@ -24,6 +24,33 @@ using ag::Var;
 using ag::test::normal_matrix;
 using P = Parameter<double>;
 
+// The node level is the library's own: an op is written with ag::record
+// (autograd/op.hpp), so code outside autograd/ cannot push a node or write a
+// gradient by hand. Each concept is false exactly when the call is not
+// accessible.
+template <class Tp>
+concept CanPush = requires(Tp& t) { t.push(false); };
+template <class Tp>
+concept CanReachANode = requires(Tp& t) { t.node(0); };
+template <class Tp>
+concept CanAccumulate = requires(Tp& t, const Mat<double>& g) { t.accumulate(0, g); };
+template <class Tp>
+concept CanTakeAGradBuffer = requires(Tp& t) { t.grad_buffer(0); };
+template <class Tp>
+concept CanReadByIndex = requires(Tp& t) { t.value(0); };
+static_assert(!CanPush<Tape<double>> && !CanReachANode<Tape<double>> && !CanAccumulate<Tape<double>> &&
+              !CanTakeAGradBuffer<Tape<double>> && !CanReadByIndex<Tape<double>>);
+// The same concepts hold for a type that has the calls in public, so they can be true.
+struct OpenTape {
+  int push(bool) { return 0; }
+  int node(int) { return 0; }
+  void accumulate(int, const Mat<double>&) {}
+  int grad_buffer(int) { return 0; }
+  int value(int) { return 0; }
+};
+static_assert(CanPush<OpenTape> && CanReachANode<OpenTape> && CanAccumulate<OpenTape> &&
+              CanTakeAGradBuffer<OpenTape> && CanReadByIndex<OpenTape>);
+
 // A two-layer MLP's loss; every parameter is read exactly once, so its
 // gradient is one contribution and doubling it is exact in floating point.
 struct TinyMlp {
@@ -207,7 +234,7 @@ TEST(TapeContract, NoGradGuardRecordsValuesOnlyAndRestoresThePreviousState) {
     EXPECT_FALSE(t.grad_enabled());
     const Var<double> y = ag::sum(ag::tanh(ag::matmul(t.constant(x), t.param(w))));
     EXPECT_FALSE(y.requires_grad());
-    EXPECT_FALSE(static_cast<bool>(t.node(y.id).backward));
+    EXPECT_FALSE(static_cast<bool>(ag::detail::TapeAccess<double>::node(t, y.id).backward));
     guarded_value = y.item();
     t.backward(y);
   }

@@ -11,7 +11,7 @@
 //   }
 //
 // fw is an OpForward, bw an OpBackward (below). Shape checks belong to the op,
-// before record; docs/tape.md section 3 walks through it.
+// before record; docs/tape.md section 5 walks through it.
 //
 // `record` does once what every op needs: it checks that the inputs are live
 // nodes of one tape, appends the output node, runs the forward, and keeps

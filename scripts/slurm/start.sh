@@ -77,12 +77,31 @@ else
   log "munged started (pid $(cat "$state/pids/munged"))"
 fi
 
+# ------------------------------------------------------------------ ports
+# Not Slurm's default ports: a slurmctld that starts as primary asks any
+# controller already listening on its port to hand over and shut down, so two
+# clusters started side by side (two test runs on one machine) on the default
+# port would stop each other. A free pair from a random place in 20000-29998.
+port_free() { ! (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
+ctld_port=""
+start=$((20000 + 2 * (RANDOM % 5000)))
+for i in $(seq 0 499); do
+  p=$((20000 + (start - 20000 + 2 * i) % 10000))
+  if port_free "$p" && port_free $((p + 1)); then
+    ctld_port=$p
+    break
+  fi
+done
+[ -n "$ctld_port" ] || { log "no free pair of ports found in 20000-29999"; exit 1; }
+
 # ------------------------------------------------------------------ slurm.conf
 # The node must be declared with the hardware slurmd detects, or it is drained.
 hardware=$(slurmd -C | head -n 1 | sed 's/^NodeName=[^ ]* *//')
 cat >"$state/slurm.conf" <<EOF
 ClusterName=aerograd
 SlurmctldHost=localhost
+SlurmctldPort=$ctld_port
+SlurmdPort=$((ctld_port + 1))
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge

@@ -61,6 +61,20 @@ add_custom_target(aerograd_version
   COMMENT "Stamping the git commit")
 
 include(GNUInstallDirs)
+
+# The include root: every header of the project is included as
+# <aerograd/FOLDER/header.hpp>, the path it has once installed
+# (include/aerograd/FOLDER/). In the build tree the same path resolves through
+# one link per folder, so the source tree needs no include/aerograd/ of its own
+# and no folder is reachable by its bare name (<env/...>) from outside.
+set(AEROGRAD_INCLUDE_ROOT ${CMAKE_CURRENT_BINARY_DIR}/include)
+file(MAKE_DIRECTORY ${AEROGRAD_INCLUDE_ROOT}/aerograd)
+foreach(folder random autograd nn env stats rl apps)
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${folder} ${AEROGRAD_INCLUDE_ROOT}/aerograd/${folder} SYMBOLIC)
+endforeach()
+target_include_directories(aerograd_flags INTERFACE
+  $<BUILD_INTERFACE:${AEROGRAD_INCLUDE_ROOT}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 include(cmake/AerogradLibrary.cmake)
 
 add_subdirectory(random)
@@ -104,8 +118,11 @@ endif()
 
 # ---- install: headers, libraries and a CMake package for find_package(aerograd)
 include(CMakePackageConfigHelpers)
-install(TARGETS aerograd_flags EXPORT aerogradTargets)
-install(EXPORT aerogradTargets NAMESPACE aerograd::
+# One export per component (aerograd-NAME-targets.cmake), so that
+# find_package(aerograd COMPONENTS autograd nn) loads those and looks only for
+# the packages they need (cmake/aerogradConfig.cmake.in).
+install(TARGETS aerograd_flags EXPORT aerograd_flags_targets)
+install(EXPORT aerograd_flags_targets NAMESPACE aerograd:: FILE aerograd-flags-targets.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aerograd)
 configure_package_config_file(cmake/aerogradConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/aerogradConfig.cmake

@@ -8,7 +8,7 @@
 #include "commands.hpp"
 #include "run.hpp"
 
-#include <rl/agent.hpp>
+#include <aerograd/rl/agent.hpp>
 
 namespace {
 

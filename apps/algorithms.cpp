@@ -1,9 +1,9 @@
 #include "algorithms.hpp"
 
-#include <rl/dqn.hpp>
-#include <rl/ppo.hpp>
-#include <rl/sac.hpp>
-#include <rl/td3.hpp>
+#include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/sac.hpp>
+#include <aerograd/rl/td3.hpp>
 
 #include "run_files.hpp"
 

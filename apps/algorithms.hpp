@@ -4,7 +4,7 @@
 //
 // A configuration round-trips through JSON field by field, so the resolved
 // hyperparameters written into a run are exactly the ones it trained with.
-#include <rl/agent.hpp>
+#include <aerograd/rl/agent.hpp>
 
 #include <nlohmann/json.hpp>
 

@@ -13,17 +13,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include <env/astar.hpp>
-#include <env/drone_env.hpp>
-#include <env/scenario.hpp>
-#include <random/rng.hpp>
+#include <aerograd/env/astar.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/env/scenario.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include "aerograd_version.hpp"
 #include "commands.hpp"
 #include "run_files.hpp"
 #include "step_csv.hpp"
 
-#include <rl/evaluate.hpp>
+#include <aerograd/rl/evaluate.hpp>
 
 namespace ag::apps {
 

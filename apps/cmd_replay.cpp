@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include <env/drone_env.hpp>
-#include <env/scenario.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/env/scenario.hpp>
 
 #include "commands.hpp"
 #include "run_files.hpp"

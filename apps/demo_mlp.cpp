@@ -1,8 +1,8 @@
 // aerograd_demo: fits y = sin(x1) + x2^2 on 256 points with a {2, 32, 32, 1}
 // tanh MLP, recorded on the tape and trained with Adam, printing the loss as
 // it falls. A few seconds at most; deterministic for the fixed seed.
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
 
 #include <cmath>
 #include <cstdio>

@@ -1,10 +1,10 @@
 #include "policy_export.hpp"
 
-#include <env/drone_env.hpp>
-#include <rl/dqn.hpp>
-#include <rl/ppo.hpp>
-#include <rl/sac.hpp>
-#include <rl/td3.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/sac.hpp>
+#include <aerograd/rl/td3.hpp>
 
 #include <Eigen/Core>
 

@@ -12,9 +12,9 @@
 // (TD3, whose actor ends in tanh) or the argmax over the 27 discrete actions
 // (DQN; with the dueling head, over the advantages, which has the same
 // argmax as Q).
-#include <autograd/tape.hpp>
-#include <nn/mlp.hpp>
-#include <rl/agent.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/rl/agent.hpp>
 
 #include <string>
 #include <vector>

@@ -8,10 +8,10 @@
 #include "run_id.hpp"
 #include "run_files.hpp"
 
-#include <stats/corrections.hpp>
-#include <stats/descriptive.hpp>
-#include <stats/hypothesis.hpp>
-#include <stats/interval_estimates.hpp>
+#include <aerograd/stats/corrections.hpp>
+#include <aerograd/stats/descriptive.hpp>
+#include <aerograd/stats/hypothesis.hpp>
+#include <aerograd/stats/interval_estimates.hpp>
 
 #include <nlohmann/json.hpp>
 

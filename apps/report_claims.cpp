@@ -3,9 +3,9 @@
 #include "experiments.hpp"
 #include "report_paper.hpp"
 
-#include <stats/corrections.hpp>
-#include <stats/descriptive.hpp>
-#include <stats/hypothesis.hpp>
+#include <aerograd/stats/corrections.hpp>
+#include <aerograd/stats/descriptive.hpp>
+#include <aerograd/stats/hypothesis.hpp>
 
 #include <algorithm>
 #include <cmath>

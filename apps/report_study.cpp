@@ -4,7 +4,7 @@
 #include "experiments.hpp"
 #include "run_files.hpp"
 
-#include <stats/descriptive.hpp>
+#include <aerograd/stats/descriptive.hpp>
 
 #include <nlohmann/json.hpp>
 

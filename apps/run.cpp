@@ -5,9 +5,9 @@
 #include "progress.hpp"
 #include "run_files.hpp"
 
-#include <nn/checkpoint.hpp>
-#include <nn/safetensors.hpp>
-#include <rl/agent_state.hpp>
+#include <aerograd/nn/checkpoint.hpp>
+#include <aerograd/nn/safetensors.hpp>
+#include <aerograd/rl/agent_state.hpp>
 
 #include <chrono>
 #include <cmath>

@@ -1,10 +1,10 @@
 #pragma once
 // One run: train an agent (or evaluate a fixed policy) and write its run
 // directory (see run_files.hpp for the files).
-#include <env/astar.hpp>
-#include <env/drone_env.hpp>
-#include <rl/agent.hpp>
-#include <rl/evaluate.hpp>
+#include <aerograd/env/astar.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/agent.hpp>
+#include <aerograd/rl/evaluate.hpp>
 
 #include <nlohmann/json.hpp>
 

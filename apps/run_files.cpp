@@ -1,6 +1,6 @@
 #include "run_files.hpp"
 
-#include <nn/file_io.hpp>
+#include <aerograd/nn/file_io.hpp>
 
 #include <cerrno>
 #include <cstring>

@@ -4,7 +4,7 @@
 // reward and its terms, the observation and how the step ended
 // (docs/environment.md lists the columns). Written to FILE.tmp and renamed
 // into place only when complete.
-#include <env/drone_env.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 #include <filesystem>
 #include <fstream>

@@ -3,7 +3,7 @@
 #include "algorithms.hpp"
 #include "run_files.hpp"
 
-#include <nn/safetensors.hpp>
+#include <aerograd/nn/safetensors.hpp>
 
 #include <stdexcept>
 

@@ -5,7 +5,7 @@
 // Policy.load build on it; `aerograd eval` loads weights the same way.
 #include "run.hpp"
 
-#include <rl/agent.hpp>
+#include <aerograd/rl/agent.hpp>
 
 #include <filesystem>
 #include <memory>

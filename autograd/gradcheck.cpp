@@ -1,6 +1,6 @@
-#include <autograd/gradcheck.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
 
-#include <random/rng.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -21,7 +21,7 @@
 // there is the midpoint of its one-sided derivatives, which is what a central
 // difference measures. Each parameter's previous grad is overwritten: on
 // return it holds the analytic gradient.
-#include <autograd/tape.hpp>
+#include <aerograd/autograd/tape.hpp>
 
 #include <cstdint>
 #include <functional>

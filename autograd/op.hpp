@@ -21,7 +21,7 @@
 // always added, and an input that needs no gradient is skipped. The backward
 // is stored inline: it may capture scalars (an exponent, a clamp's bounds),
 // nothing that owns memory.
-#include <autograd/tape.hpp>
+#include <aerograd/autograd/tape.hpp>
 
 #include <array>
 #include <cstddef>

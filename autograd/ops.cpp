@@ -1,7 +1,7 @@
 // Each op: check shapes, then record (autograd/op.hpp) its forward value and
 // the backward closure that adds each input's share of the output gradient.
-#include <autograd/ops.hpp>
-#include <autograd/op.hpp>
+#include <aerograd/autograd/ops.hpp>
+#include <aerograd/autograd/op.hpp>
 
 #include <algorithm>
 #include <cmath>

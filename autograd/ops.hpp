@@ -4,7 +4,7 @@
 // (training) and double (gradient checks).
 //
 // Shape errors throw std::invalid_argument naming the op and both shapes.
-#include <autograd/tape.hpp>
+#include <aerograd/autograd/tape.hpp>
 
 #include <span>
 

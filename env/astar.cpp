@@ -1,4 +1,4 @@
-#include <env/astar.hpp>
+#include <aerograd/env/astar.hpp>
 
 #include <algorithm>
 #include <array>

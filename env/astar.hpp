@@ -8,8 +8,8 @@
 #include <optional>
 #include <vector>
 
-#include <env/drone_env.hpp>
-#include <random/rng.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/random/rng.hpp>
 
 namespace ag::env {
 

@@ -1,4 +1,4 @@
-#include "env/drone_env.hpp"
+#include <aerograd/env/drone_env.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -14,7 +14,7 @@
 
 #include <Eigen/Core>
 
-#include <random/rng.hpp>
+#include <aerograd/random/rng.hpp>
 
 namespace ag::env {
 

@@ -1,4 +1,4 @@
-#include "env/scenario.hpp"
+#include <aerograd/env/scenario.hpp>
 
 #include <cmath>
 #include <fstream>

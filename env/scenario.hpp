@@ -8,7 +8,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "env/drone_env.hpp"
+#include <aerograd/env/drone_env.hpp>
 
 namespace ag::env {
 

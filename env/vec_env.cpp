@@ -1,4 +1,4 @@
-#include "env/vec_env.hpp"
+#include <aerograd/env/vec_env.hpp>
 
 #include <cmath>
 #include <stdexcept>

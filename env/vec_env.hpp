@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-#include "env/drone_env.hpp"
+#include <aerograd/env/drone_env.hpp>
 
 namespace ag::env {
 

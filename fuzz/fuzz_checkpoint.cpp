@@ -6,7 +6,7 @@
 // would get past the checksum to the header and entry parser.
 #include "fuzz_support.hpp"
 
-#include <nn/checkpoint.hpp>
+#include <aerograd/nn/checkpoint.hpp>
 
 #include <cstddef>
 #include <cstdint>

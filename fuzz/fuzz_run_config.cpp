@@ -9,8 +9,8 @@
 // and, for modes 1 and 2, the algorithm and preset.
 #include "fuzz_support.hpp"
 
-#include <apps/algorithms.hpp>
-#include <apps/run.hpp>
+#include <aerograd/apps/algorithms.hpp>
+#include <aerograd/apps/run.hpp>
 
 #include <nlohmann/json.hpp>
 

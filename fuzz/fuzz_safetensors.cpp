@@ -2,7 +2,7 @@
 // bytes, as float and as double parameters, and its metadata reader.
 #include "fuzz_support.hpp"
 
-#include <nn/safetensors.hpp>
+#include <aerograd/nn/safetensors.hpp>
 
 #include <cstddef>
 #include <cstdint>

@@ -6,7 +6,7 @@
 // temporary file first (removed at exit).
 #include "fuzz_support.hpp"
 
-#include <env/scenario.hpp>
+#include <aerograd/env/scenario.hpp>
 
 #include <nlohmann/json.hpp>
 

@@ -2,13 +2,13 @@
 // project's own writers, so that the fuzzers start from what the loaders
 // accept and reach their deeper checks. The committed fuzz/corpus/ is this
 // program's output:  aerograd_fuzz_corpus fuzz/corpus
-#include <apps/algorithms.hpp>
-#include <apps/run.hpp>
-#include <env/drone_env.hpp>
-#include <env/scenario.hpp>
-#include <nn/safetensors.hpp>
+#include <aerograd/apps/algorithms.hpp>
+#include <aerograd/apps/run.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/env/scenario.hpp>
+#include <aerograd/nn/safetensors.hpp>
 #if __has_include(<nn/checkpoint.hpp>)
-#include <nn/checkpoint.hpp>
+#include <aerograd/nn/checkpoint.hpp>
 #define AEROGRAD_FUZZ_CHECKPOINT 1
 #endif
 

@@ -1,5 +1,5 @@
-#include <nn/checkpoint.hpp>
-#include <nn/file_io.hpp>
+#include <aerograd/nn/checkpoint.hpp>
+#include <aerograd/nn/file_io.hpp>
 
 #include <nlohmann/json.hpp>
 

@@ -12,7 +12,7 @@
 // A reader checks the magic, the version, the length and the hash before it
 // parses anything, so a torn, truncated or bit-flipped file is refused as a
 // whole instead of half-restored.
-#include <autograd/tape.hpp>
+#include <aerograd/autograd/tape.hpp>
 
 #include <cstdint>
 #include <filesystem>

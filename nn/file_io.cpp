@@ -1,4 +1,4 @@
-#include <nn/file_io.hpp>
+#include <aerograd/nn/file_io.hpp>
 
 #include <cerrno>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include <nn/init.hpp>
+#include <aerograd/nn/init.hpp>
 
 #include <Eigen/QR>
 

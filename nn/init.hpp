@@ -2,8 +2,8 @@
 // Weight initialisers. A weight here is (fan_in x fan_out): y = x W, rows are
 // the batch. That is the transpose of PyTorch's (out x in) layout, so the
 // fan names below refer to our rows and columns.
-#include <autograd/tape.hpp>
-#include <random/rng.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/random/rng.hpp>
 
 namespace ag::nn {
 

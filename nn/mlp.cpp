@@ -1,4 +1,4 @@
-#include <nn/mlp.hpp>
+#include <aerograd/nn/mlp.hpp>
 
 #include <cmath>
 #include <stdexcept>

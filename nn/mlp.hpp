@@ -1,9 +1,9 @@
 #pragma once
 // Linear layers and multilayer perceptrons recorded on the tape.
-#include <autograd/ops.hpp>
-#include <autograd/tape.hpp>
-#include <nn/init.hpp>
-#include <random/rng.hpp>
+#include <aerograd/autograd/ops.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/nn/init.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <Eigen/Core>
 

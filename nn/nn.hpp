@@ -1,6 +1,6 @@
 #pragma once
 // The whole nn library: layers, initialisers, optimisers, checkpoints.
-#include <nn/init.hpp>
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
-#include <nn/safetensors.hpp>
+#include <aerograd/nn/init.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
+#include <aerograd/nn/safetensors.hpp>

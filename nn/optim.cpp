@@ -1,4 +1,4 @@
-#include <nn/optim.hpp>
+#include <aerograd/nn/optim.hpp>
 
 #include <algorithm>
 #include <cmath>

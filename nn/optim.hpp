@@ -3,7 +3,7 @@
 //
 // Every in-place change of a parameter's value here bumps Parameter::version,
 // so a tape that read the old value refuses to run backward through it.
-#include <autograd/tape.hpp>
+#include <aerograd/autograd/tape.hpp>
 
 #include <vector>
 

@@ -1,5 +1,5 @@
-#include <nn/file_io.hpp>
-#include <nn/safetensors.hpp>
+#include <aerograd/nn/file_io.hpp>
+#include <aerograd/nn/safetensors.hpp>
 
 #include <nlohmann/json.hpp>
 

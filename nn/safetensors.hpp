@@ -9,7 +9,7 @@
 // Eigen matrices are column-major but safetensors tensors are row-major, so a
 // (rows x cols) parameter is written row by row: numpy/torch readers see the
 // same matrix.
-#include <autograd/tape.hpp>
+#include <aerograd/autograd/tape.hpp>
 
 #include <filesystem>
 #include <map>

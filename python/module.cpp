@@ -9,10 +9,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <env/drone_env.hpp>
-#include <env/scenario.hpp>
-#include <env/vec_env.hpp>
-#include <rl/dqn.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/env/scenario.hpp>
+#include <aerograd/env/vec_env.hpp>
+#include <aerograd/rl/dqn.hpp>
 
 #include <policy_export.hpp>
 #include <trained_run.hpp>

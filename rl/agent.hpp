@@ -6,9 +6,9 @@
 // Training is incremental: train(env, n) runs n more environment steps,
 // continuing the episode in progress, so a caller can interleave evaluations
 // and checkpoints without the agent knowing about them.
-#include <autograd/tape.hpp>
-#include <env/drone_env.hpp>
-#include <rl/diagnostics.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/diagnostics.hpp>
 
 #include <cmath>
 #include <cstdint>

@@ -1,11 +1,11 @@
-#include <rl/agent_state.hpp>
+#include <aerograd/rl/agent_state.hpp>
 
-#include <rl/decision_assembly.hpp>
-#include <rl/dqn.hpp>
-#include <rl/ppo.hpp>
-#include <rl/replay_buffer.hpp>
-#include <rl/sac.hpp>
-#include <rl/td3.hpp>
+#include <aerograd/rl/decision_assembly.hpp>
+#include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
+#include <aerograd/rl/sac.hpp>
+#include <aerograd/rl/td3.hpp>
 
 namespace ag::rl {
 

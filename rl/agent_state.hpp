@@ -5,11 +5,11 @@
 // the episode in progress), walked by a StateVisitor that either saves it into
 // a StateDict or restores it from one. One list serves both directions, so
 // saving and restoring cannot drift apart.
-#include <autograd/tape.hpp>
-#include <env/drone_env.hpp>
-#include <nn/checkpoint.hpp>
-#include <nn/optim.hpp>
-#include <random/rng.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/nn/checkpoint.hpp>
+#include <aerograd/nn/optim.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <cstdint>
 #include <string>

@@ -1,4 +1,4 @@
-#include <rl/decision_assembly.hpp>
+#include <aerograd/rl/decision_assembly.hpp>
 
 #include <string>
 

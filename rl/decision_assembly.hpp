@@ -12,8 +12,8 @@
 // keeps the hold, the ring of finished decisions and writes the buffer.
 // SAC, TD3 and DQN use it; with action_repeat = n_step = 1 it stores each
 // step's transition as it comes.
-#include <env/drone_env.hpp>
-#include <rl/replay_buffer.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
 
 #include <string>
 #include <vector>

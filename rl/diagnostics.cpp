@@ -1,6 +1,6 @@
-#include <rl/diagnostics.hpp>
+#include <aerograd/rl/diagnostics.hpp>
 
-#include <env/drone_env.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 #include <cmath>
 #include <limits>

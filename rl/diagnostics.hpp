@@ -9,9 +9,9 @@
 //
 // The goal direction g^ of a state is its raw observation's goal vector
 // (components 0-2) normalised; "near" states are within 2 m of the goal.
-#include <autograd/tape.hpp>
-#include <rl/obs_scale.hpp>
-#include <rl/replay_buffer.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/rl/obs_scale.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
 
 #include <functional>
 #include <string>

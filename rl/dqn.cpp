@@ -12,8 +12,8 @@
 //       epsilon <- max(0.05, 0.9997 epsilon)
 //     every 400 steps after warm-up: Q_target <- Q
 //     s <- s', or reset when the episode ended
-#include <rl/dqn.hpp>
-#include <rl/config_check.hpp>
+#include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/config_check.hpp>
 
 #include <cmath>
 #include <stdexcept>

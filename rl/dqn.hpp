@@ -8,17 +8,17 @@
 // (the paper's code uses done = terminated or truncated; this does not).
 // docs/algorithms_dqn_ppo.md gives the pseudo-code and where each number
 // comes from.
-#include <autograd/ops.hpp>
-#include <autograd/tape.hpp>
-#include <env/drone_env.hpp>
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
-#include <random/rng.hpp>
-#include <nn/init.hpp>
-#include <rl/agent.hpp>
-#include <rl/decision_assembly.hpp>
-#include <rl/obs_scale.hpp>
-#include <rl/replay_buffer.hpp>
+#include <aerograd/autograd/ops.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
+#include <aerograd/random/rng.hpp>
+#include <aerograd/nn/init.hpp>
+#include <aerograd/rl/agent.hpp>
+#include <aerograd/rl/decision_assembly.hpp>
+#include <aerograd/rl/obs_scale.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
 
 #include <cstdint>
 #include <span>

@@ -1,4 +1,4 @@
-#include <rl/evaluate.hpp>
+#include <aerograd/rl/evaluate.hpp>
 
 #include <algorithm>
 #include <cmath>

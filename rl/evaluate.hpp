@@ -5,9 +5,9 @@
 // Each call builds DroneEnv(config, seed) and runs consecutive resets, so
 // every method evaluated with the same seed meets the same arenas in the
 // same order (the layout stream is used by reset() alone).
-#include <env/astar.hpp>
-#include <env/drone_env.hpp>
-#include <rl/agent.hpp>
+#include <aerograd/env/astar.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/agent.hpp>
 
 #include <cstdint>
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
 // Small pieces the actor-critic agents share.
-#include <autograd/tape.hpp>
+#include <aerograd/autograd/tape.hpp>
 
 #include <vector>
 

@@ -3,9 +3,9 @@
 // factor per observation component, applied to every observation row the
 // actor and the critics see (acting and updating; the replay buffer keeps
 // the raw values). Empty: the observation as the environment gives it.
-#include <autograd/tape.hpp>
-#include <env/drone_env.hpp>
-#include <rl/config_check.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/config_check.hpp>
 
 #include <cmath>
 #include <cstddef>

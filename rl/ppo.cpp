@@ -12,8 +12,8 @@
 //       rho <- exp(log pi(z | s) - log pi_old(z | s))
 //       L <- -mean min(rho A, clip(rho, 0.8, 1.2) A) + 0.5 mean (V(s) - R)^2 - 0.01 H
 //       Adam step on L after clipping the global gradient norm to 0.5
-#include <rl/ppo.hpp>
-#include <rl/config_check.hpp>
+#include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/config_check.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -11,14 +11,14 @@
 // kept before the reset) and stops only at a true terminal.
 // docs/algorithms_dqn_ppo.md gives the pseudo-code and the provenance of
 // every number.
-#include <autograd/ops.hpp>
-#include <autograd/tape.hpp>
-#include <env/drone_env.hpp>
-#include <nn/init.hpp>
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
-#include <random/rng.hpp>
-#include <rl/agent.hpp>
+#include <aerograd/autograd/ops.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/nn/init.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
+#include <aerograd/random/rng.hpp>
+#include <aerograd/rl/agent.hpp>
 
 #include <cstdint>
 #include <span>

@@ -14,8 +14,8 @@
 // overload taking an int; the index is stored both as a float in the action
 // column and as an int in `action_index`, which sample() copies into
 // Batch::action_index (ready for gather_rows). Continuous adds store -1 there.
-#include <autograd/tape.hpp>
-#include <random/rng.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <Eigen/Core>
 

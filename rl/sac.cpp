@@ -1,9 +1,9 @@
 // Soft Actor-Critic. Reads top to bottom like the pseudo-code of
 // docs/algorithms.md: config, the policy sample, the TD target, the three
 // losses, then the agent's act / update / train loop.
-#include <rl/sac.hpp>
-#include <rl/config_check.hpp>
-#include <rl/network_util.hpp>
+#include <aerograd/rl/sac.hpp>
+#include <aerograd/rl/config_check.hpp>
+#include <aerograd/rl/network_util.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -6,16 +6,16 @@
 //
 // The losses are free templates over the scalar type so that the very code
 // the float agent trains with is gradient-checked in double.
-#include <autograd/ops.hpp>
-#include <autograd/tape.hpp>
-#include <nn/init.hpp>
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
-#include <random/rng.hpp>
-#include <rl/agent.hpp>
-#include <rl/decision_assembly.hpp>
-#include <rl/obs_scale.hpp>
-#include <rl/replay_buffer.hpp>
+#include <aerograd/autograd/ops.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/nn/init.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
+#include <aerograd/random/rng.hpp>
+#include <aerograd/rl/agent.hpp>
+#include <aerograd/rl/decision_assembly.hpp>
+#include <aerograd/rl/obs_scale.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
 
 #include <cstdint>
 #include <memory>

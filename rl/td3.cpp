@@ -1,8 +1,8 @@
 // TD3. Reads like the pseudo-code of docs/algorithms.md: config, the TD
 // target with target policy smoothing, the two losses, then the agent.
-#include <rl/td3.hpp>
-#include <rl/config_check.hpp>
-#include <rl/network_util.hpp>
+#include <aerograd/rl/td3.hpp>
+#include <aerograd/rl/config_check.hpp>
+#include <aerograd/rl/network_util.hpp>
 
 #include <algorithm>
 #include <cmath>

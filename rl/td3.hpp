@@ -3,16 +3,16 @@
 // critics, target actor and critics, target policy smoothing and delayed
 // actor/target updates. Buffer, batch, gamma, tau, learning rate and warm-up
 // are those of SAC's paper preset. docs/algorithms.md gives the pseudo-code.
-#include <autograd/ops.hpp>
-#include <autograd/tape.hpp>
-#include <nn/init.hpp>
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
-#include <random/rng.hpp>
-#include <rl/agent.hpp>
-#include <rl/decision_assembly.hpp>
-#include <rl/obs_scale.hpp>
-#include <rl/replay_buffer.hpp>
+#include <aerograd/autograd/ops.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/nn/init.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
+#include <aerograd/random/rng.hpp>
+#include <aerograd/rl/agent.hpp>
+#include <aerograd/rl/decision_assembly.hpp>
+#include <aerograd/rl/obs_scale.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
 
 #include <cstdint>
 #include <memory>

@@ -9,4 +9,5 @@ aerograd_library(stats
     corrections.cpp
     pairwise.cpp
     interval_estimates.cpp
-  DEPS Boost::headers aerograd::random)
+  DEPS Boost::headers aerograd::random
+  INTERNAL_HEADERS checks.hpp)

@@ -1,4 +1,4 @@
-#include <stats/checks.hpp>
+#include <aerograd/stats/checks.hpp>
 
 #include <cmath>
 #include <sstream>

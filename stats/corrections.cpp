@@ -1,6 +1,6 @@
-#include <stats/corrections.hpp>
+#include <aerograd/stats/corrections.hpp>
 
-#include <stats/checks.hpp>
+#include <aerograd/stats/checks.hpp>
 
 #include <algorithm>
 #include <numeric>

@@ -1,6 +1,6 @@
-#include <stats/descriptive.hpp>
+#include <aerograd/stats/descriptive.hpp>
 
-#include <stats/checks.hpp>
+#include <aerograd/stats/checks.hpp>
 
 #include <boost/math/distributions/students_t.hpp>
 

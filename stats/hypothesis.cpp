@@ -1,6 +1,6 @@
-#include <stats/hypothesis.hpp>
+#include <aerograd/stats/hypothesis.hpp>
 
-#include <stats/checks.hpp>
+#include <aerograd/stats/checks.hpp>
 
 #include <boost/math/distributions/fisher_f.hpp>
 #include <boost/math/distributions/students_t.hpp>

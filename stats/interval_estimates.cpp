@@ -1,8 +1,8 @@
-#include <stats/interval_estimates.hpp>
+#include <aerograd/stats/interval_estimates.hpp>
 
-#include <stats/checks.hpp>
+#include <aerograd/stats/checks.hpp>
 
-#include <random/rng.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <algorithm>
 #include <cmath>

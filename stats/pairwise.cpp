@@ -1,8 +1,8 @@
-#include <stats/pairwise.hpp>
+#include <aerograd/stats/pairwise.hpp>
 
-#include <stats/checks.hpp>
-#include <stats/corrections.hpp>
-#include <stats/descriptive.hpp>
+#include <aerograd/stats/checks.hpp>
+#include <aerograd/stats/corrections.hpp>
+#include <aerograd/stats/descriptive.hpp>
 
 #include <sstream>
 #include <stdexcept>

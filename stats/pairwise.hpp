@@ -2,7 +2,7 @@
 // All pairwise comparisons between named groups (one score per run), with the
 // multiple-comparison corrections applied over every pair actually compared:
 // four agents give six pairs, and the family size is six, not three.
-#include <stats/hypothesis.hpp>
+#include <aerograd/stats/hypothesis.hpp>
 
 #include <cstddef>
 #include <string>

@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <vector>
 
-#include <env/astar.hpp>
-#include <env/drone_env.hpp>
+#include <aerograd/env/astar.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 namespace {
 

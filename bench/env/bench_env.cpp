@@ -2,10 +2,10 @@
 // ag::Rng, auto-reset when an episode ends (resets are counted in the time).
 #include <benchmark/benchmark.h>
 
-#include <env/astar.hpp>
-#include <env/drone_env.hpp>
-#include <env/vec_env.hpp>
-#include <random/rng.hpp>
+#include <aerograd/env/astar.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/env/vec_env.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <cstdint>
 #include <vector>

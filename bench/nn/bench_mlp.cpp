@@ -5,8 +5,8 @@
 // the shared machine's drift (both timed in thread CPU time). BM_Infer is single-observation actor latency.
 //
 //   bench_mlp --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
 
 #include <benchmark/benchmark.h>
 

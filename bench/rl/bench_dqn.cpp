@@ -8,7 +8,7 @@
 //                     tape_over_floor: robust to the shared machine's drift
 //
 //   bench_dqn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
-#include <rl/dqn.hpp>
+#include <aerograd/rl/dqn.hpp>
 #include <support/rl_bench.hpp>
 
 #include <benchmark/benchmark.h>

@@ -10,7 +10,7 @@
 //                        counter tape_over_floor
 //
 //   bench_ppo --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
-#include <rl/ppo.hpp>
+#include <aerograd/rl/ppo.hpp>
 #include <support/rl_bench.hpp>
 
 #include <benchmark/benchmark.h>

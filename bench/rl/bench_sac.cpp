@@ -11,7 +11,7 @@
 // The context lists the true parameter counts of every network.
 #include <benchmark/benchmark.h>
 
-#include <rl/sac.hpp>
+#include <aerograd/rl/sac.hpp>
 #include <support/rl_bench.hpp>
 
 #include <string>

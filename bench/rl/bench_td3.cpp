@@ -5,7 +5,7 @@
 // the true parameter counts.
 #include <benchmark/benchmark.h>
 
-#include <rl/td3.hpp>
+#include <aerograd/rl/td3.hpp>
 #include <support/rl_bench.hpp>
 
 #include <string>

@@ -3,10 +3,10 @@
 // loop, the hand-written Adam of the plain-Eigen floors, a replay buffer of
 // random transitions, and the training-step and inference benchmarks of the
 // off-policy agents.
-#include <autograd/tape.hpp>
-#include <env/drone_env.hpp>
-#include <random/rng.hpp>
-#include <rl/replay_buffer.hpp>
+#include <aerograd/autograd/tape.hpp>
+#include <aerograd/env/drone_env.hpp>
+#include <aerograd/random/rng.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
 
 #include <benchmark/benchmark.h>
 

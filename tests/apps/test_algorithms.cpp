@@ -2,8 +2,8 @@
 // configurations written before an option existed.
 #include "algorithms.hpp"
 
-#include <rl/dqn.hpp>
-#include <rl/td3.hpp>
+#include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/td3.hpp>
 
 #include <gtest/gtest.h>
 

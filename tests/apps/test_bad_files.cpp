@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include <nn/checkpoint.hpp>
+#include <aerograd/nn/checkpoint.hpp>
 #include <support/cli_runner.hpp>
 
 #include <chrono>

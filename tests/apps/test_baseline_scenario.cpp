@@ -5,8 +5,8 @@
 
 #include <support/cli_runner.hpp>
 
-#include <env/astar.hpp>
-#include <env/scenario.hpp>
+#include <aerograd/env/astar.hpp>
+#include <aerograd/env/scenario.hpp>
 
 #include <filesystem>
 #include <string>

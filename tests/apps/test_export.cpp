@@ -6,13 +6,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <env/astar.hpp>
-#include <env/drone_env.hpp>
+#include <aerograd/env/astar.hpp>
+#include <aerograd/env/drone_env.hpp>
 #include <filesystem>
 #include <fstream>
 #include <policy_export.hpp>
-#include <random/rng.hpp>
-#include <rl/dqn.hpp>
+#include <aerograd/random/rng.hpp>
+#include <aerograd/rl/dqn.hpp>
 #include <sstream>
 #include <string>
 #include <support/cli_runner.hpp>

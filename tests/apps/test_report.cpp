@@ -4,8 +4,8 @@
 #include "commands.hpp"
 #include "report.hpp"
 
-#include <stats/corrections.hpp>
-#include <stats/hypothesis.hpp>
+#include <aerograd/stats/corrections.hpp>
+#include <aerograd/stats/hypothesis.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -4,9 +4,9 @@
 // for each of SAC, PPO, DQN and TD3. Also: checkpoints do not change results
 // (a run without any is identical), and a run's directory is the same
 // whatever the number of parallel jobs of the experiment that made it.
-#include <nn/checkpoint.hpp>
-#include <nn/file_io.hpp>
-#include <random/rng.hpp>
+#include <aerograd/nn/checkpoint.hpp>
+#include <aerograd/nn/file_io.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

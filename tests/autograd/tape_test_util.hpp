@@ -1,9 +1,9 @@
 #pragma once
 // Random inputs for the tape tests, drawn through ag::Rng so every run sees
 // the same points.
-#include <autograd/tape.hpp>
+#include <aerograd/autograd/tape.hpp>
 #include <cmath>
-#include <random/rng.hpp>
+#include <aerograd/random/rng.hpp>
 
 namespace ag::test {
 

@@ -3,8 +3,8 @@
 // the accumulation contract, refuse to check nothing, and check plain inputs.
 #include <gtest/gtest.h>
 
-#include <autograd/gradcheck.hpp>
-#include <autograd/ops.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/autograd/ops.hpp>
 #include <cmath>
 #include <span>
 #include <stdexcept>

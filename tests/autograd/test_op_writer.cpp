@@ -3,9 +3,9 @@
 // of the inputs, accumulation, no closure without a gradient).
 #include <gtest/gtest.h>
 
-#include <autograd/gradcheck.hpp>
-#include <autograd/op.hpp>
-#include <autograd/ops.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/autograd/op.hpp>
+#include <aerograd/autograd/ops.hpp>
 #include <stdexcept>
 #include <string>
 

@@ -3,8 +3,8 @@
 // forward values of the numerically delicate ops against direct formulas.
 #include <gtest/gtest.h>
 
-#include <autograd/gradcheck.hpp>
-#include <autograd/ops.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/autograd/ops.hpp>
 #include <cmath>
 #include <numbers>
 #include <vector>

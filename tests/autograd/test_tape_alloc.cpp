@@ -4,7 +4,7 @@
 // cannot count (sanitizers replace malloc themselves) skip the test.
 #include <gtest/gtest.h>
 
-#include <autograd/ops.hpp>
+#include <aerograd/autograd/ops.hpp>
 #include <cstddef>
 #include <cstdlib>
 #include <vector>

@@ -4,7 +4,7 @@
 // error messages, and a backward pass without recursion.
 #include <gtest/gtest.h>
 
-#include <autograd/ops.hpp>
+#include <aerograd/autograd/ops.hpp>
 #include <cmath>
 #include <cstdint>
 #include <functional>

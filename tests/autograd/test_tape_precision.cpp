@@ -2,7 +2,7 @@
 // and Tape<double> from the same starting values agree to float precision.
 #include <gtest/gtest.h>
 
-#include <autograd/ops.hpp>
+#include <aerograd/autograd/ops.hpp>
 #include <string>
 #include <vector>
 

@@ -1,6 +1,6 @@
-#include <autograd/gradcheck.hpp>
-#include <autograd/ops.hpp>
-#include <random/rng.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/autograd/ops.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,8 +1,8 @@
 // The A* + P-controller baseline against the rules of docs/env-contract.md, each rule
 // re-derived here (blocking, cells, shortest length by breadth-first search)
 // rather than taken from the code under test.
-#include <env/astar.hpp>
-#include <env/drone_env.hpp>
+#include <aerograd/env/astar.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 #include <gtest/gtest.h>
 

@@ -5,7 +5,7 @@
 
 #include <vector>
 
-#include <env/drone_env.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 namespace ag::env {
 namespace {

@@ -5,7 +5,7 @@
 #include <limits>
 #include <string>
 
-#include <env/drone_env.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 namespace ag::env {
 namespace {

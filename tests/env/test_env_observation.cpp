@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include <env/drone_env.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 namespace ag::env {
 namespace {

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <string>
 
-#include <env/scenario.hpp>
+#include <aerograd/env/scenario.hpp>
 
 namespace ag::env {
 namespace {

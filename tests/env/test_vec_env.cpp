@@ -7,7 +7,7 @@
 #include <limits>
 #include <vector>
 
-#include <env/vec_env.hpp>
+#include <aerograd/env/vec_env.hpp>
 #include <support/malloc_counter.hpp>
 
 namespace ag::env {

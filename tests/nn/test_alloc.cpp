@@ -7,8 +7,8 @@
 // operator new alone would miss. The malloc wrappers forward to glibc's
 // __libc_* entry points; under AddressSanitizer (which owns malloc) only the
 // operator new counter is installed.
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
 
 #include <gtest/gtest.h>
 

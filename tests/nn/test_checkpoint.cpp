@@ -1,7 +1,7 @@
 // The checkpoint file: what goes in comes out bit for bit, and every kind of
 // damage is refused with a message naming the file and the part.
-#include <nn/checkpoint.hpp>
-#include <nn/file_io.hpp>
+#include <aerograd/nn/checkpoint.hpp>
+#include <aerograd/nn/file_io.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // Initialisers: sample statistics against the stated distributions, with
 // tolerances from the sample size; orthogonality; determinism.
-#include <nn/init.hpp>
+#include <aerograd/nn/init.hpp>
 
 #include <gtest/gtest.h>
 

@@ -2,8 +2,8 @@
 // y = sin(x1) + x2^2 on 256 points, {2, 32, 32, 1} tanh, full batch, Adam lr 1e-2.
 // Stated target: MSE < 0.01 after 500 steps, from an initial MSE above 0.1,
 // and below 5% of var(y) (the MSE of the best constant prediction).
-#include <nn/mlp.hpp>
-#include <nn/optim.hpp>
+#include <aerograd/nn/mlp.hpp>
+#include <aerograd/nn/optim.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // Linear and MLP: forward values against direct Eigen arithmetic, gradients
 // against finite differences, frozen recording, and tape-free inference.
-#include <autograd/gradcheck.hpp>
-#include <nn/mlp.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/nn/mlp.hpp>
 
 #include <gtest/gtest.h>
 

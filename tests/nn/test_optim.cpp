@@ -1,7 +1,7 @@
 // Adam and SGD against PyTorch's update formulas worked out by hand, gradient
 // clipping, target-network updates, and version bumps.
-#include <autograd/ops.hpp>
-#include <nn/optim.hpp>
+#include <aerograd/autograd/ops.hpp>
+#include <aerograd/nn/optim.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // safetensors: bitwise roundtrip, the on-disk layout byte by byte, and every
 // refused file naming the file and the tensor without touching the parameters.
-#include <nn/safetensors.hpp>
+#include <aerograd/nn/safetensors.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -4,7 +4,7 @@
 // floats: the reference the Python Policy is compared with.
 #include <trained_run.hpp>
 
-#include <rl/dqn.hpp>
+#include <aerograd/rl/dqn.hpp>
 
 #include <cstdio>
 #include <exception>

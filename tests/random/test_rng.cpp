@@ -1,4 +1,4 @@
-#include <random/rng.hpp>
+#include <aerograd/random/rng.hpp>
 
 #include <gtest/gtest.h>
 

@@ -4,11 +4,11 @@
 // n-step returns in assembly), PPO, DQN and TD3, saved
 // mid-episode, with a partly filled buffer or rollout. A state from a network
 // of another shape is refused naming the entry. And the non-finite guard.
-#include <rl/agent_state.hpp>
-#include <rl/dqn.hpp>
-#include <rl/ppo.hpp>
-#include <rl/sac.hpp>
-#include <rl/td3.hpp>
+#include <aerograd/rl/agent_state.hpp>
+#include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/sac.hpp>
+#include <aerograd/rl/td3.hpp>
 
 #include <gtest/gtest.h>
 

@@ -3,10 +3,10 @@
 // replaying its actions on a twin environment (held actions, n-step sums,
 // per-slot discounts); the terminal mask folds the discounts in; TD3 with a
 // hold in progress restores bit for bit, and an impossible hold is refused.
-#include <rl/agent_state.hpp>
-#include <rl/decision_assembly.hpp>
-#include <rl/sac.hpp>
-#include <rl/td3.hpp>
+#include <aerograd/rl/agent_state.hpp>
+#include <aerograd/rl/decision_assembly.hpp>
+#include <aerograd/rl/sac.hpp>
+#include <aerograd/rl/td3.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
 // The agents' diagnostics (rl/diagnostics.hpp): the probe's numbers on a
 // hand-made buffer, and that probing never changes training.
-#include <rl/diagnostics.hpp>
-#include <rl/dqn.hpp>
-#include <rl/sac.hpp>
-#include <rl/td3.hpp>
+#include <aerograd/rl/diagnostics.hpp>
+#include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/sac.hpp>
+#include <aerograd/rl/td3.hpp>
 
 #include <gtest/gtest.h>
 

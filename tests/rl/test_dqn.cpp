@@ -1,9 +1,9 @@
 // DQN: the TD loss (values and gradients, in double), the epsilon schedules,
 // the action mapping, and the agent's update/target bookkeeping.
-#include <rl/dqn.hpp>
+#include <aerograd/rl/dqn.hpp>
 
-#include <autograd/gradcheck.hpp>
-#include <env/drone_env.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 #include <gtest/gtest.h>
 

@@ -14,7 +14,7 @@
 // and all three stay at 75-100% to 45k-60k. The 45k budget is the last first
 // pass plus two evaluations. The paper preset's best evaluations within the
 // same 45,000 steps are 0%, 5% and 15%, so the test can fail.
-#include <rl/dqn.hpp>
+#include <aerograd/rl/dqn.hpp>
 #include <support/learning.hpp>
 
 #include <gtest/gtest.h>

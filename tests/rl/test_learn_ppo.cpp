@@ -16,7 +16,7 @@
 // seed 3: 0/5/5/45/100% (102,400). The binary stops each seed at its first
 // pass and used 19 s of CPU (82 s wall on the loaded shared machine).
 #include <support/learning.hpp>
-#include <rl/ppo.hpp>
+#include <aerograd/rl/ppo.hpp>
 
 #include <gtest/gtest.h>
 

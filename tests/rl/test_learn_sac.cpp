@@ -23,7 +23,7 @@
 // stalled 1-1.5 m short of it (seed 1, 35-40k: 40-70% of the evaluation
 // episodes truncated at 400 steps).
 // With the scale the same runs pass through the goal and keep doing so.
-#include <rl/sac.hpp>
+#include <aerograd/rl/sac.hpp>
 #include <support/learning.hpp>
 
 #include <gtest/gtest.h>

@@ -15,7 +15,7 @@
 // three are at 100% from 55k to 90k. The 60k budget is the last first pass
 // (50k) plus two evaluations. Without the goal scale seed 2 stays <= 5% in
 // 120k steps and seeds 1 and 3 need 80k.
-#include <rl/td3.hpp>
+#include <aerograd/rl/td3.hpp>
 #include <support/learning.hpp>
 
 #include <gtest/gtest.h>

@@ -1,9 +1,9 @@
 // PPO: GAE by hand (with a truncation and a terminal), the loss (values and
 // gradients in double, both sides of the clip), and the agent's wiring.
-#include <rl/ppo.hpp>
+#include <aerograd/rl/ppo.hpp>
 
-#include <autograd/gradcheck.hpp>
-#include <env/drone_env.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/env/drone_env.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include <rl/replay_buffer.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // The float SAC agent: training-loop bookkeeping, terminated/truncated
 // storage, Polyak targets, determinism and allocation-free steady state.
-#include <rl/evaluate.hpp>
-#include <rl/sac.hpp>
+#include <aerograd/rl/evaluate.hpp>
+#include <aerograd/rl/sac.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
 // The SAC losses in double: gradients against finite differences, the values
 // against formulas evaluated here with plain Eigen, and the TD target's
 // treatment of truncation against a hand-computed case.
-#include <autograd/gradcheck.hpp>
-#include <rl/replay_buffer.hpp>
-#include <rl/sac.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
+#include <aerograd/rl/sac.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
 // The TD3 losses in double (gradients against finite differences, values
 // against formulas evaluated with plain Eigen, truncation by hand) and the
 // float agent's delayed updates, determinism and allocation-free steady state.
-#include <autograd/gradcheck.hpp>
-#include <rl/replay_buffer.hpp>
-#include <rl/td3.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/rl/replay_buffer.hpp>
+#include <aerograd/rl/td3.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Bonferroni and Holm against hand-worked examples.
-#include <stats/corrections.hpp>
+#include <aerograd/stats/corrections.hpp>
 
 #include <gtest/gtest.h>
 

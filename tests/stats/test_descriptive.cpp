@@ -1,5 +1,5 @@
 // Descriptive statistics against hand-computed values.
-#include <stats/descriptive.hpp>
+#include <aerograd/stats/descriptive.hpp>
 
 #include <gtest/gtest.h>
 

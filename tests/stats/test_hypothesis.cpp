@@ -1,7 +1,7 @@
 // t-tests, Cohen's d, effect labels and ANOVA on small hand examples whose
 // p-values have closed forms (df = 1 is Cauchy, df = 2 has
 // P(|T| > t) = 1 - t / sqrt(2 + t²), F(1, d) is t²).
-#include <stats/hypothesis.hpp>
+#include <aerograd/stats/hypothesis.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // IQM (scipy's trim_mean with 0.25), percentile bootstrap intervals and the
 // probability of improvement.
-#include <stats/interval_estimates.hpp>
+#include <aerograd/stats/interval_estimates.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // The pairwise table: every pair of groups, corrections over the whole family.
-#include <stats/hypothesis.hpp>
-#include <stats/pairwise.hpp>
+#include <aerograd/stats/hypothesis.hpp>
+#include <aerograd/stats/pairwise.hpp>
 
 #include <gtest/gtest.h>
 

@@ -12,9 +12,9 @@
 //     PPO-DQN: sp² = 8.230, t = 13.84 / sqrt(3.292)  = 7.62793,  d = 13.84 / 2.868798 = 4.82432
 //   ANOVA: SSB = 5 (11.64² + 1.10² + 12.74²) = 1495.036, SSW = 95.468,
 //     F = (1495.036 / 2) / (95.468 / 12) = 93.9604
-#include <stats/descriptive.hpp>
-#include <stats/hypothesis.hpp>
-#include <stats/pairwise.hpp>
+#include <aerograd/stats/descriptive.hpp>
+#include <aerograd/stats/hypothesis.hpp>
+#include <aerograd/stats/pairwise.hpp>
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // The learning tests' criterion, shared: train in chunks, evaluate the
 // deterministic policy after each on DroneEnv(arena, seed + 9999), and stop
 // at the first evaluation that reaches the target (or at the budget).
-#include <rl/evaluate.hpp>
+#include <aerograd/rl/evaluate.hpp>
 
 #include <cstdint>
 #include <cstdio>

@@ -1,8 +1,8 @@
 // A project outside the tree: one gradient through the installed library, and
 // an op written here with the public op-writer API, gradchecked.
-#include <autograd/gradcheck.hpp>
-#include <autograd/op.hpp>
-#include <autograd/ops.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/autograd/op.hpp>
+#include <aerograd/autograd/ops.hpp>
 
 #include <cstdio>
 

@@ -4,6 +4,7 @@
 #include <rl/sac.hpp>
 #include <rl/config_check.hpp>
 #include <rl/network_util.hpp>
+#include <rl/off_policy.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -92,42 +93,39 @@ PolicySample<T> sac_policy_sample(Tape<T>& tape, nn::MLP<T>& actor, Var<T> obs, 
 
 // y = r + gamma (1 - terminated) (min_i Q_i'(s', a') - alpha log pi(a'|s')), a' ~ pi(.|s').
 template <class T>
-Var<T> sac_td_target(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1_target, nn::MLP<T>& q2_target,
-                     const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
-                     const Mat<T>& next_noise, T gamma, T alpha, T log_std_min, T log_std_max) {
+Var<T> sac_td_target(Tape<T>& tape, nn::MLP<T>& actor, const TwinCritics<T>& critics, const TransitionBatch<T>& batch,
+                     const Mat<T>& next_noise, const SacLossOptions<T>& o) {
   NoGradGuard<T> no_grad(tape);
-  const Var<T> s2 = tape.constant(next_obs);
-  const PolicySample<T> next = sac_policy_sample(tape, actor, s2, next_noise, log_std_min, log_std_max);
+  const Var<T> s2 = tape.constant(batch.next_obs);
+  const PolicySample<T> next = sac_policy_sample(tape, actor, s2, next_noise, o.log_std_min, o.log_std_max);
   const Var<T> s2a2 = concat_cols(s2, next.action);
-  const Var<T> q_next = minimum(q1_target.forward(tape, s2a2), q2_target.forward(tape, s2a2));
-  const Var<T> not_terminal = tape.constant((T(1) - terminated.array()).matrix());
-  return tape.constant(reward) + gamma * mul(not_terminal, q_next - alpha * next.log_pi);
+  const Var<T> q_next = minimum(critics.q1_target.forward(tape, s2a2), critics.q2_target.forward(tape, s2a2));
+  const Var<T> not_terminal = tape.constant((T(1) - batch.terminated.array()).matrix());
+  return tape.constant(batch.reward) + o.gamma * mul(not_terminal, q_next - o.alpha * next.log_pi);
 }
 
 // L_Q = mse(Q1(s, a), y) + mse(Q2(s, a), y).
 template <class T>
-Var<T> sac_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor, nn::MLP<T>& q1_target,
-                       nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action, const Mat<T>& reward,
-                       const Mat<T>& next_obs, const Mat<T>& terminated, const Mat<T>& next_noise, T gamma, T alpha,
-                       T log_std_min, T log_std_max, T huber_delta) {
-  const Var<T> y = sac_td_target(tape, actor, q1_target, q2_target, reward, next_obs, terminated, next_noise, gamma,
-                                 alpha, log_std_min, log_std_max);
-  const Var<T> sa = concat_cols(tape.constant(obs), tape.constant(action));
-  if (huber_delta > 0)
-    return huber_loss(q1.forward(tape, sa), y, huber_delta) + huber_loss(q2.forward(tape, sa), y, huber_delta);
-  return mse_loss(q1.forward(tape, sa), y) + mse_loss(q2.forward(tape, sa), y);
+Var<T> sac_critic_loss(Tape<T>& tape, nn::MLP<T>& actor, const TwinCritics<T>& critics,
+                       const TransitionBatch<T>& batch, const Mat<T>& next_noise, const SacLossOptions<T>& o) {
+  const Var<T> y = sac_td_target(tape, actor, critics, batch, next_noise, o);
+  const Var<T> sa = concat_cols(tape.constant(batch.obs), tape.constant(batch.action));
+  if (o.huber_delta > 0)
+    return huber_loss(critics.q1.forward(tape, sa), y, o.huber_delta) +
+           huber_loss(critics.q2.forward(tape, sa), y, o.huber_delta);
+  return mse_loss(critics.q1.forward(tape, sa), y) + mse_loss(critics.q2.forward(tape, sa), y);
 }
 
 // L_pi = mean(alpha log pi(a|s) - min_i Q_i(s, a)), a = tanh(mean + sigma eps), critics frozen.
 template <class T>
 Var<T> sac_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, nn::MLP<T>& q2, const Mat<T>& obs,
-                      const Mat<T>& noise, T alpha, T log_std_min, T log_std_max, Mat<T>* log_pi_out) {
+                      const Mat<T>& noise, const SacLossOptions<T>& o, Mat<T>* log_pi_out) {
   const Var<T> s = tape.constant(obs);
-  const PolicySample<T> pi = sac_policy_sample(tape, actor, s, noise, log_std_min, log_std_max);
+  const PolicySample<T> pi = sac_policy_sample(tape, actor, s, noise, o.log_std_min, o.log_std_max);
   const Var<T> sa = concat_cols(s, pi.action);
   const Var<T> q = minimum(q1.forward_frozen(tape, sa), q2.forward_frozen(tape, sa));
   if (log_pi_out) *log_pi_out = pi.log_pi.value();
-  return mean(alpha * pi.log_pi - q);
+  return mean(o.alpha * pi.log_pi - q);
 }
 
 // L_alpha = -mean(log alpha * (log pi + target entropy)).
@@ -140,15 +138,14 @@ Var<T> sac_alpha_loss(Tape<T>& tape, Parameter<T>& log_alpha, const Mat<T>& log_
   return -mean(mul(tape.param(log_alpha), entropy_gap));
 }
 
-#define AG_SAC_INSTANTIATE(T)                                                                                    \
-  template PolicySample<T> sac_policy_sample(Tape<T>&, nn::MLP<T>&, Var<T>, const Mat<T>&, T, T);                \
-  template Var<T> sac_td_target(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&, const Mat<T>&,   \
-                                const Mat<T>&, const Mat<T>&, T, T, T, T);                                       \
-  template Var<T> sac_critic_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&,     \
-                                  const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&,     \
-                                  const Mat<T>&, T, T, T, T, T);                                                 \
-  template Var<T> sac_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&, const Mat<T>&, \
-                                 T, T, T, Mat<T>*);                                                              \
+#define AG_SAC_INSTANTIATE(T)                                                                              \
+  template PolicySample<T> sac_policy_sample(Tape<T>&, nn::MLP<T>&, Var<T>, const Mat<T>&, T, T);          \
+  template Var<T> sac_td_target(Tape<T>&, nn::MLP<T>&, const TwinCritics<T>&, const TransitionBatch<T>&,   \
+                                const Mat<T>&, const SacLossOptions<T>&);                                  \
+  template Var<T> sac_critic_loss(Tape<T>&, nn::MLP<T>&, const TwinCritics<T>&, const TransitionBatch<T>&, \
+                                  const Mat<T>&, const SacLossOptions<T>&);                                \
+  template Var<T> sac_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&,           \
+                                 const Mat<T>&, const SacLossOptions<T>&, Mat<T>*);                        \
   template Var<T> sac_alpha_loss(Tape<T>&, Parameter<T>&, const Mat<T>&, T);
 AG_SAC_INSTANTIATE(float)
 AG_SAC_INSTANTIATE(double)
@@ -281,10 +278,13 @@ void SacAgent::update() {
   if (n_step) fold_slot_discounts(batch_, slot_discount_, bootstrap_terminated_);
   fill_normal(next_noise_);
   critic_tape_.clear();
+  const SacLossOptions<float> critic_options{n_step ? 1.0f : gamma, alpha_, lo, hi,
+                                              static_cast<float>(config_.critic_huber_delta)};
   const Var<float> critic_loss = sac_critic_loss(
-      critic_tape_, q1_, q2_, actor_, q1_target_, q2_target_, batch_.obs, batch_.action, batch_.reward,
-      batch_.next_obs, n_step ? bootstrap_terminated_ : batch_.terminated, next_noise_, n_step ? 1.0f : gamma,
-      alpha_, lo, hi, static_cast<float>(config_.critic_huber_delta));
+      critic_tape_, actor_, TwinCritics<float>{q1_, q2_, q1_target_, q2_target_},
+      TransitionBatch<float>{batch_.obs, batch_.action, batch_.reward, batch_.next_obs,
+                             n_step ? bootstrap_terminated_ : batch_.terminated},
+      next_noise_, critic_options);
   require_finite_loss(critic_loss.item(), "SAC critic loss", steps_done_);
   critic_tape_.backward(critic_loss, unit_seed_);  // the gradients are zero: every step leaves them so
   if (clip > 0) nn::clip_grad_norm(critic_params_, clip);
@@ -294,7 +294,7 @@ void SacAgent::update() {
   fill_normal(noise_);
   actor_tape_.clear();
   const Var<float> actor_loss =
-      sac_actor_loss(actor_tape_, actor_, q1_, q2_, batch_.obs, noise_, alpha_, lo, hi, &log_pi_);
+      sac_actor_loss(actor_tape_, actor_, q1_, q2_, batch_.obs, noise_, critic_options, &log_pi_);
   require_finite_loss(actor_loss.item(), "SAC actor loss", steps_done_);
   actor_tape_.backward(actor_loss, unit_seed_);
   if (clip > 0) nn::clip_grad_norm(actor_opt_->parameters(), clip);
@@ -315,51 +315,12 @@ void SacAgent::update() {
   ++updates_done_;
 }
 
-// for each step: act (a new decision once the last one's hold is over), step
-// the environment, hand the result to the decision assembly (which stores
-// the finished transitions), reset at either end, update after each
-// decision once the buffer is warm.
+// The environment loop is the one TD3 shares (rl/off_policy.hpp).
 void SacAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) {
-  if (steps < 0) throw std::invalid_argument("SacAgent::train: steps = " + std::to_string(steps) + ": must be >= 0");
-  for (long k = 0; k < steps; ++k) {
-    if (env.episode_over()) {
-      env.reset();
-      episode_return_ = 0;
-    }
-    if (assembly_.deciding()) {
-      const env::Observation obs = env.observation();
-      env::Vec3 action;
-      if (config_.random_warmup_actions && buffer_.size() < config_.warmup) {
-        for (int j = 0; j < env::kActDim; ++j) action(j) = rng_.uniform(-1.0, 1.0);
-      } else {
-        action = act(obs);
-      }
-      assembly_.begin(obs, action);
-    }
-    const env::StepResult r = env.step(assembly_.action());
-    const bool decided = assembly_.record(r, buffer_, slot_discount_);
-    episode_return_ += r.reward;
-    ++steps_done_;
-    if (r.terminated || r.truncated) {
-      ++episodes_done_;
-      if (callbacks.on_episode) {
-        EpisodeRecord rec;
-        rec.episode = episodes_done_;
-        rec.end_step = steps_done_;
-        rec.return_ = episode_return_;
-        rec.length = r.info.step;
-        rec.success = r.info.success;
-        rec.crash = r.info.crash;
-        rec.out_of_bounds = r.info.out_of_bounds;
-        rec.depleted = r.info.depleted;
-        rec.truncated = r.truncated;
-        rec.battery_used = r.info.battery_used;
-        callbacks.on_episode(rec);
-      }
-    }
-    if (decided && buffer_.size() >= std::max<long>(config_.warmup, 1))
-      for (int u = 0; u < config_.updates_per_step; ++u) update();
-  }
+  const OffPolicySchedule schedule{config_.random_warmup_actions, config_.warmup, config_.updates_per_step};
+  train_off_policy(
+      "SacAgent", {assembly_, buffer_, slot_discount_, rng_, steps_done_, episodes_done_, episode_return_}, schedule, env,
+      steps, callbacks, [this](const env::Observation& obs) { return act(obs); }, [this] { update(); });
 }
 
 }  // namespace ag::rl

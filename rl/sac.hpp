@@ -15,6 +15,7 @@
 #include <rl/agent.hpp>
 #include <rl/decision_assembly.hpp>
 #include <rl/obs_scale.hpp>
+#include <rl/off_policy.hpp>
 #include <rl/replay_buffer.hpp>
 
 #include <cstdint>
@@ -97,31 +98,39 @@ template <class T>
 PolicySample<T> sac_policy_sample(Tape<T>& tape, nn::MLP<T>& actor, Var<T> obs, const Mat<T>& noise,
                                   T log_std_min, T log_std_max);
 
+// The scalars of SAC's losses (the agent fills them from SacConfig).
+template <class T>
+struct SacLossOptions {
+  T gamma = T(0.99);
+  T alpha = T(0.2);         // the temperature
+  T log_std_min = T(-4);    // the actor's log sigma is clamped to [log_std_min, log_std_max]
+  T log_std_max = T(2);
+  T huber_delta = T(0);     // > 0: the critics' Huber loss with this delta instead of the squared error
+};
+
 // The detached TD target, recorded under NoGradGuard:
 // y = r + gamma (1 - terminated) (min(Q1', Q2')(s', a') - alpha log pi(a'|s')),
-// a' ~ pi(.|s') drawn with next_noise. Truncation is not an argument: a
+// a' ~ pi(.|s') drawn with next_noise, from the batch's reward, next_obs and
+// terminated and the critics' targets. Truncation is not an argument: a
 // time-limit end still bootstraps.
 template <class T>
-Var<T> sac_td_target(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1_target, nn::MLP<T>& q2_target,
-                     const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
-                     const Mat<T>& next_noise, T gamma, T alpha, T log_std_min, T log_std_max);
+Var<T> sac_td_target(Tape<T>& tape, nn::MLP<T>& actor, const TwinCritics<T>& critics, const TransitionBatch<T>& batch,
+                     const Mat<T>& next_noise, const SacLossOptions<T>& options);
 
 // mse(Q1(s, a), y) + mse(Q2(s, a), y) with y from sac_td_target (the Huber
-// loss with this delta instead when huber_delta > 0): gradients reach the two
-// critics only.
+// loss with options.huber_delta instead when it is > 0): gradients reach the
+// two critics only.
 template <class T>
-Var<T> sac_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor, nn::MLP<T>& q1_target,
-                       nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action, const Mat<T>& reward,
-                       const Mat<T>& next_obs, const Mat<T>& terminated, const Mat<T>& next_noise, T gamma, T alpha,
-                       T log_std_min, T log_std_max, T huber_delta = 0);
+Var<T> sac_critic_loss(Tape<T>& tape, nn::MLP<T>& actor, const TwinCritics<T>& critics,
+                       const TransitionBatch<T>& batch, const Mat<T>& next_noise, const SacLossOptions<T>& options);
 
 // mean(alpha log pi(a|s) - min(Q1, Q2)(s, a)), a = tanh(mean + sigma noise),
 // the critics recorded frozen (gradient to the action, none to their
 // parameters). If log_pi_out is given it receives the (n, 1) log pi values,
-// for the temperature loss.
+// for the temperature loss. options.gamma and huber_delta are not used.
 template <class T>
 Var<T> sac_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, nn::MLP<T>& q2, const Mat<T>& obs,
-                      const Mat<T>& noise, T alpha, T log_std_min, T log_std_max, Mat<T>* log_pi_out = nullptr);
+                      const Mat<T>& noise, const SacLossOptions<T>& options, Mat<T>* log_pi_out = nullptr);
 
 // -mean(log_alpha (log_pi + target_entropy)), log_pi treated as data: the
 // log-alpha form of SB3 (its gradient, -mean(log pi + target), is the same

@@ -3,6 +3,7 @@
 #include <rl/td3.hpp>
 #include <rl/config_check.hpp>
 #include <rl/network_util.hpp>
+#include <rl/off_policy.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -75,30 +76,27 @@ void Td3Config::validate() const {
 // a' = clip(mu'(s') + eps, -1, 1), eps = clip(N(0, sigma^2), -c, c);
 // y = r + gamma (1 - terminated) min_i Q_i'(s', a').
 template <class T>
-Var<T> td3_td_target(Tape<T>& tape, nn::MLP<T>& actor_target, nn::MLP<T>& q1_target, nn::MLP<T>& q2_target,
-                     const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
-                     const Mat<T>& smoothing_noise, T gamma) {
+Var<T> td3_td_target(Tape<T>& tape, nn::MLP<T>& actor_target, const TwinCritics<T>& critics,
+                     const TransitionBatch<T>& batch, const Mat<T>& smoothing_noise, const Td3LossOptions<T>& o) {
   NoGradGuard<T> no_grad(tape);
-  const Var<T> s2 = tape.constant(next_obs);
+  const Var<T> s2 = tape.constant(batch.next_obs);
   const Var<T> a2 = clamp(actor_target.forward(tape, s2) + tape.constant(smoothing_noise), T(-1), T(1));
   const Var<T> s2a2 = concat_cols(s2, a2);
-  const Var<T> q_next = minimum(q1_target.forward(tape, s2a2), q2_target.forward(tape, s2a2));
-  const Var<T> not_terminal = tape.constant((T(1) - terminated.array()).matrix());
-  return tape.constant(reward) + gamma * mul(not_terminal, q_next);
+  const Var<T> q_next = minimum(critics.q1_target.forward(tape, s2a2), critics.q2_target.forward(tape, s2a2));
+  const Var<T> not_terminal = tape.constant((T(1) - batch.terminated.array()).matrix());
+  return tape.constant(batch.reward) + o.gamma * mul(not_terminal, q_next);
 }
 
 // L_Q = mse(Q1(s, a), y) + mse(Q2(s, a), y) (or the Huber loss).
 template <class T>
-Var<T> td3_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor_target,
-                       nn::MLP<T>& q1_target, nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action,
-                       const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
-                       const Mat<T>& smoothing_noise, T gamma, T huber_delta) {
-  const Var<T> y =
-      td3_td_target(tape, actor_target, q1_target, q2_target, reward, next_obs, terminated, smoothing_noise, gamma);
-  const Var<T> sa = concat_cols(tape.constant(obs), tape.constant(action));
-  if (huber_delta > 0)
-    return huber_loss(q1.forward(tape, sa), y, huber_delta) + huber_loss(q2.forward(tape, sa), y, huber_delta);
-  return mse_loss(q1.forward(tape, sa), y) + mse_loss(q2.forward(tape, sa), y);
+Var<T> td3_critic_loss(Tape<T>& tape, nn::MLP<T>& actor_target, const TwinCritics<T>& critics,
+                       const TransitionBatch<T>& batch, const Mat<T>& smoothing_noise, const Td3LossOptions<T>& o) {
+  const Var<T> y = td3_td_target(tape, actor_target, critics, batch, smoothing_noise, o);
+  const Var<T> sa = concat_cols(tape.constant(batch.obs), tape.constant(batch.action));
+  if (o.huber_delta > 0)
+    return huber_loss(critics.q1.forward(tape, sa), y, o.huber_delta) +
+           huber_loss(critics.q2.forward(tape, sa), y, o.huber_delta);
+  return mse_loss(critics.q1.forward(tape, sa), y) + mse_loss(critics.q2.forward(tape, sa), y);
 }
 
 // L_mu = -mean(Q1(s, mu(s))), Q1 frozen.
@@ -108,12 +106,11 @@ Var<T> td3_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, const Ma
   return -mean(q1.forward_frozen(tape, concat_cols(s, actor.forward(tape, s))));
 }
 
-#define AG_TD3_INSTANTIATE(T)                                                                                    \
-  template Var<T> td3_td_target(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&, const Mat<T>&,   \
-                                const Mat<T>&, const Mat<T>&, T);                                                \
-  template Var<T> td3_critic_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&,     \
-                                  const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&, const Mat<T>&,     \
-                                  const Mat<T>&, T, T);                                                          \
+#define AG_TD3_INSTANTIATE(T)                                                                              \
+  template Var<T> td3_td_target(Tape<T>&, nn::MLP<T>&, const TwinCritics<T>&, const TransitionBatch<T>&,   \
+                                const Mat<T>&, const Td3LossOptions<T>&);                                  \
+  template Var<T> td3_critic_loss(Tape<T>&, nn::MLP<T>&, const TwinCritics<T>&, const TransitionBatch<T>&, \
+                                  const Mat<T>&, const Td3LossOptions<T>&);                                \
   template Var<T> td3_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&);
 AG_TD3_INSTANTIATE(float)
 AG_TD3_INSTANTIATE(double)
@@ -225,9 +222,12 @@ void Td3Agent::update() {
   if (multi_step) fold_slot_discounts(batch_, slot_discount_, bootstrap_terminated_);
   critic_tape_.clear();
   const Var<float> critic_loss = td3_critic_loss(
-      critic_tape_, q1_, q2_, actor_target_, q1_target_, q2_target_, batch_.obs, batch_.action, batch_.reward,
-      batch_.next_obs, multi_step ? bootstrap_terminated_ : batch_.terminated, smoothing_noise_,
-      multi_step ? 1.0f : static_cast<float>(config_.gamma), static_cast<float>(config_.critic_huber_delta));
+      critic_tape_, actor_target_, TwinCritics<float>{q1_, q2_, q1_target_, q2_target_},
+      TransitionBatch<float>{batch_.obs, batch_.action, batch_.reward, batch_.next_obs,
+                             multi_step ? bootstrap_terminated_ : batch_.terminated},
+      smoothing_noise_,
+      Td3LossOptions<float>{multi_step ? 1.0f : static_cast<float>(config_.gamma),
+                            static_cast<float>(config_.critic_huber_delta)});
   require_finite_loss(critic_loss.item(), "TD3 critic loss", steps_done_);
   critic_tape_.backward(critic_loss, unit_seed_);  // the gradients are zero: every step leaves them so
   if (clip > 0) nn::clip_grad_norm(critic_params_, clip);
@@ -247,50 +247,12 @@ void Td3Agent::update() {
   }
 }
 
-// for each step: act (a new decision once the last one's hold is over), step
-// the environment, hand the result to the decision assembly (which stores
-// the finished transitions), reset at either end, update after each
-// decision once the buffer is warm.
+// The environment loop is the one SAC shares (rl/off_policy.hpp).
 void Td3Agent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callbacks) {
-  if (steps < 0) throw std::invalid_argument("Td3Agent::train: steps = " + std::to_string(steps) + ": must be >= 0");
-  for (long k = 0; k < steps; ++k) {
-    if (env.episode_over()) {
-      env.reset();
-      episode_return_ = 0;
-    }
-    if (assembly_.deciding()) {
-      const env::Observation obs = env.observation();
-      env::Vec3 action;
-      if (config_.random_warmup_actions && buffer_.size() < config_.warmup) {
-        for (int j = 0; j < env::kActDim; ++j) action(j) = rng_.uniform(-1.0, 1.0);
-      } else {
-        action = act(obs);
-      }
-      assembly_.begin(obs, action);
-    }
-    const env::StepResult r = env.step(assembly_.action());
-    const bool decided = assembly_.record(r, buffer_, slot_discount_);
-    episode_return_ += r.reward;
-    ++steps_done_;
-    if ((r.terminated || r.truncated) && callbacks.on_episode) {
-      EpisodeRecord rec;
-      rec.episode = ++episodes_done_;
-      rec.end_step = steps_done_;
-      rec.return_ = episode_return_;
-      rec.length = r.info.step;
-      rec.success = r.info.success;
-      rec.crash = r.info.crash;
-      rec.out_of_bounds = r.info.out_of_bounds;
-      rec.depleted = r.info.depleted;
-      rec.truncated = r.truncated;
-      rec.battery_used = r.info.battery_used;
-      callbacks.on_episode(rec);
-    } else if (r.terminated || r.truncated) {
-      ++episodes_done_;
-    }
-    if (decided && buffer_.size() >= std::max<long>(config_.warmup, 1))
-      for (int u = 0; u < config_.updates_per_step; ++u) update();
-  }
+  const OffPolicySchedule schedule{config_.random_warmup_actions, config_.warmup, config_.updates_per_step};
+  train_off_policy(
+      "Td3Agent", {assembly_, buffer_, slot_discount_, rng_, steps_done_, episodes_done_, episode_return_}, schedule, env,
+      steps, callbacks, [this](const env::Observation& obs) { return act(obs); }, [this] { update(); });
 }
 
 }  // namespace ag::rl

@@ -12,6 +12,7 @@
 #include <rl/agent.hpp>
 #include <rl/decision_assembly.hpp>
 #include <rl/obs_scale.hpp>
+#include <rl/off_policy.hpp>
 #include <rl/replay_buffer.hpp>
 
 #include <cstdint>
@@ -71,20 +72,25 @@ struct Td3Config {
 
 // ---- the losses, for any scalar type
 
+// The scalars of TD3's critic loss.
+template <class T>
+struct Td3LossOptions {
+  T gamma = T(0.99);
+  T huber_delta = T(0);  // > 0: the critics' Huber loss with this delta instead of the squared error
+};
+
 // y = r + gamma (1 - terminated) min(Q1', Q2')(s', clip(mu'(s') + smoothing_noise, -1, 1)),
+// from the batch's reward, next_obs and terminated and the critics' targets,
 // recorded under NoGradGuard; smoothing_noise is already clipped by the caller.
 template <class T>
-Var<T> td3_td_target(Tape<T>& tape, nn::MLP<T>& actor_target, nn::MLP<T>& q1_target, nn::MLP<T>& q2_target,
-                     const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
-                     const Mat<T>& smoothing_noise, T gamma);
+Var<T> td3_td_target(Tape<T>& tape, nn::MLP<T>& actor_target, const TwinCritics<T>& critics,
+                     const TransitionBatch<T>& batch, const Mat<T>& smoothing_noise, const Td3LossOptions<T>& options);
 
-// mse(Q1(s, a), y) + mse(Q2(s, a), y) (the Huber loss with this delta
-// instead when huber_delta > 0).
+// mse(Q1(s, a), y) + mse(Q2(s, a), y) (the Huber loss with
+// options.huber_delta instead when it is > 0).
 template <class T>
-Var<T> td3_critic_loss(Tape<T>& tape, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& actor_target,
-                       nn::MLP<T>& q1_target, nn::MLP<T>& q2_target, const Mat<T>& obs, const Mat<T>& action,
-                       const Mat<T>& reward, const Mat<T>& next_obs, const Mat<T>& terminated,
-                       const Mat<T>& smoothing_noise, T gamma, T huber_delta = 0);
+Var<T> td3_critic_loss(Tape<T>& tape, nn::MLP<T>& actor_target, const TwinCritics<T>& critics,
+                       const TransitionBatch<T>& batch, const Mat<T>& smoothing_noise, const Td3LossOptions<T>& options);
 
 // -mean(Q1(s, mu(s))), mu = the actor (tanh output), Q1 frozen.
 template <class T>

@@ -54,7 +54,15 @@ struct Nets {
   Mat<double> terminated = (Mat<double>(kBatch, 1) << 0, 1, 0, 0, 1).finished();
   Mat<double> noise = randn(rng, kBatch, kAct);
   Mat<double> next_noise = randn(rng, kBatch, kAct);
+
+  ag::rl::TwinCritics<double> critics() { return {q1, q2, q1t, q2t}; }
+  ag::rl::TransitionBatch<double> batch() const { return {obs, action, reward, next_obs, terminated}; }
 };
+
+ag::rl::SacLossOptions<double> options(double gamma, double alpha, double log_std_min = kLogStdMin,
+                                       double log_std_max = kLogStdMax, double huber_delta = 0) {
+  return {gamma, alpha, log_std_min, log_std_max, huber_delta};
+}
 
 Mat<double> infer(const MLP<double>& net, const Mat<double>& x) {
   Mat<double> out;
@@ -101,7 +109,7 @@ TEST(SacLosses, PreconditionLogStdAwayFromClampEdges) {
 TEST(SacLosses, ActorLossGradcheckThroughSquashAndFrozenCritics) {
   Nets n;
   auto f = [&](Tape<double>& t) {
-    return ag::rl::sac_actor_loss(t, n.actor, n.q1, n.q2, n.obs, n.noise, 0.2, kLogStdMin, kLogStdMax);
+    return ag::rl::sac_actor_loss(t, n.actor, n.q1, n.q2, n.obs, n.noise, options(0.99, 0.2));
   };
   const auto r = ag::gradcheck(f, n.actor.parameters());
   EXPECT_TRUE(r.ok) << r.report;
@@ -122,7 +130,7 @@ TEST(SacLosses, ActorLossGradcheckWithLogStdClamped) {
   // A clamp range the raw log sigma mostly falls outside: those entries pass no gradient.
   Nets n;
   auto f = [&](Tape<double>& t) {
-    return ag::rl::sac_actor_loss(t, n.actor, n.q1, n.q2, n.obs, n.noise, 0.5, -0.05, 0.05);
+    return ag::rl::sac_actor_loss(t, n.actor, n.q1, n.q2, n.obs, n.noise, options(0.99, 0.5, -0.05, 0.05));
   };
   const auto r = ag::gradcheck(f, n.actor.parameters());
   EXPECT_TRUE(r.ok) << r.report;
@@ -138,7 +146,7 @@ TEST(SacLosses, ActorLossValueMatchesTheFormula) {
   Tape<double> t;
   Mat<double> log_pi;
   const auto loss =
-      ag::rl::sac_actor_loss(t, n.actor, n.q1, n.q2, n.obs, n.noise, alpha, kLogStdMin, kLogStdMax, &log_pi);
+      ag::rl::sac_actor_loss(t, n.actor, n.q1, n.q2, n.obs, n.noise, options(0.99, alpha), &log_pi);
   EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
   ASSERT_EQ(log_pi.rows(), kBatch);
   for (Eigen::Index i = 0; i < kBatch; ++i) EXPECT_NEAR(log_pi(i, 0), logp(i, 0), 1e-9);
@@ -147,8 +155,7 @@ TEST(SacLosses, ActorLossValueMatchesTheFormula) {
 TEST(SacLosses, CriticLossGradcheckAgainstDetachedTarget) {
   Nets n;
   auto f = [&](Tape<double>& t) {
-    return ag::rl::sac_critic_loss(t, n.q1, n.q2, n.actor, n.q1t, n.q2t, n.obs, n.action, n.reward, n.next_obs,
-                                   n.terminated, n.next_noise, 0.99, 0.2, kLogStdMin, kLogStdMax);
+    return ag::rl::sac_critic_loss(t, n.actor, n.critics(), n.batch(), n.next_noise, options(0.99, 0.2));
   };
   std::vector<Parameter<double>*> critics = n.q1.parameters();
   for (Parameter<double>* p : n.q2.parameters()) critics.push_back(p);
@@ -175,9 +182,7 @@ TEST(SacLosses, CriticLossValueMatchesTheFormula) {
   const Mat<double> sa = hcat(n.obs, n.action);
   const double expected = (infer(n.q1, sa) - y).squaredNorm() / kBatch + (infer(n.q2, sa) - y).squaredNorm() / kBatch;
   Tape<double> t;
-  const auto loss = ag::rl::sac_critic_loss(t, n.q1, n.q2, n.actor, n.q1t, n.q2t, n.obs, n.action, n.reward,
-                                            n.next_obs, n.terminated, n.next_noise, gamma, alpha, kLogStdMin,
-                                            kLogStdMax);
+  const auto loss = ag::rl::sac_critic_loss(t, n.actor, n.critics(), n.batch(), n.next_noise, options(gamma, alpha));
   EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
 }
 
@@ -207,9 +212,8 @@ TEST(SacLosses, HuberCriticLossValueMatchesTheFormula) {
   };
   const double expected = huber(e1) + huber(e2);
   Tape<double> t;
-  const auto loss = ag::rl::sac_critic_loss(t, n.q1, n.q2, n.actor, n.q1t, n.q2t, n.obs, n.action, n.reward,
-                                            n.next_obs, n.terminated, n.next_noise, gamma, alpha, kLogStdMin,
-                                            kLogStdMax, delta);
+  const auto loss = ag::rl::sac_critic_loss(t, n.actor, n.critics(), n.batch(), n.next_noise,
+                                            options(gamma, alpha, kLogStdMin, kLogStdMax, delta));
   EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
 }
 
@@ -260,10 +264,10 @@ TEST(SacLosses, TargetBootstrapsThroughTruncationAndStopsAtTerminal) {
   ag::rl::Batch b = rb.make_batch(32);
   rb.sample(32, rng, b);
   Tape<double> t;
-  const auto y = ag::rl::sac_td_target<double>(t, n.actor, n.q1t, n.q2t, Mat<double>(b.reward.cast<double>()),
-                                       Mat<double>(b.next_obs.cast<double>()),
-                                       Mat<double>(b.terminated.cast<double>()), Mat<double>::Zero(32, kAct), 0.99,
-                                       0.2, kLogStdMin, kLogStdMax);
+  const Mat<double> obs = b.obs.cast<double>(), action = b.action.cast<double>(), reward = b.reward.cast<double>(),
+                    next_obs = b.next_obs.cast<double>(), terminated = b.terminated.cast<double>();
+  const auto y = ag::rl::sac_td_target<double>(t, n.actor, n.critics(), {obs, action, reward, next_obs, terminated},
+                                               Mat<double>::Zero(32, kAct), options(0.99, 0.2));
   EXPECT_FALSE(y.requires_grad());
   std::set<int> seen;
   for (Eigen::Index r = 0; r < 32; ++r) {

@@ -68,13 +68,15 @@ struct Nets {
   Mat<double> reward = randn(rng, kBatch, 1);
   Mat<double> terminated = (Mat<double>(kBatch, 1) << 1, 0, 0, 1, 0).finished();
   Mat<double> smoothing = (0.2 * randn(rng, kBatch, kAct)).cwiseMax(-0.5).cwiseMin(0.5);
+
+  ag::rl::TwinCritics<double> critics() { return {q1, q2, q1t, q2t}; }
+  ag::rl::TransitionBatch<double> batch() const { return {obs, action, reward, next_obs, terminated}; }
 };
 
 TEST(Td3Losses, CriticLossGradcheckAndNoGradientToTargets) {
   Nets n;
   auto f = [&](Tape<double>& t) {
-    return ag::rl::td3_critic_loss(t, n.q1, n.q2, n.actor_t, n.q1t, n.q2t, n.obs, n.action, n.reward, n.next_obs,
-                                   n.terminated, n.smoothing, 0.99);
+    return ag::rl::td3_critic_loss(t, n.actor_t, n.critics(), n.batch(), n.smoothing, {0.99});
   };
   std::vector<Parameter<double>*> critics = n.q1.parameters();
   for (Parameter<double>* p : n.q2.parameters()) critics.push_back(p);
@@ -98,8 +100,7 @@ TEST(Td3Losses, CriticLossValueMatchesTheFormula) {
   const Mat<double> sa = hcat(n.obs, n.action);
   const double expected = (infer(n.q1, sa) - y).squaredNorm() / kBatch + (infer(n.q2, sa) - y).squaredNorm() / kBatch;
   Tape<double> t;
-  const auto loss = ag::rl::td3_critic_loss(t, n.q1, n.q2, n.actor_t, n.q1t, n.q2t, n.obs, n.action, n.reward,
-                                            n.next_obs, n.terminated, n.smoothing, gamma);
+  const auto loss = ag::rl::td3_critic_loss(t, n.actor_t, n.critics(), n.batch(), n.smoothing, {gamma});
   EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
 }
 
@@ -129,12 +130,10 @@ TEST(Td3Losses, HuberCriticLossValueMatchesTheFormula) {
   };
   const double expected = huber(e1) + huber(e2);
   Tape<double> t;
-  const auto loss = ag::rl::td3_critic_loss(t, n.q1, n.q2, n.actor_t, n.q1t, n.q2t, n.obs, n.action, n.reward,
-                                            n.next_obs, n.terminated, n.smoothing, gamma, delta);
+  const auto loss = ag::rl::td3_critic_loss(t, n.actor_t, n.critics(), n.batch(), n.smoothing, {gamma, delta});
   EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected)));
   auto f = [&](Tape<double>& tape) {
-    return ag::rl::td3_critic_loss(tape, n.q1, n.q2, n.actor_t, n.q1t, n.q2t, n.obs, n.action, n.reward,
-                                   n.next_obs, n.terminated, n.smoothing, gamma, delta);
+    return ag::rl::td3_critic_loss(tape, n.actor_t, n.critics(), n.batch(), n.smoothing, {gamma, delta});
   };
   std::vector<Parameter<double>*> critics = n.q1.parameters();
   for (Parameter<double>* p : n.q2.parameters()) critics.push_back(p);
@@ -181,10 +180,10 @@ TEST(Td3Losses, TargetBootstrapsThroughTruncationAndStopsAtTerminal) {
   ag::rl::Batch b = rb.make_batch(32);
   rb.sample(32, rng, b);
   Tape<double> t;
-  const auto y = ag::rl::td3_td_target<double>(t, n.actor_t, n.q1t, n.q2t, Mat<double>(b.reward.cast<double>()),
-                                               Mat<double>(b.next_obs.cast<double>()),
-                                               Mat<double>(b.terminated.cast<double>()),
-                                               Mat<double>::Constant(32, kAct, 0.3), 0.9);
+  const Mat<double> obs = b.obs.cast<double>(), action = b.action.cast<double>(), reward = b.reward.cast<double>(),
+                    next_obs = b.next_obs.cast<double>(), terminated = b.terminated.cast<double>();
+  const auto y = ag::rl::td3_td_target<double>(t, n.actor_t, n.critics(), {obs, action, reward, next_obs, terminated},
+                                               Mat<double>::Constant(32, kAct, 0.3), {0.9});
   std::set<int> seen;
   for (Eigen::Index r = 0; r < 32; ++r) {
     const int slot = b.slot[static_cast<std::size_t>(r)];

@@ -5,15 +5,15 @@
 // fails it where the text says it does.
 #include <gtest/gtest.h>
 
-#include <autograd/gradcheck.hpp>
-#include <autograd/op.hpp>
-#include <autograd/ops.hpp>
+#include <aerograd/autograd/gradcheck.hpp>
+#include <aerograd/autograd/op.hpp>
+#include <aerograd/autograd/ops.hpp>
 #include <cmath>
 #include <deque>
 #include <functional>
 #include <initializer_list>
 #include <limits>
-#include <random/rng.hpp>
+#include <aerograd/random/rng.hpp>
 #include <regex>
 #include <span>
 #include <string>

@@ -18,22 +18,7 @@ void write_file_atomic(const fs::path& file, const std::string& text) { nn::writ
 
 void write_json_atomic(const fs::path& file, const nlohmann::json& j) { write_file_atomic(file, j.dump(2) + "\n"); }
 
-nlohmann::json::parser_callback_t json_read_limits(const std::string& what) {
-  // The keys seen so far in each object being read (nlohmann keeps the last
-  // of two equal keys without a word).
-  auto keys = std::make_shared<std::vector<std::set<std::string>>>();
-  return [what, keys](int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
-    using Event = nlohmann::json::parse_event_t;
-    if ((event == Event::object_start || event == Event::array_start) && depth >= kMaxJsonDepth)
-      throw std::invalid_argument(what + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
-    if (event == Event::object_start) keys->emplace_back();
-    if (event == Event::object_end && !keys->empty()) keys->pop_back();
-    if (event == Event::key && !keys->empty() && parsed.is_string() &&
-        !keys->back().insert(parsed.get<std::string>()).second)
-      throw std::invalid_argument(what + ": key '" + parsed.get<std::string>() + "' appears twice in one object");
-    return true;
-  };
-}
+nlohmann::json::parser_callback_t json_read_limits(const std::string& what) { return env::json_read_limits(what); }
 
 nlohmann::json parse_json_text(const std::string& text, const std::string& what) {
   try {
@@ -44,7 +29,7 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& what)
 }
 
 nlohmann::json read_json(const fs::path& file) {
-  if (fs::is_directory(file)) throw std::runtime_error(file.string() + ": is a directory, expected a JSON file");
+  env::check_json_file_size(file);  // a directory named as one, a file of gigabytes refused
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file.string() + ": cannot open");
   try {

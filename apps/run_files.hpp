@@ -15,6 +15,8 @@
 //   COMPLETE             written last: "complete" and the hash of the configuration
 //                        the run was made with (run.hpp: config_hash); a run with it
 //                        is skipped when asked again for that configuration
+#include <env/json_read.hpp>
+
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
@@ -31,8 +33,10 @@ void write_file_atomic(const std::filesystem::path& file, const std::string& tex
 void write_json_atomic(const std::filesystem::path& file, const nlohmann::json& j);
 // JSON files and texts are read at most kMaxJsonDepth arrays/objects deep
 // (deeper ones are refused naming `what`, instead of overflowing the stack
-// when they are written out again), and an object may not give a key twice.
-inline constexpr int kMaxJsonDepth = 64;
+// when they are written out again), and an object may not give a key twice:
+// the rule of env/json_read.hpp, which scenarios follow too.
+// A JSON file larger than env::kMaxJsonFileBytes is refused before it is read.
+inline constexpr int kMaxJsonDepth = env::kMaxJsonDepth;
 nlohmann::json read_json(const std::filesystem::path& file);
 nlohmann::json parse_json_text(const std::string& text, const std::string& what);  // std::invalid_argument
 // The callback that refuses both (for nlohmann::json::parse); one per parse.

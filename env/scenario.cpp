@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "env/json_read.hpp"
+
 namespace ag::env {
 
 namespace {
@@ -51,10 +53,13 @@ double read_number(const json& v, const std::string& source, const std::string& 
 
 int read_int(const json& v, const std::string& source, const std::string& field) {
   if (!v.is_number_integer()) bad(source, field, "must be an integer");
-  const auto x = v.get<std::int64_t>();
-  if (x < std::numeric_limits<int>::min() || x > std::numeric_limits<int>::max())
-    bad(source, field, "is out of range for an int");
-  return static_cast<int>(x);
+  // An unsigned value beyond INT64_MAX would wrap to a negative one if read as signed.
+  const bool fits = v.is_number_unsigned()
+                        ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<int>::max())
+                        : v.get<std::int64_t>() >= std::numeric_limits<int>::min() &&
+                              v.get<std::int64_t>() <= std::numeric_limits<int>::max();
+  if (!fits) bad(source, field, "= " + v.dump() + " is out of range for an int");
+  return static_cast<int>(v.get<std::int64_t>());
 }
 
 json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
@@ -145,11 +150,12 @@ json scenario_to_json(const Scenario& sc) {
 
 Scenario load_scenario(const std::filesystem::path& path) {
   const std::string source = path.string();
+  check_json_file_size(path);  // a directory, or a file of gigabytes, named
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path.string() + ": cannot open the scenario file");
   json doc;
   try {
-    doc = json::parse(in);
+    doc = json::parse(in, json_read_limits(source));
   } catch (const json::exception& e) {
     // Not only parse_error: a number too large for a double is out_of_range.
     throw std::runtime_error(path.string() + ": not valid JSON: " + e.what());

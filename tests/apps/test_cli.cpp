@@ -68,6 +68,13 @@ TEST_P(CliBadInput, ExitsTwoNamesTheValueAndWritesNothing) {
   write_file(s.inputs() / "deep.json", deep);
   write_file(s.inputs() / "dup.json", R"({"gamma": 0.9, "gamma": 0.8})");
   write_file(s.inputs() / "spec_dup.json", R"({"algo": "astar", "steps": 0, "eval_episodes": 2, "eval_episodes": 3})");
+  write_file(s.inputs() / "scenario_dup.json",
+             R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "goal": [2, 0, 0]})");
+  write_file(s.inputs() / "scenario_negative_seed.json",
+             R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "config": {"seed": -1}})");
+  // 2^64 - 400: a signed 64-bit read makes it -400.
+  write_file(s.inputs() / "scenario_huge_max_steps.json",
+             R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "config": {"max_steps": 18446744073709551216}})");
   const CliResult r = s.run(substitute(c.args, s));
   EXPECT_EQ(r.exit_code, 2) << "stderr: " << r.err;
   for (const auto& m : c.mention) EXPECT_NE(r.err.find(m), std::string::npos) << "stderr lacks '" << m << "': " << r.err;
@@ -203,7 +210,23 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"report_too_few_resamples", {"report", "{IN}", "--resamples", "1", "--out", "{OUT}"},
                  {"--resamples", "1"}},
         BadInput{"run_missing_spec", {"run", "--spec", "{IN}/no_such_spec.json", "--out", "{OUT}"},
-                 {"no_such_spec.json"}}),
+                 {"no_such_spec.json"}},
+        BadInput{"scenario_negative_seed",
+                 {"replay", "--scenario", "{IN}/scenario_negative_seed.json", "--actions", "{IN}/actions.txt", "--out",
+                  "{OUT}"},
+                 {"scenario_negative_seed.json", "config.seed", "non-negative"}},
+        BadInput{"scenario_integer_beyond_64_signed_bits",
+                 {"replay", "--scenario", "{IN}/scenario_huge_max_steps.json", "--actions", "{IN}/actions.txt", "--out",
+                  "{OUT}"},
+                 {"scenario_huge_max_steps.json", "config.max_steps", "18446744073709551216"}},
+
+        // ---- JSON: nesting and duplicate keys in scenarios too
+        BadInput{"scenario_nested_too_deep",
+                 {"replay", "--scenario", "{IN}/deep.json", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
+                 {"deep.json", "nested deeper than 64 levels"}},
+        BadInput{"scenario_duplicate_key",
+                 {"replay", "--scenario", "{IN}/scenario_dup.json", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
+                 {"scenario_dup.json", "key 'goal' appears twice"}}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
 
 // A bad value that reaches the tool only after parsing (a JSON spec) is

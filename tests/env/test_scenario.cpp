@@ -130,5 +130,43 @@ TEST(Scenario, MissingFileAndBrokenJsonAreIoErrors) {
   }
 }
 
+// The JSON rule of every file the tool reads (env/json_read.hpp): at most 64
+// deep, each key once, at most 64 MiB, and a directory named as one. Each
+// case is a valid scenario but for the one thing.
+TEST(Scenario, FollowsTheJsonLimitsOfEveryFileTheToolReads) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("aerograd-scenario-limits-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  auto refusal = [](const fs::path& file) -> std::string {
+    try {
+      load_scenario(file);
+      return "<accepted>";
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+  };
+  const std::string valid = R"("obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0])";
+  EXPECT_EQ(refusal(write("valid.json", "{" + valid + "}")), "<accepted>");
+  // 70 arrays deep inside "config": refused for the depth, before any field is read.
+  std::string deep = "{" + valid + R"(, "config": {"seed": )" + std::string(70, '[') + "1" + std::string(70, ']') + "}}";
+  const std::string deep_message = refusal(write("deep.json", deep));
+  EXPECT_NE(deep_message.find("deep.json: JSON nested deeper than 64 levels"), std::string::npos) << deep_message;
+  const std::string dup = refusal(write("dup.json", "{" + valid + R"(, "goal": [2, 0, 0]})"));
+  EXPECT_NE(dup.find("dup.json: key 'goal' appears twice"), std::string::npos) << dup;
+  fs::create_directory(dir / "a_directory");
+  const std::string directory = refusal(dir / "a_directory");
+  EXPECT_NE(directory.find("a_directory: is a directory"), std::string::npos) << directory;
+  // A sparse file: its size is refused before a byte is read.
+  const fs::path huge = write("huge.json", "{" + valid + "}");
+  fs::resize_file(huge, (64ull << 20) + 1);
+  const std::string too_big = refusal(huge);
+  EXPECT_NE(too_big.find("huge.json: 67108865 bytes"), std::string::npos) << too_big;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace ag::env

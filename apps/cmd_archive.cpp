@@ -16,8 +16,11 @@ void register_archive(CLI::App& app) {
       "archive",
       "Copy a study's complete runs (config.json, episodes.csv, curve.csv, eval*.json, trajectories.csv, COMPLETE; "
       "no weights or checkpoints) into a new directory, e.g. under results/; then `aerograd report DEST --out DEST`");
-  cmd->add_option("root", o->root, "Root directory of the study's runs (as `aerograd experiment` wrote it)")->required();
+  cmd->add_option("root", o->root, "Root directory of the study's runs (as `aerograd experiment` wrote it)")
+      ->check(non_empty_path())
+      ->required();
   cmd->add_option("dest", o->dest, "New (or empty) directory to write; refused if it exists and is not empty")
+      ->check(non_empty_path())
       ->required();
   cmd->add_option("--trajectories", o->trajectories,
                   "Which runs keep trajectories.csv: all, or main (the only ones the report draws; saves ~40 kB a run)")

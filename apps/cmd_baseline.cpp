@@ -20,6 +20,7 @@
 
 #include "aerograd_version.hpp"
 #include "commands.hpp"
+#include "run.hpp"
 #include "run_files.hpp"
 #include "step_csv.hpp"
 
@@ -166,27 +167,36 @@ void register_baseline(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "baseline", "Evaluate the A* + P-controller baseline (or a uniform random policy) over consecutive resets");
   cmd->add_option("--policy", options->policy, "astar or random")->capture_default_str();
-  CLI::Option* episodes =
-      cmd->add_option("--episodes", options->episodes, "number of episodes (>= 1)")->capture_default_str();
+  CLI::Option* episodes = cmd->add_option("--episodes", options->episodes, "number of episodes")
+                              ->capture_default_str()
+                              ->transform(whole_number(1, kMaxEpisodes));
   cmd->add_option("--seed", options->seed, "environment seed (with --scenario: the random policy's)")
       ->capture_default_str()
-      ->check(whole_number(0, UINT64_MAX));
-  CLI::Option* obstacles = cmd->add_option("--obstacles", options->obstacles, "obstacles per arena")->capture_default_str();
+      ->transform(whole_number(0, UINT64_MAX));
+  CLI::Option* obstacles = cmd->add_option("--obstacles", options->obstacles, "obstacles per arena")
+                               ->capture_default_str()
+                               ->transform(whole_number(0, 64));
   CLI::Option* reward_mode =
       cmd->add_option("--reward-mode", options->reward_mode, "full, no_energy, no_bat_scale or standard")
           ->capture_default_str();
-  CLI::Option* json = cmd->add_option("--json", options->json_path, "also write the metrics to this JSON file");
+  CLI::Option* json = cmd->add_option("--json", options->json_path, "also write the metrics to this JSON file")
+      ->check(non_empty_path());
   CLI::Option* scenario =
       cmd->add_option("--scenario", options->scenario,
                       "run one episode on this scenario's arena (docs/environment.md) and write each step as CSV, "
                       "the columns of `aerograd replay`")
+          ->check(non_empty_path())
           ->excludes(episodes)
           ->excludes(obstacles)
           ->excludes(reward_mode)
           ->excludes(json);
-  cmd->add_option("--out", options->out, "with --scenario: the per-step CSV file")->capture_default_str()->needs(scenario);
+  cmd->add_option("--out", options->out, "with --scenario: the per-step CSV file")
+      ->check(non_empty_path())
+      ->capture_default_str()
+      ->needs(scenario);
   cmd->add_option("--actions-out", options->actions_out,
                   "with --scenario: also write the actions taken, one a line, for `aerograd replay --actions`")
+      ->check(non_empty_path())
       ->needs(scenario);
   cmd->callback([options]() { run_baseline(*options); });
 }

@@ -6,6 +6,9 @@
 #include "run.hpp"
 #include "run_files.hpp"
 
+#include <algorithm>
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -24,10 +27,14 @@ std::vector<std::uint64_t> parse_seed_list(const std::string& text) {
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos || item.size() > 19)
+    // Decimal digits only, within 64 bits (as --seed of train): no sign, no wrap.
+    std::uint64_t seed = 0;
+    const char* end = item.data() + item.size();
+    const auto [ptr, ec] = std::from_chars(item.data(), end, seed);
+    if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos || ec != std::errc() || ptr != end)
       throw std::invalid_argument("--seeds '" + text + "': '" + item +
-                                  "' is not a non-negative integer (expected e.g. 42,123,456)");
-    seeds.push_back(std::stoull(item));
+                                  "' is not a whole number in [0, 18446744073709551615] (expected e.g. 42,123,456)");
+    seeds.push_back(seed);
   }
   if (seeds.empty()) throw std::invalid_argument("--seeds '" + text + "': no seed given");
   return seeds;
@@ -163,11 +170,13 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("name", o->name, "main | ablation | robustness | efficiency | density | all")
       ->required()
       ->check(CLI::IsMember(experiment_names()));
-  cmd->add_option("--out", o->out, "Root directory of the study's runs")->capture_default_str();
+  cmd->add_option("--out", o->out, "Root directory of the study's runs")
+      ->check(non_empty_path())
+      ->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "Comma-separated seeds (default: the paper's 42,123,456,789,1011)");
   cmd->add_option("--steps", o->study.steps, "Training steps per run")
       ->capture_default_str()
-      ->check(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
+      ->transform(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--preset", o->presets,
                   "Hyperparameter preset, or a comma list (paper,tuned): every learned run once per preset, "
                   "its id then carrying the preset (main/sac-tuned_s42; A*+P once)")
@@ -177,26 +186,26 @@ void register_experiment(CLI::App& app) {
                   "Override a hyperparameter of one algorithm: algo.key=value, e.g. sac.auto_alpha=true (repeatable)");
   cmd->add_option("--eval-every", o->study.eval_every, "Learning-curve period in steps")
       ->capture_default_str()
-      ->check(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
+      ->transform(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--curve-episodes", o->study.curve_episodes, "Episodes per learning-curve point")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->transform(whole_number(1, kMaxEpisodes));
   cmd->add_option("--eval-episodes", o->study.eval_episodes, "Final evaluation episodes (paper: 40)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->transform(whole_number(1, kMaxEpisodes));
   cmd->add_option("--robustness-seeds", o->study.robustness_seeds, "Seeds retrained per robustness condition")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->transform(whole_number(1, static_cast<std::uint64_t>(INT32_MAX)));
   cmd->add_option("--density-seeds", o->study.density_seeds, "Seeds per obstacle density")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->transform(whole_number(1, static_cast<std::uint64_t>(INT32_MAX)));
   cmd->add_option("--jobs", o->jobs, "Runs at a time, as separate processes through GNU parallel")
       ->capture_default_str()
-      ->check(CLI::Range(1, 1024));
+      ->transform(whole_number(1, 1024));
   cmd->add_option("--checkpoint-every", o->checkpoint_every,
                   "Training steps between checkpoints; started again, the study resumes each incomplete run (0: none)")
       ->capture_default_str()
-      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
+      ->transform(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_flag("--force", o->force,
                 "Start again from the start the runs whose directory holds another configuration (their job lines "
                 "carry --force); without it such a study is refused. Never deletes another run's checkpoint");
@@ -212,7 +221,7 @@ void register_experiment(CLI::App& app) {
   auto r = std::make_shared<RunCommandOptions>();
   CLI::App* run = app.add_subcommand("run", "Execute one run from a run-spec JSON (what experiment's jobs call)");
   run->add_option("--spec", r->spec, "Run spec JSON")->required()->check(CLI::ExistingFile);
-  run->add_option("--out", r->out, "Run directory")->required();
+  run->add_option("--out", r->out, "Run directory")->check(non_empty_path())->required();
   run->add_flag("--quiet", r->quiet, "No progress lines");
   run->add_flag("--force", r->force,
                 "Reuse the run directory: run again from the start even if it is complete, holds another "
@@ -220,7 +229,7 @@ void register_experiment(CLI::App& app) {
   run->add_option("--checkpoint-every", r->checkpoint_every,
                   "Training steps between checkpoints; an incomplete run resumes from its checkpoint (0: none)")
       ->capture_default_str()
-      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
+      ->transform(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   run->callback([r] {
     const RunSpec spec = read_run_spec(r->spec);
     RunOptions options;

@@ -46,8 +46,12 @@ void register_export(CLI::App& app) {
   auto o = std::make_shared<ExportOptions>();
   CLI::App* cmd = app.add_subcommand(
       "export", "Write a trained run's deterministic policy as a dependency-free C99 source and header");
-  cmd->add_option("--run", o->run, "A complete training run directory (sac, td3, ppo or dqn)")->required();
-  cmd->add_option("--out", o->out, "Directory to write PREFIX.h and PREFIX.c into (created if missing)")->required();
+  cmd->add_option("--run", o->run, "A complete training run directory (sac, td3, ppo or dqn)")
+      ->check(non_empty_path())
+      ->required();
+  cmd->add_option("--out", o->out, "Directory to write PREFIX.h and PREFIX.c into (created if missing)")
+      ->check(non_empty_path())
+      ->required();
   cmd->add_option("--prefix", o->prefix, "Name of the files and prefix of every C identifier")->capture_default_str();
   cmd->callback([o] { run_export(*o); });
 }

@@ -100,11 +100,14 @@ void run_replay(const ReplayOptions& opt) {
 void register_replay(CLI::App& app) {
   auto opt = std::make_shared<ReplayOptions>();
   CLI::App* cmd = app.add_subcommand("replay", "Run an action sequence in a scenario and write each step as CSV");
-  cmd->add_option("--scenario", opt->scenario, "Scenario JSON file (docs/environment.md)")->required();
+  cmd->add_option("--scenario", opt->scenario, "Scenario JSON file (docs/environment.md)")
+      ->check(non_empty_path())
+      ->required();
   cmd->add_option("--actions", opt->actions,
                   "Actions file: one action per line, three numbers separated by commas or blanks")
+      ->check(non_empty_path())
       ->required();
-  cmd->add_option("--out", opt->out, "CSV file to write (default replay.csv)");
+  cmd->add_option("--out", opt->out, "CSV file to write (default replay.csv)")->check(non_empty_path());
   cmd->add_flag("--discrete", opt->discrete, "Actions are discrete indices in [0, 27), one per line");
   cmd->callback([opt] { run_replay(*opt); });
 }

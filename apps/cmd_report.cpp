@@ -15,15 +15,16 @@ void register_report(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("report", "Write the study report (Markdown, JSON, gnuplot figures) of a study root");
-  cmd->add_option("root", o->root, "Root directory of the study's runs")->required();
-  cmd->add_option("--out", o->out, "Report directory (default ROOT/report)");
+  cmd->add_option("root", o->root, "Root directory of the study's runs")->check(non_empty_path())->required();
+  cmd->add_option("--out", o->out, "Report directory (default ROOT/report)")->check(non_empty_path());
   cmd->add_option("--compare", o->compare,
                   "Another study root whose claims go beside this one's in the claims table (e.g. the paper-preset "
-                  "study beside the tuned one)");
+                  "study beside the tuned one)")
+      ->check(non_empty_path());
   cmd->add_flag("--no-figures", o->no_figures, "Write the figures' data and scripts but do not run gnuplot");
   cmd->add_option("--resamples", o->resamples, "Bootstrap resamples of the interval estimates")
       ->capture_default_str()
-      ->check(CLI::Range(static_cast<std::size_t>(2), static_cast<std::size_t>(10'000'000)));
+      ->transform(whole_number(2, 10'000'000));
   cmd->callback([o] {
     ReportOptions options;
     options.root = o->root;

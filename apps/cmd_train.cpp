@@ -20,15 +20,17 @@ struct EnvOptions {
 };
 
 void add_env_options(CLI::App* cmd, EnvOptions& o) {
-  cmd->add_option("--obstacles", o.obstacles, "Number of obstacles")->capture_default_str()->check(CLI::Range(0, 64));
+  cmd->add_option("--obstacles", o.obstacles, "Number of obstacles")->capture_default_str()->transform(whole_number(0, 64));
   cmd->add_option("--reward-mode", o.reward_mode, "Reward mode")
       ->capture_default_str()
       ->check(CLI::IsMember({"full", "no_energy", "no_bat_scale", "standard"}));
   cmd->add_option("--noise", o.noise, "Sensor-noise sigma on the observation")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--wind", o.wind, "Wind sigma (m/s^2)")->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--max-steps", o.max_steps, "Episode step limit")->capture_default_str()->check(CLI::PositiveNumber);
+      ->check(non_negative_real());
+  cmd->add_option("--wind", o.wind, "Wind sigma (m/s^2)")->capture_default_str()->check(non_negative_real());
+  cmd->add_option("--max-steps", o.max_steps, "Episode step limit")
+      ->capture_default_str()
+      ->transform(whole_number(1, static_cast<std::uint64_t>(INT32_MAX)));
 }
 
 env::EnvConfig env_config(const EnvOptions& o) {
@@ -122,30 +124,30 @@ void register_train(CLI::App& app) {
       ->check(CLI::IsMember({"paper", "tuned"}));
   cmd->add_option("--seed", o->seed, "Seed of the environment and the agent")
       ->capture_default_str()
-      ->check(whole_number(0, UINT64_MAX));
+      ->transform(whole_number(0, UINT64_MAX));
   cmd->add_option("--steps", o->steps, "Training steps")
       ->capture_default_str()
-      ->check(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
+      ->transform(whole_number(1, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--set", o->overrides, "Override a hyperparameter: key=value (repeatable)");
   cmd->add_option("--config", o->config_file, "JSON file of hyperparameter overrides")->check(CLI::ExistingFile);
-  cmd->add_option("--out", o->out, "Run directory (default runs/ALGO_PRESET_sSEED)");
+  cmd->add_option("--out", o->out, "Run directory (default runs/ALGO_PRESET_sSEED)")->check(non_empty_path());
   cmd->add_option("--eval-every", o->eval_every, "Learning-curve evaluation period in steps (0: none)")
       ->capture_default_str()
-      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
+      ->transform(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   cmd->add_option("--curve-episodes", o->curve_episodes, "Episodes per learning-curve point")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->transform(whole_number(1, kMaxEpisodes));
   cmd->add_option("--eval-episodes", o->eval_episodes, "Final deterministic evaluation episodes")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->transform(whole_number(1, kMaxEpisodes));
   cmd->add_option("--trajectories", o->trajectories, "Evaluation episodes whose trajectories are kept")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->transform(whole_number(0, kMaxTrajectories));
   add_env_options(cmd, o->env);
   cmd->add_option("--checkpoint-every", o->checkpoint_every,
                   "Training steps between checkpoints (OUT/checkpoint.agck, removed when the run completes; 0: none)")
       ->capture_default_str()
-      ->check(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
+      ->transform(whole_number(0, static_cast<std::uint64_t>(kMaxSteps)));
   CLI::Option* resume = cmd->add_flag(
       "--resume", o->resume, "Continue an interrupted run from its checkpoint (bit-exact); without one, start afresh");
   cmd->add_flag("--force", o->force,
@@ -172,11 +174,14 @@ void register_eval(CLI::App& app) {
   cmd->add_option("--run", o->run, "A complete training run directory")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--out", o->out,
                   "Output run directory: new, empty, or an evaluation run of the same configuration (evaluated again)")
+      ->check(non_empty_path())
       ->required();
-  cmd->add_option("--episodes", o->episodes, "Evaluation episodes")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--episodes", o->episodes, "Evaluation episodes")
+      ->capture_default_str()
+      ->transform(whole_number(1, kMaxEpisodes));
   cmd->add_option("--trajectories", o->trajectories, "Episodes whose trajectories are kept")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->transform(whole_number(0, kMaxTrajectories));
   add_env_options(cmd, o->env);
   cmd->add_flag("--quiet", o->quiet, "No progress lines");
   cmd->add_flag("--force", o->force,

@@ -43,15 +43,25 @@ T field(const json& j, const char* where, const char* key, const T& fallback) {
   if (!j.contains(key)) return fallback;
   if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
     // A float (1e300) converted to an integer is undefined; a negative number
-    // to an unsigned one wraps: both are refused.
+    // to an unsigned one wraps, and so does an integer beyond the field's
+    // range (-4294967295 read as an int is 1): all are refused.
     const json& v = j.at(key);
-    const bool fits = v.is_number_integer() && (std::is_signed_v<T> ? (v.is_number_unsigned()
-                                                                           ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
-                                                                           : true)
-                                                                     : v.is_number_unsigned());
+    bool fits = false;
+    if (v.is_number_unsigned()) {
+      fits = v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+    } else if (v.is_number_integer()) {  // a signed value (negative, or made so by normalise_numbers)
+      const auto x = v.get<std::int64_t>();
+      if constexpr (std::is_signed_v<T>)
+        fits = x >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+               x <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
+      else
+        fits = x >= 0 && static_cast<std::uint64_t>(x) <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+    }
     if (!fits)
       throw std::invalid_argument(std::string(where) + "." + key + " = " + v.dump() + ": expected " +
-                                  (std::is_signed_v<T> ? "an integer" : "a non-negative integer"));
+                                  (std::is_signed_v<T> ? "an integer" : "a non-negative integer") + " in [" +
+                                  std::to_string(std::numeric_limits<T>::min()) + ", " +
+                                  std::to_string(std::numeric_limits<T>::max()) + "]");
   }
   try {
     return j.at(key).get<T>();
@@ -133,12 +143,15 @@ void RunSpec::validate() const {
   if (!trains() && steps != 0 && weights_from.empty())
     throw std::invalid_argument("steps = " + std::to_string(steps) + ": " + algo + " does not train (use 0)");
   if (eval_every < 0) throw std::invalid_argument("eval_every = " + std::to_string(eval_every) + ": must be >= 0");
-  if (curve_episodes < 1)
-    throw std::invalid_argument("curve_episodes = " + std::to_string(curve_episodes) + ": must be >= 1");
-  if (eval_episodes < 1)
-    throw std::invalid_argument("eval_episodes = " + std::to_string(eval_episodes) + ": must be >= 1");
-  if (trajectories < 0 || trajectories > eval_episodes)
-    throw std::invalid_argument("trajectories = " + std::to_string(trajectories) + ": must be in [0, eval_episodes]");
+  if (curve_episodes < 1 || curve_episodes > kMaxEpisodes)
+    throw std::invalid_argument("curve_episodes = " + std::to_string(curve_episodes) + ": must be >= 1 and at most " +
+                                std::to_string(kMaxEpisodes));
+  if (eval_episodes < 1 || eval_episodes > kMaxEpisodes)
+    throw std::invalid_argument("eval_episodes = " + std::to_string(eval_episodes) + ": must be >= 1 and at most " +
+                                std::to_string(kMaxEpisodes));
+  if (trajectories < 0 || trajectories > eval_episodes || trajectories > kMaxTrajectories)
+    throw std::invalid_argument("trajectories = " + std::to_string(trajectories) +
+                                ": must be in [0, eval_episodes] and at most " + std::to_string(kMaxTrajectories));
   train_env.validate();
   eval_env.validate();
   for (const auto& [name, c] : extra_evals) {

@@ -21,6 +21,16 @@ namespace ag::apps {
 // The most training steps (and the longest periods) a run takes: far more
 // than a run can be given time for, and far from overflowing the counters.
 inline constexpr long kMaxSteps = 1'000'000'000'000;
+// The most episodes an evaluation or a learning-curve point runs (and the
+// most trajectories it keeps): every episode is held in memory until the
+// evaluation is written, so a count near 2^31 would exhaust it; 100,000
+// keeps eval.json (about 200 bytes an episode) below the size of a JSON file
+// the tool reads back (env/json_read.hpp).
+inline constexpr int kMaxEpisodes = 100'000;
+// The most evaluation episodes whose trajectories are kept: each holds up to
+// an episode's positions in memory, a layout in eval.json and rows in
+// trajectories.csv.
+inline constexpr int kMaxTrajectories = 1'000;
 
 // Everything that determines a run's results; written as config.json.
 struct RunSpec {

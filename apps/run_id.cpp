@@ -4,6 +4,7 @@
 #include "experiments.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <stdexcept>
 #include <vector>
 
@@ -15,7 +16,14 @@ bool contains(const std::vector<std::string>& v, const std::string& x) {
 }
 
 bool all_digits(const std::string& s) {
-  return !s.empty() && s.size() <= 19 && s.find_first_not_of("0123456789") == std::string::npos;
+  return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+}
+
+// Decimal digits within 64 bits (every seed the tools accept); false for more.
+bool read_seed(const std::string& s, std::uint64_t& out) {
+  if (!all_digits(s)) return false;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+  return ec == std::errc() && ptr == s.data() + s.size();
 }
 
 // The algorithms each group holds.
@@ -119,7 +127,7 @@ std::optional<RunId> RunId::parse(const std::string& id, std::string* reason) {
     return fail("unknown group '" + group + "'");
   const auto s = rest.rfind("_s");
   if (s == std::string::npos || !all_digits(rest.substr(s + 2))) return fail("no _sSEED at the end");
-  r.seed = std::stoull(rest.substr(s + 2));
+  if (!read_seed(rest.substr(s + 2), r.seed)) return fail("the seed is beyond 18446744073709551615");
   rest = rest.substr(0, s);
   // rest = algo[-preset][_variant][_oK]
   if (r.group == RunGroup::density) {

@@ -68,6 +68,13 @@ TEST_P(CliBadInput, ExitsTwoNamesTheValueAndWritesNothing) {
   write_file(s.inputs() / "deep.json", deep);
   write_file(s.inputs() / "dup.json", R"({"gamma": 0.9, "gamma": 0.8})");
   write_file(s.inputs() / "spec_dup.json", R"({"algo": "astar", "steps": 0, "eval_episodes": 2, "eval_episodes": 3})");
+  write_file(s.inputs() / "spec_negative_seed.json", R"({"algo": "astar", "steps": 0, "seed": -1, "eval_episodes": 1})");
+  // -4294967295 read as a 32-bit int wraps to 1: a valid count, unless the range is checked.
+  write_file(s.inputs() / "spec_wrapping_episodes.json",
+             R"({"algo": "astar", "steps": 0, "eval_episodes": -4294967295, "trajectories": 0})");
+  write_file(s.inputs() / "spec_too_many_steps.json", R"({"algo": "dqn", "steps": 1000000000001, "eval_episodes": 1})");
+  write_file(s.inputs() / "spec_too_many_episodes.json",
+             R"({"algo": "astar", "steps": 0, "eval_episodes": 100001, "trajectories": 0})");
   write_file(s.inputs() / "scenario_dup.json",
              R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "goal": [2, 0, 0]})");
   write_file(s.inputs() / "scenario_negative_seed.json",
@@ -211,6 +218,56 @@ INSTANTIATE_TEST_SUITE_P(
                  {"--resamples", "1"}},
         BadInput{"run_missing_spec", {"run", "--spec", "{IN}/no_such_spec.json", "--out", "{OUT}"},
                  {"no_such_spec.json"}},
+
+        // ---- whole numbers: every integer option, each JSON integer, run ids' seeds
+        BadInput{"train_overflowing_eval_episodes", train({"--algo", "dqn", "--eval-episodes", "99999999999999999999"}),
+                 {"--eval-episodes", "99999999999999999999", "[1, 100000]"}},
+        BadInput{"train_eval_episodes_beyond_the_limit", train({"--algo", "dqn", "--eval-episodes", "100001"}),
+                 {"--eval-episodes", "100001", "[1, 100000]"}},
+        BadInput{"train_negative_trajectories", train({"--algo", "dqn", "--trajectories", "-1"}),
+                 {"--trajectories", "'-1'"}},
+        BadInput{"train_trajectories_beyond_the_limit", train({"--algo", "dqn", "--trajectories", "1001"}),
+                 {"--trajectories", "1001", "[0, 1000]"}},
+        BadInput{"train_curve_episodes_in_hex", train({"--algo", "dqn", "--curve-episodes", "0x10"}),
+                 {"--curve-episodes", "0x10"}},
+        BadInput{"train_max_steps_beyond_32_bits", train({"--algo", "dqn", "--max-steps", "4294967696"}),
+                 {"--max-steps", "4294967696", "2147483647]"}},
+        BadInput{"train_obstacles_with_exponent", train({"--algo", "dqn", "--obstacles", "1e1"}),
+                 {"--obstacles", "1e1", "[0, 64]"}},
+        BadInput{"train_infinite_noise", train({"--algo", "dqn", "--noise", "1e999"}), {"--noise", "1e999", "finite"}},
+        BadInput{"train_nan_wind", train({"--algo", "dqn", "--wind", "nan"}), {"--wind", "nan", "finite"}},
+        BadInput{"train_seed_given_twice", train({"--algo", "dqn", "--seed", "1", "--seed", "2"}), {"--seed"}},
+        BadInput{"eval_overflowing_episodes", {"eval", "--run", "{IN}", "--episodes", "4294967297", "--out", "{OUT}"},
+                 {"--episodes", "4294967297"}},
+        BadInput{"baseline_overflowing_episodes",
+                 {"baseline", "--episodes", "99999999999999999999", "--json", "{OUT}"},
+                 {"--episodes", "99999999999999999999"}},
+        BadInput{"baseline_negative_obstacles", {"baseline", "--obstacles", "-1", "--json", "{OUT}"},
+                 {"--obstacles", "'-1'"}},
+        BadInput{"experiment_overflowing_jobs",
+                 {"experiment", "main", "--jobs", "99999999999999999999", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--jobs", "99999999999999999999", "[1, 1024]"}},
+        BadInput{"experiment_negative_robustness_seeds",
+                 {"experiment", "robustness", "--robustness-seeds", "-2", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--robustness-seeds", "'-2'"}},
+        BadInput{"experiment_overflowing_seed_in_list",
+                 {"experiment", "main", "--seeds", "42,18446744073709551616", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--seeds", "18446744073709551616", "[0, 18446744073709551615]"}},
+        BadInput{"experiment_negative_seed_in_list",
+                 {"experiment", "main", "--seeds", "42,-7", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--seeds", "'-7'"}},
+        BadInput{"report_overflowing_resamples",
+                 {"report", "{IN}", "--resamples", "99999999999999999999", "--out", "{OUT}"},
+                 {"--resamples", "99999999999999999999"}},
+        BadInput{"run_spec_negative_seed", {"run", "--spec", "{IN}/spec_negative_seed.json", "--out", "{OUT}"},
+                 {"spec_negative_seed.json", "seed", "-1", "non-negative"}},
+        BadInput{"run_spec_integer_that_wraps", {"run", "--spec", "{IN}/spec_wrapping_episodes.json", "--out", "{OUT}"},
+                 {"spec_wrapping_episodes.json", "eval_episodes", "-4294967295", "[-2147483648, 2147483647]"}},
+        BadInput{"run_spec_steps_beyond_the_limit", {"run", "--spec", "{IN}/spec_too_many_steps.json", "--out", "{OUT}"},
+                 {"spec_too_many_steps.json", "steps", "1000000000001", "at most 1000000000000"}},
+        BadInput{"run_spec_episodes_beyond_the_limit",
+                 {"run", "--spec", "{IN}/spec_too_many_episodes.json", "--out", "{OUT}"},
+                 {"spec_too_many_episodes.json", "eval_episodes", "at most 100000"}},
         BadInput{"scenario_negative_seed",
                  {"replay", "--scenario", "{IN}/scenario_negative_seed.json", "--actions", "{IN}/actions.txt", "--out",
                   "{OUT}"},
@@ -226,7 +283,10 @@ INSTANTIATE_TEST_SUITE_P(
                  {"deep.json", "nested deeper than 64 levels"}},
         BadInput{"scenario_duplicate_key",
                  {"replay", "--scenario", "{IN}/scenario_dup.json", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
-                 {"scenario_dup.json", "key 'goal' appears twice"}}),
+                 {"scenario_dup.json", "key 'goal' appears twice"}},
+        BadInput{"replay_empty_scenario_path",
+                 {"replay", "--scenario", "", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
+                 {"--scenario", "empty path"}}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
 
 // A bad value that reaches the tool only after parsing (a JSON spec) is
@@ -239,6 +299,28 @@ TEST(Cli, RunSpecWithBadFieldExitsTwoAndWritesNothing) {
   EXPECT_NE(r.err.find("eval_episodes"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("-3"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::is_empty(s.work()));
+}
+
+// Whole numbers are read as decimal whatever their leading zeros: CLI11
+// alone converts with base 0, which reads 010 as octal 8.
+TEST(Cli, WholeNumbersWithLeadingZerosAreDecimal) {
+  const Scratch s(current_test_name());
+  const CliResult r = s.run({"baseline", "--episodes", "010", "--seed", "0042", "--obstacles", "04", "--json", "b.json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json b = json::parse(read_file(s.work() / "b.json"));
+  EXPECT_EQ(b.at("episodes"), 10);
+  EXPECT_EQ(b.at("seed"), 42);
+  EXPECT_EQ(b.at("obstacles"), 4);
+}
+
+// Every seed --seed accepts can be a study's seed, and its run id reads back.
+TEST(Cli, TheLargestSeedPlansAStudyRun) {
+  const Scratch s(current_test_name());
+  const CliResult r = s.run({"experiment", "main", "--algos", "dqn", "--seeds", "18446744073709551615", "--steps",
+                             "300", "--emit", "jobs", "--out", "study"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json plan = json::parse(read_file(s.work() / "study" / "plan" / "main.dqn_s18446744073709551615.json"));
+  EXPECT_EQ(plan.at("seed").get<std::uint64_t>(), 18446744073709551615ull);
 }
 
 // ---------------------------------------------------------------- --help

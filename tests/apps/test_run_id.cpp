@@ -79,6 +79,18 @@ TEST(RunId, RefusesWhatIsNotARunOfTheStudyAndSaysWhy) {
   EXPECT_THROW(r.str(), std::invalid_argument);
 }
 
+// A seed is any 64-bit value, as --seed takes it; one more does not wrap.
+TEST(RunId, SeedsUseAll64BitsAndNoMore) {
+  const auto largest = RunId::parse("main/sac_s18446744073709551615");
+  ASSERT_TRUE(largest.has_value());
+  EXPECT_EQ(largest->seed, 18446744073709551615ull);
+  EXPECT_EQ(largest->str(), "main/sac_s18446744073709551615");
+  std::string reason;
+  EXPECT_FALSE(RunId::parse("main/sac_s18446744073709551616", &reason).has_value());
+  EXPECT_NE(reason.find("beyond 18446744073709551615"), std::string::npos) << reason;
+  EXPECT_FALSE(RunId::parse("main/sac_s99999999999999999999999", &reason).has_value());
+}
+
 std::vector<std::string> ids(const std::vector<ag::apps::PlannedRun>& runs) {
   std::vector<std::string> out;
   for (const auto& r : runs) {
@@ -145,6 +157,25 @@ TEST(StudyPlan, PresetListIsChecked) {
   }
   o.presets = {};
   EXPECT_THROW(ag::apps::plan_experiment("main", o), std::invalid_argument);
+}
+
+}  // namespace
+
+namespace {
+
+// A run's identity reads back as itself: normalise_numbers writes the seed
+// as a signed integer, which the unsigned seed field must take (a negative
+// one it refuses); before, normalised_config of a normalised configuration threw.
+TEST(StudyPlan, ANormalisedConfigurationReadsBackAsItself) {
+  ag::apps::StudyOptions o;
+  o.seeds = {42, 18446744073709551615ull};
+  for (const auto& r : ag::apps::plan_experiment("all", o)) {
+    const nlohmann::json identity = ag::apps::normalised_config(ag::apps::to_json(r.spec));
+    EXPECT_EQ(ag::apps::normalised_config(identity), identity) << r.id;
+  }
+  nlohmann::json negative = ag::apps::to_json(ag::apps::plan_experiment("main", o).front().spec);
+  negative["seed"] = std::int64_t{-1};
+  EXPECT_THROW(ag::apps::normalised_config(negative), std::invalid_argument);
 }
 
 }  // namespace

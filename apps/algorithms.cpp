@@ -10,8 +10,13 @@
 #include <algorithm>
 #include <climits>
 #include <cstdint>
+#include <cmath>
+#include <cstdio>
 #include <map>
+#include <set>
 #include <stdexcept>
+
+#include <unistd.h>
 
 namespace ag::nn {
 NLOHMANN_JSON_SERIALIZE_ENUM(Init, {{Init::he, "he"}, {Init::xavier, "xavier"}, {Init::orthogonal, "orthogonal"}, {Init::torch_default, "torch_default"}})
@@ -194,6 +199,29 @@ void apply_override(nlohmann::json& config, const std::string& key_value) {
   if (slot.is_number_integer() && !value.is_number_integer())
     throw std::invalid_argument("hyperparameter '" + key + "' = '" + text + "': expected an integer");
   slot = value;
+}
+
+void apply_overrides(const std::string& algo, nlohmann::json& config, const std::vector<std::string>& overrides) {
+  if (overrides.empty()) return;
+  if (algo == "astar" || algo == "random")
+    throw std::invalid_argument("--set " + overrides.front() + ": " + algo + " has no hyperparameters");
+  std::set<std::string> keys;
+  for (const auto& kv : overrides)
+    if (!keys.insert(kv.substr(0, kv.find('='))).second)
+      throw std::invalid_argument("--set " + kv.substr(0, kv.find('=')) +
+                                  ": given twice; give each hyperparameter once");
+  for (const auto& kv : overrides) apply_override(config, kv);
+}
+
+std::pair<std::string, std::string> split_study_override(const std::string& item) {
+  const auto dot = item.substr(0, item.find('=')).find('.');  // the dot of the key, not of the value
+  if (dot == std::string::npos || dot == 0)
+    throw std::invalid_argument("--set '" + item + "': expected algo.key=value, e.g. sac.auto_alpha=true");
+  std::string algo = item.substr(0, dot);
+  if (algo == "astar" || algo == "random")
+    throw std::invalid_argument("--set '" + item + "': " + algo + " has no hyperparameters");
+  check_algorithm(algo);
+  return {algo, item.substr(dot + 1)};
 }
 
 void validate_algo_config(const std::string& algo, const nlohmann::json& config) {

@@ -10,6 +10,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace ag::apps {
@@ -29,6 +30,16 @@ nlohmann::json preset_config(const std::string& algo, const std::string& preset)
 // throws std::invalid_argument naming the key and what is allowed. Strings
 // may be given without quotes.
 void apply_override(nlohmann::json& config, const std::string& key_value);
+
+// The command line's `--set` list of one run (train): each key once, applied
+// in order with apply_override. Refused (std::invalid_argument naming the
+// --set) when a key is given twice or when `algo` has no hyperparameters
+// (astar, random).
+void apply_overrides(const std::string& algo, nlohmann::json& config, const std::vector<std::string>& overrides);
+
+// A study's `--set` item "algo.key=value" (experiment): the algorithm (one
+// of algorithm_names()) and "key=value"; std::invalid_argument otherwise.
+std::pair<std::string, std::string> split_study_override(const std::string& item);
 
 // Parses and validates the configuration without building anything.
 void validate_algo_config(const std::string& algo, const nlohmann::json& config);

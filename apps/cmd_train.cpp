@@ -5,9 +5,9 @@
 #include "run_files.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
-#include <set>
 
 namespace ag::apps {
 namespace {
@@ -69,9 +69,9 @@ void run_train(const TrainOptions& o) {
   spec.trajectories = o.trajectories_given ? o.trajectories : std::min(o.trajectories, o.eval_episodes);
   spec.train_env = spec.eval_env = env_config(o.env);
   if (spec.algo == "astar" || spec.algo == "random") {
-    if (!o.overrides.empty() || !o.config_file.empty())
-      throw std::invalid_argument(std::string(o.overrides.empty() ? "--config " + o.config_file : "--set " + o.overrides[0]) +
-                                  ": " + o.algo + " has no hyperparameters");
+    if (!o.config_file.empty())
+      throw std::invalid_argument("--config " + o.config_file + ": " + o.algo + " has no hyperparameters");
+    apply_overrides(spec.algo, spec.algo_config, o.overrides);  // refuses any --set
     spec.steps = 0;
   } else {
     spec.algo_config = preset_config(o.algo, o.preset);
@@ -91,12 +91,7 @@ void run_train(const TrainOptions& o) {
         throw std::invalid_argument(o.config_file + ": " + e.what());
       }
     }
-    std::set<std::string> keys;
-    for (const auto& kv : o.overrides)
-      if (!keys.insert(kv.substr(0, kv.find('='))).second)
-        throw std::invalid_argument("--set " + kv.substr(0, kv.find('=')) +
-                                    ": given twice; give each hyperparameter once");
-    for (const auto& kv : o.overrides) apply_override(spec.algo_config, kv);
+    apply_overrides(spec.algo, spec.algo_config, o.overrides);
   }
   const std::string out =
       o.out.empty() ? "runs/" + o.algo + "_" + o.preset + "_s" + std::to_string(o.seed) : o.out;

@@ -24,8 +24,10 @@ RunSpec base_spec(const std::string& algo, const std::string& preset, std::uint6
     s.preset = preset;
     s.steps = o.steps;
     s.algo_config = preset_config(algo, preset);
-    for (const auto& ov : o.overrides)
-      if (ov.rfind(algo + ".", 0) == 0) apply_override(s.algo_config, ov.substr(algo.size() + 1));
+    for (const auto& ov : o.overrides) {
+      const auto [target, key_value] = split_study_override(ov);
+      if (target == algo) apply_override(s.algo_config, key_value);
+    }
   }
   return s;
 }
@@ -123,20 +125,21 @@ void StudyOptions::validate() const {
     check_preset(p);
     if (!seen_presets.insert(p).second) throw std::invalid_argument("presets: preset '" + p + "' is listed twice");
   }
-  for (const auto& a : algos) check_algorithm(a);
+  std::set<std::string> seen_algos;
+  for (const auto& a : algos) {
+    check_algorithm(a);
+    // Twice would plan the same run directory twice, and run it twice at once with --jobs.
+    if (!seen_algos.insert(a).second) throw std::invalid_argument("algos: '" + a + "' is listed twice");
+  }
   std::set<std::string> override_keys;
   for (const auto& ov : overrides)
     if (!override_keys.insert(ov.substr(0, ov.find('='))).second)
       throw std::invalid_argument("--set " + ov.substr(0, ov.find('=')) + ": given twice; give each hyperparameter once");
   for (const auto& ov : overrides) {
-    const auto dot = ov.substr(0, ov.find('=')).find('.');  // the dot of the key, not of the value
-    if (dot == std::string::npos || dot == 0)
-      throw std::invalid_argument("--set '" + ov + "': expected algo.key=value, e.g. sac.auto_alpha=true");
-    const std::string algo = ov.substr(0, dot);
-    check_algorithm(algo);
+    const auto [algo, key_value] = split_study_override(ov);
     for (const auto& p : presets) {
       nlohmann::json probe = preset_config(algo, p);
-      apply_override(probe, ov.substr(dot + 1));  // refuses unknown keys and wrong kinds now
+      apply_override(probe, key_value);  // refuses unknown keys and wrong kinds now
     }
   }
 }
@@ -174,13 +177,25 @@ std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOpti
   // Ablation's "full" mode, robustness's clean condition, efficiency's curves
   // and density's k = 8 all come from the main runs.
   plan_main(o, runs);
-  if (name == "main" || name == "efficiency") return runs;
   if (name == "ablation" || name == "all") plan_ablation(o, runs);
   if (name == "robustness" || name == "all") plan_robustness(o, runs);
   if (name == "density" || name == "all") plan_density(o, runs);
   if (name == "ablation" || name == "robustness") {
     // only SAC's main runs are needed there
     std::erase_if(runs, [](const PlannedRun& r) { return r.run.group == RunGroup::main && r.run.algo != "sac"; });
+  }
+  // An override that reaches no run would be ignored without a word.
+  for (const auto& ov : o.overrides) {
+    const std::string algo = split_study_override(ov).first;
+    if (std::none_of(runs.begin(), runs.end(), [&](const PlannedRun& r) { return r.run.algo == algo; })) {
+      std::set<std::string> trained;
+      for (const auto& r : runs)
+        if (r.spec.trains()) trained.insert(r.run.algo);
+      std::string names;
+      for (const auto& a : trained) names += (names.empty() ? "" : ", ") + a;
+      throw std::invalid_argument("--set " + ov + ": experiment " + name + " trains no " + algo + " run (it trains " +
+                                  names + ")");
+    }
   }
   return runs;
 }

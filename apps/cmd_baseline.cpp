@@ -65,6 +65,9 @@ rl::EvalSummary evaluate(const BaselineOptions& options) {
 // written as `replay` writes it, and optionally the actions, one a line, in
 // the form `replay --actions` reads back exactly.
 rl::EvalSummary run_scenario(const BaselineOptions& options) {
+  refuse_directory("--scenario", options.scenario);
+  refuse_directory("--out", options.out);
+  refuse_directory("--actions-out", options.actions_out);
   refuse_output_is_input("--out", options.out, {{"--scenario", options.scenario}});
   if (!options.actions_out.empty()) {
     refuse_output_is_input("--actions-out", options.actions_out, {{"--scenario", options.scenario}});
@@ -107,9 +110,8 @@ rl::EvalSummary run_scenario(const BaselineOptions& options) {
   return rl::summarize({episode});
 }
 
+// Through a temporary renamed into place: never half a file.
 void write_json(const BaselineOptions& options, const rl::EvalSummary& s) {
-  std::ofstream out(options.json_path);
-  if (!out) throw std::runtime_error("cannot open --json file '" + options.json_path + "' for writing");
   const nlohmann::json doc = {
       {"command", "baseline"},
       {"version", AEROGRAD_VERSION},
@@ -129,8 +131,7 @@ void write_json(const BaselineOptions& options, const rl::EvalSummary& s) {
       {"return_std", s.std_return},
       {"length_mean", s.mean_length},
   };
-  out << doc.dump(2) << "\n";
-  if (!out) throw std::runtime_error("failed writing --json file '" + options.json_path + "'");
+  write_json_atomic(options.json_path, doc);
 }
 
 void run_baseline(const BaselineOptions& options) {
@@ -140,6 +141,7 @@ void run_baseline(const BaselineOptions& options) {
   if (options.episodes < 1) {
     throw std::invalid_argument("--episodes " + std::to_string(options.episodes) + ": must be >= 1");
   }
+  refuse_directory("--json", options.json_path);
   const bool scenario = !options.scenario.empty();
   const rl::EvalSummary s = scenario ? run_scenario(options) : evaluate(options);
   if (scenario)

@@ -79,6 +79,20 @@ void run_experiment(ExperimentOptions& o) {
   const std::vector<PlannedRun> runs = plan_experiment(o.name, o.study);  // validates everything first
   for (const auto& r : runs) r.spec.validate();
 
+  // The root goes into jobs.txt (one command a line) and experiment.sbatch:
+  // a newline in it would split a job's line, or start a line of the script.
+  auto control = [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; };
+  if (std::any_of(o.out.begin(), o.out.end(), control)) {
+    std::string shown;  // the path with its control characters escaped, so that the message stays one line
+    for (char c : o.out) {
+      char escaped[8];
+      std::snprintf(escaped, sizeof escaped, "\\x%02x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+      shown += control(c) ? std::string(escaped) : std::string(1, c);
+    }
+    throw std::invalid_argument("--out '" + shown +
+                                "': holds a control character (a newline, a tab); the study root is written into "
+                                "jobs.txt and experiment.sbatch, one command a line");
+  }
   const fs::path root = fs::absolute(o.out);
   if (fs::exists(root) && !fs::is_directory(root))
     throw std::invalid_argument("--out " + o.out + ": exists and is not a directory");

@@ -43,10 +43,14 @@ double parse_number(const std::string& token, const std::string& file, int line)
 
 // One action a line: "ux, uy, uz" (commas or blanks) or, with --discrete, one
 // index in [0, 27). Blank lines and lines starting with '#' are skipped.
-std::vector<env::Vec3> read_actions(const std::string& file, bool discrete) {
+// Every line is checked, but only the first `keep` actions are kept (an
+// episode takes at most max_steps of them): a file of gigabytes costs time,
+// not memory. `total` counts them all.
+std::vector<env::Vec3> read_actions(const std::string& file, bool discrete, std::size_t keep, std::size_t& total) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file + ": cannot open the actions file");
   std::vector<env::Vec3> actions;
+  total = 0;
   std::string text;
   int line = 0;
   while (std::getline(in, text)) {
@@ -64,21 +68,28 @@ std::vector<env::Vec3> read_actions(const std::string& file, bool discrete) {
       const double v = parse_number(tokens[0], file, line);
       if (v != std::floor(v) || v < 0 || v >= env::kNumDiscreteActions)
         throw std::invalid_argument(where(file, line) + ": action index '" + tokens[0] + "' must be an integer in [0, 27)");
-      actions.push_back(env::discrete_action(static_cast<int>(v)));
+      if (++total <= keep) actions.push_back(env::discrete_action(static_cast<int>(v)));
     } else {
       if (tokens.size() != 3)
         throw std::invalid_argument(where(file, line) + ": expected 3 numbers, found " + std::to_string(tokens.size()));
-      actions.emplace_back(parse_number(tokens[0], file, line), parse_number(tokens[1], file, line),
-                           parse_number(tokens[2], file, line));
+      const env::Vec3 u(parse_number(tokens[0], file, line), parse_number(tokens[1], file, line),
+                        parse_number(tokens[2], file, line));
+      if (++total <= keep) actions.push_back(u);
     }
   }
+  if (in.bad()) throw std::runtime_error(file + ": read failed");
   return actions;
 }
 
 void run_replay(const ReplayOptions& opt) {
+  refuse_directory("--scenario", opt.scenario);
+  refuse_directory("--actions", opt.actions);
+  refuse_directory("--out", opt.out);
   refuse_output_is_input("--out", opt.out, {{"--scenario", opt.scenario}, {"--actions", opt.actions}});
   const env::Scenario scenario = env::load_scenario(opt.scenario);
-  const std::vector<env::Vec3> actions = read_actions(opt.actions, opt.discrete);
+  std::size_t total = 0;
+  const std::vector<env::Vec3> actions =
+      read_actions(opt.actions, opt.discrete, static_cast<std::size_t>(scenario.config.max_steps), total);
   env::DroneEnv e(scenario.config, scenario.seed);
   const env::ResetResult start = e.reset_to(scenario.layout);
 
@@ -89,9 +100,9 @@ void run_replay(const ReplayOptions& opt) {
     const env::StepResult r = e.step(actions[used++]);
     out.row(e, r.reward, r.info, r.obs, r.terminated, r.truncated);
   }
-  if (used < actions.size())
+  if (used < total)
     std::fprintf(stderr, "aerograd replay: episode ended at step %d; %zu of %zu actions not used\n", e.steps(),
-                 actions.size() - used, actions.size());
+                 total - used, total);
   out.commit();
 }
 

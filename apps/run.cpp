@@ -524,6 +524,10 @@ RunDirectory inspect_run_directory(const RunSpec& spec, const fs::path& dir, con
   }
   std::error_code ec;
   const fs::file_status status = fs::status(dir, ec);
+  if (!fs::exists(status) && fs::is_symlink(fs::symlink_status(dir, ec)))
+    return refuse("is a link to " + fs::read_symlink(dir, ec).string() +
+                      ", which does not exist; give the directory itself, or create it first",
+                  false);
   if (!fs::exists(status)) return r;
   if (!fs::is_directory(status)) return refuse("exists and is not a directory", false);
   if (fs::is_empty(dir, ec)) return r;

@@ -72,6 +72,12 @@ void refuse_output_is_input(const std::string& out_option, const fs::path& out,
                                   " (after resolving links); an output may never be one of the command's inputs");
 }
 
+void refuse_directory(const std::string& option, const fs::path& path) {
+  std::error_code ec;
+  if (!path.empty() && fs::is_directory(path, ec))
+    throw std::invalid_argument(option + " " + path.string() + ": is a directory, expected a file");
+}
+
 CsvLog::CsvLog(const fs::path& file, const std::string& header, bool append) : path_(file) {
   const bool fresh = !append || !fs::exists(file);
   f_ = std::fopen(file.c_str(), fresh ? "wb" : "ab");

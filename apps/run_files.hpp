@@ -57,6 +57,11 @@ bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
 void refuse_output_is_input(const std::string& out_option, const std::filesystem::path& out,
                             const std::vector<std::pair<std::string, std::filesystem::path>>& inputs);
 
+// A path given where a file is expected: std::invalid_argument naming the
+// option and the path when it is a directory (an input that is missing is
+// left to the reader, which names it).
+void refuse_directory(const std::string& option, const std::filesystem::path& path);
+
 // A CSV file written row by row; each row is flushed so a killed run keeps
 // every finished row. Opening truncates (a fresh run) unless `append`.
 class CsvLog {

@@ -447,7 +447,12 @@ INSTANTIATE_TEST_SUITE_P(
                 {"actions.txt:2", "abc"}},
         BadFile{"actions_two_numbers", replay_files(kScenario, "0 0 0\n# a comment\n1, 2\n"), kReplay,
                 {"actions.txt:3", "expected 3 numbers", "found 2"}},
-        BadFile{"actions_nan", replay_files(kScenario, "nan 0 0\n"), kReplay, {"actions.txt:1", "nan", "finite"}}),
+        BadFile{"actions_nan", replay_files(kScenario, "nan 0 0\n"), kReplay, {"actions.txt:1", "nan", "finite"}},
+        // Only max_steps actions are kept in memory, but every line is checked.
+        BadFile{"actions_bad_line_beyond_the_episode",
+                replay_files(R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "config": {"max_steps": 3}})",
+                             "0 0 0\n0 0 0\n0 0 0\n0 0 0\n0 0 0\n0 abc 0\n"),
+                kReplay, {"actions.txt:6", "abc"}}),
     [](const ::testing::TestParamInfo<BadFile>& info) { return info.param.name; });
 
 // The originals the table corrupts are valid: without the one change, each

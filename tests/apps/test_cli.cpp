@@ -68,6 +68,7 @@ TEST_P(CliBadInput, ExitsTwoNamesTheValueAndWritesNothing) {
   write_file(s.inputs() / "deep.json", deep);
   write_file(s.inputs() / "dup.json", R"({"gamma": 0.9, "gamma": 0.8})");
   write_file(s.inputs() / "spec_dup.json", R"({"algo": "astar", "steps": 0, "eval_episodes": 2, "eval_episodes": 3})");
+  write_file(s.inputs() / "spec_astar.json", R"({"algo": "astar", "steps": 0, "eval_episodes": 1, "trajectories": 0})");
   write_file(s.inputs() / "spec_negative_seed.json", R"({"algo": "astar", "steps": 0, "seed": -1, "eval_episodes": 1})");
   // -4294967295 read as a 32-bit int wraps to 1: a valid count, unless the range is checked.
   write_file(s.inputs() / "spec_wrapping_episodes.json",
@@ -82,6 +83,8 @@ TEST_P(CliBadInput, ExitsTwoNamesTheValueAndWritesNothing) {
   // 2^64 - 400: a signed 64-bit read makes it -400.
   write_file(s.inputs() / "scenario_huge_max_steps.json",
              R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "config": {"max_steps": 18446744073709551216}})");
+  fs::create_directory(s.inputs() / "a_directory");
+  fs::create_symlink(s.inputs() / "nowhere", s.inputs() / "dangling");
   const CliResult r = s.run(substitute(c.args, s));
   EXPECT_EQ(r.exit_code, 2) << "stderr: " << r.err;
   for (const auto& m : c.mention) EXPECT_NE(r.err.find(m), std::string::npos) << "stderr lacks '" << m << "': " << r.err;
@@ -299,9 +302,32 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"experiment_algorithm_listed_twice",
                  {"experiment", "main", "--algos", "dqn,dqn", "--emit", "jobs", "--out", "{OUT}"},
                  {"'dqn' is listed twice"}},
+
+        // ---- a directory, a dangling link or nothing where a path is expected
+        BadInput{"train_config_is_a_directory", train({"--algo", "dqn", "--config", "{IN}/a_directory"}),
+                 {"--config", "a_directory", "directory"}},
+        BadInput{"run_spec_is_a_directory", {"run", "--spec", "{IN}/a_directory", "--out", "{OUT}"},
+                 {"--spec", "a_directory", "directory"}},
+        BadInput{"replay_scenario_is_a_directory",
+                 {"replay", "--scenario", "{IN}/a_directory", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
+                 {"--scenario", "a_directory", "is a directory"}},
+        BadInput{"replay_actions_is_a_directory",
+                 {"replay", "--scenario", "{IN}/scenario_dup.json", "--actions", "{IN}/a_directory", "--out", "{OUT}"},
+                 {"--actions", "a_directory", "is a directory"}},
+        BadInput{"replay_out_is_a_directory",
+                 {"replay", "--scenario", "{IN}/scenario_dup.json", "--actions", "{IN}/actions.txt", "--out",
+                  "{IN}/a_directory"},
+                 {"--out", "a_directory", "is a directory"}},
+        BadInput{"baseline_json_is_a_directory", {"baseline", "--episodes", "1", "--json", "{IN}/a_directory"},
+                 {"--json", "a_directory", "is a directory"}},
         BadInput{"replay_empty_scenario_path",
                  {"replay", "--scenario", "", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
-                 {"--scenario", "empty path"}}),
+                 {"--scenario", "empty path"}},
+        BadInput{"experiment_out_with_a_newline",
+                 {"experiment", "main", "--algos", "dqn", "--emit", "slurm", "--out", "{OUT}\nrm -rf x"},
+                 {"--out", "control character"}},
+        BadInput{"run_out_is_a_dangling_link", {"run", "--spec", "{IN}/spec_astar.json", "--out", "{IN}/dangling"},
+                 {"dangling", "is a link to", "does not exist"}}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
 
 // A bad value that reaches the tool only after parsing (a JSON spec) is

@@ -135,6 +135,108 @@ const char* kind(const nlohmann::json& v) {
   return "an object";
 }
 
+// ---- the memory an agent takes, estimated from above
+
+// Floats of an MLP in -> hidden... -> out: weights and biases.
+double mlp_floats(double in, const std::vector<int>& hidden, double out) {
+  double n = 0, prev = in;
+  for (int h : hidden) {
+    n += (prev + 1) * h;
+    prev = h;
+  }
+  return n + (prev + 1) * out;
+}
+
+// Values of one forward pass of one row: every layer's width.
+double mlp_widths(double in, const std::vector<int>& hidden, double out) {
+  double n = in + out;
+  for (int h : hidden) n += h;
+  return n;
+}
+
+std::string hidden_text(const std::vector<int>& hidden) { return nlohmann::json(hidden).dump(); }
+
+struct MemoryPart {
+  std::string field;  // what to name: "hidden = [...]", "replay_capacity = N", ...
+  std::string what;   // what it sizes
+  double bytes;
+};
+
+std::string gib(double bytes) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f GiB", bytes / double(1ull << 30));
+  return buf;
+}
+
+// Each tape node keeps a value and a gradient, a layer makes about three
+// nodes (product, bias, activation), and an update runs about eight forward
+// passes (online and target networks, current and next observations).
+constexpr double kActivationFactor = 2 * 3 * 8;
+constexpr double kFloat = sizeof(float);
+constexpr double kObs = env::kObsDim, kAct = env::kActDim;
+
+// A replay buffer row: obs, next_obs, action, reward, terminated, truncated,
+// the discrete index, the per-slot discount.
+double replay_bytes(double capacity, double act_dim) { return capacity * (2 * kObs + act_dim + 5) * kFloat; }
+// The n-step ring of pending decisions (observations in double).
+double ring_bytes(double n_step) { return n_step * (2 * kObs + kAct + 8) * sizeof(double); }
+
+template <class Config>
+std::vector<MemoryPart> off_policy_parts(const Config& c, double network_floats, double widths, double act_dim) {
+  return {{"hidden = " + hidden_text(c.hidden), "the networks with gradients, Adam moments and targets",
+           network_floats * kFloat},
+          {"replay_capacity = " + std::to_string(c.replay_capacity), "the replay buffer",
+           replay_bytes(static_cast<double>(c.replay_capacity), act_dim)},
+          {"batch_size = " + std::to_string(c.batch_size) + " (with hidden = " + hidden_text(c.hidden) + ")",
+           "one update's activations", static_cast<double>(c.batch_size) * widths * kActivationFactor * kFloat},
+          {"n_step = " + std::to_string(c.n_step), "the n-step ring", ring_bytes(c.n_step)}};
+}
+
+std::vector<MemoryPart> memory_parts(const rl::SacConfig& c) {
+  const double actor = mlp_floats(kObs, c.hidden, 2 * kAct), critic = mlp_floats(kObs + kAct, c.hidden, 1);
+  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + 2 * mlp_widths(kObs + kAct, c.hidden, 1);
+  return off_policy_parts(c, 4 * actor + 2 * 5 * critic, widths, kAct);
+}
+
+std::vector<MemoryPart> memory_parts(const rl::Td3Config& c) {
+  const double actor = mlp_floats(kObs, c.hidden, kAct), critic = mlp_floats(kObs + kAct, c.hidden, 1);
+  const double widths = mlp_widths(kObs, c.hidden, kAct) + 2 * mlp_widths(kObs + kAct, c.hidden, 1);
+  return off_policy_parts(c, 5 * actor + 2 * 5 * critic, widths, kAct);
+}
+
+std::vector<MemoryPart> memory_parts(const rl::DqnConfig& c) {
+  const double out = env::kNumDiscreteActions + 1;
+  return off_policy_parts(c, 5 * mlp_floats(kObs, c.hidden, out), mlp_widths(kObs, c.hidden, out), 1);
+}
+
+std::vector<MemoryPart> memory_parts(const rl::PpoConfig& c) {
+  const double nets = mlp_floats(kObs, c.hidden, kAct) + mlp_floats(kObs, c.hidden, 1);
+  const double widths = mlp_widths(kObs, c.hidden, kAct) + mlp_widths(kObs, c.hidden, 1);
+  // The rollout: obs, actions, log-probabilities, rewards, values, flags,
+  // advantages and returns; its values are computed over the whole of it.
+  const double rows = std::max(c.n_steps, c.minibatch_size);
+  return {{"hidden = " + hidden_text(c.hidden), "the networks with gradients and Adam moments", 4 * nets * kFloat},
+          {"n_steps = " + std::to_string(c.n_steps), "the rollout",
+           static_cast<double>(c.n_steps) * (2 * kObs + kAct + 10) * kFloat},
+          {"n_steps = " + std::to_string(c.n_steps) + " (with hidden = " + hidden_text(c.hidden) + ")",
+           "one update's activations", rows * widths * kActivationFactor * kFloat}};
+}
+
+void check_memory(const char* algo, const std::vector<MemoryPart>& parts) {
+  double total = 0;
+  const MemoryPart* largest = &parts.front();
+  for (const auto& p : parts) {
+    total += p.bytes;
+    if (p.bytes > largest->bytes) largest = &p;
+  }
+  const double limit = agent_memory_limit();
+  if (!(total <= limit))
+    throw std::invalid_argument(std::string(algo) + " configuration: " + largest->field + ": " + largest->what +
+                                " would take about " + gib(largest->bytes) + ", the agent about " + gib(total) +
+                                " in all; at most " + gib(limit) +
+                                " is allowed (the smaller of 64 GiB and the machine's physical memory)");
+}
+
 }  // namespace
 
 const std::vector<std::string>& algorithm_names() {
@@ -224,6 +326,21 @@ std::pair<std::string, std::string> split_study_override(const std::string& item
   return {algo, item.substr(dot + 1)};
 }
 
+double agent_memory_limit() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  const double physical =
+      pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : kMaxAgentBytes;
+  return std::min(kMaxAgentBytes, physical);
+}
+
+void check_agent_memory(const std::string& algo, const nlohmann::json& config) {
+  check_algorithm(algo);
+  if (algo == "sac") check_memory("sac", memory_parts(parse_config<rl::SacConfig>(config, "sac")));
+  if (algo == "td3") check_memory("td3", memory_parts(parse_config<rl::Td3Config>(config, "td3")));
+  if (algo == "ppo") check_memory("ppo", memory_parts(parse_config<rl::PpoConfig>(config, "ppo")));
+  if (algo == "dqn") check_memory("dqn", memory_parts(parse_config<rl::DqnConfig>(config, "dqn")));
+}
+
 void validate_algo_config(const std::string& algo, const nlohmann::json& config) {
   check_algorithm(algo);
   if (algo == "sac") parse_config<rl::SacConfig>(config, "sac");
@@ -241,7 +358,7 @@ nlohmann::json resolved_algo_config(const std::string& algo, const nlohmann::jso
 }
 
 std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed) {
-  check_algorithm(algo);
+  check_agent_memory(algo, config);  // a refusal naming the field, not std::bad_alloc or the OOM killer
   if (algo == "sac") return std::make_unique<rl::SacAgent>(parse_config<rl::SacConfig>(config, "sac"), seed);
   if (algo == "td3") return std::make_unique<rl::Td3Agent>(parse_config<rl::Td3Config>(config, "td3"), seed);
   if (algo == "ppo") return std::make_unique<rl::PpoAgent>(parse_config<rl::PpoConfig>(config, "ppo"), seed);

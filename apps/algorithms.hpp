@@ -41,6 +41,16 @@ void apply_overrides(const std::string& algo, nlohmann::json& config, const std:
 // of algorithm_names()) and "key=value"; std::invalid_argument otherwise.
 std::pair<std::string, std::string> split_study_override(const std::string& item);
 
+// The memory an agent of this configuration takes (networks with their
+// gradients, optimiser moments and target copies, the replay buffer or
+// rollout, one update's activations), estimated from above. Refused with
+// std::invalid_argument naming the field that needs the most, and both
+// figures, when it exceeds agent_memory_limit(). make_agent checks it.
+void check_agent_memory(const std::string& algo, const nlohmann::json& config);
+// The smaller of kMaxAgentBytes and the machine's physical memory.
+inline constexpr double kMaxAgentBytes = 64.0 * (1ull << 30);  // 64 GiB
+double agent_memory_limit();
+
 // Parses and validates the configuration without building anything.
 void validate_algo_config(const std::string& algo, const nlohmann::json& config);
 

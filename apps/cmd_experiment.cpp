@@ -1,6 +1,7 @@
 // aerograd experiment / aerograd run: the paper's study as independent runs,
 // executed here (in-process or as GNU parallel processes) or emitted for
 // GNU parallel and Slurm job arrays. No scheduler of our own.
+#include "algorithms.hpp"
 #include "commands.hpp"
 #include "experiments.hpp"
 #include "run.hpp"
@@ -77,7 +78,17 @@ void run_experiment(ExperimentOptions& o) {
   if (empty_item)
     throw std::invalid_argument("--preset '" + o.presets + "': an empty preset in the list (allowed: paper, tuned)");
   const std::vector<PlannedRun> runs = plan_experiment(o.name, o.study);  // validates everything first
-  for (const auto& r : runs) r.spec.validate();
+  for (const auto& r : runs) {
+    r.spec.validate();
+    // Before jobs.txt is written: a run that could not allocate its agent fails here, not in its job.
+    if (r.spec.trains()) {
+      try {
+        check_agent_memory(r.spec.algo, r.spec.algo_config);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("run " + r.id + ": " + e.what());
+      }
+    }
+  }
 
   // The root goes into jobs.txt (one command a line) and experiment.sbatch:
   // a newline in it would split a job's line, or start a line of the script.

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <tuple>
+#include <vector>
 
 namespace {
 
@@ -51,6 +53,49 @@ TEST(AlgorithmConfig, RenamedKeysAreRefusedNamingTheNewName) {
       EXPECT_NE(m.find(old_name), std::string::npos) << m;
       EXPECT_NE(m.find("'" + new_name + "'"), std::string::npos) << m;
     }
+  }
+}
+
+// The memory check: every preset fits (a refusal there would stop the
+// study), each memory-sized field far beyond the limit is refused naming
+// it, and the estimate grows with the field, so that it is the field's doing.
+TEST(AlgorithmConfig, MemorySizedFieldsAreCheckedAgainstTheLimit) {
+  for (const auto& algo : ag::apps::algorithm_names())
+    for (const auto& preset : ag::apps::preset_names())
+      EXPECT_NO_THROW(ag::apps::check_agent_memory(algo, preset_config(algo, preset))) << algo << " " << preset;
+  EXPECT_LE(ag::apps::agent_memory_limit(), ag::apps::kMaxAgentBytes);
+  EXPECT_GT(ag::apps::agent_memory_limit(), 0.0);
+  const std::vector<std::tuple<std::string, std::string, nlohmann::json, std::string>> too_big = {
+      {"sac", "replay_capacity", 2'000'000'000, "replay_capacity = 2000000000"},
+      {"td3", "replay_capacity", 2'000'000'000, "replay_capacity = 2000000000"},
+      {"dqn", "replay_capacity", 2'000'000'000, "replay_capacity = 2000000000"},
+      {"sac", "hidden", {2'000'000'000, 2'000'000'000}, "hidden = [2000000000,2000000000]"},
+      {"td3", "hidden", {2'000'000'000, 2'000'000'000}, "hidden = [2000000000,2000000000]"},
+      {"ppo", "hidden", {2'000'000'000, 2'000'000'000}, "hidden = [2000000000,2000000000]"},
+      {"dqn", "hidden", {2'000'000'000, 2'000'000'000}, "hidden = [2000000000,2000000000]"},
+      {"ppo", "n_steps", 2'000'000'000, "n_steps = 2000000000"},
+      {"dqn", "batch_size", 2'000'000'000, "batch_size = 2000000000"},
+  };
+  for (const auto& [algo, key, value, named] : too_big) {
+    nlohmann::json c = preset_config(algo, "paper");
+    c[key] = value;
+    try {
+      ag::apps::check_agent_memory(algo, c);
+      FAIL() << algo << " accepted " << key << " = " << value.dump();
+    } catch (const std::invalid_argument& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(named), std::string::npos) << m;
+      EXPECT_NE(m.find("GiB"), std::string::npos) << m;
+    }
+    // make_agent checks before it allocates: the same refusal, not std::bad_alloc.
+    EXPECT_THROW(make_agent(algo, c, 1), std::invalid_argument) << algo << " " << key;
+  }
+  // Just below the limit's order of magnitude is accepted: a 10-million-slot
+  // replay buffer (about 1.5 GiB) is a real configuration.
+  nlohmann::json big = preset_config("dqn", "paper");
+  big["replay_capacity"] = 10'000'000;
+  if (ag::apps::agent_memory_limit() > 4.0 * (1ull << 30)) {
+    EXPECT_NO_THROW(ag::apps::check_agent_memory("dqn", big));
   }
 }
 

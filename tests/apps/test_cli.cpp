@@ -327,7 +327,29 @@ INSTANTIATE_TEST_SUITE_P(
                  {"experiment", "main", "--algos", "dqn", "--emit", "slurm", "--out", "{OUT}\nrm -rf x"},
                  {"--out", "control character"}},
         BadInput{"run_out_is_a_dangling_link", {"run", "--spec", "{IN}/spec_astar.json", "--out", "{IN}/dangling"},
-                 {"dangling", "is a link to", "does not exist"}}),
+                 {"dangling", "is a link to", "does not exist"}},
+
+        // ---- memory-sized hyperparameters, every algorithm: refused naming the field, not std::bad_alloc
+        BadInput{"train_dqn_replay_beyond_memory", train({"--algo", "dqn", "--set", "replay_capacity=2000000000"}),
+                 {"replay_capacity = 2000000000", "replay buffer", "GiB"}},
+        BadInput{"train_sac_hidden_beyond_memory", train({"--algo", "sac", "--set", "hidden=[2000000000,2000000000]"}),
+                 {"hidden = [2000000000,2000000000]", "networks", "GiB"}},
+        BadInput{"train_sac_batch_beyond_memory", train({"--algo", "sac", "--set", "batch_size=2000000000"}),
+                 {"batch_size = 2000000000", "activations", "GiB"}},
+        BadInput{"train_td3_hidden_beyond_memory", train({"--algo", "td3", "--set", "hidden=[2000000000]"}),
+                 {"hidden = [2000000000]", "GiB"}},
+        BadInput{"train_td3_n_step_beyond_memory", train({"--algo", "td3", "--set", "n_step=2000000000"}),
+                 {"n_step = 2000000000", "GiB"}},
+        BadInput{"train_ppo_hidden_beyond_memory", train({"--algo", "ppo", "--set", "hidden=[2000000000,8]"}),
+                 {"hidden = [2000000000,8]", "GiB"}},
+        BadInput{"train_ppo_rollout_beyond_memory", train({"--algo", "ppo", "--set", "n_steps=2000000000"}),
+                 {"n_steps = 2000000000", "GiB"}},
+        BadInput{"train_dqn_hidden_beyond_memory", train({"--algo", "dqn", "--set", "hidden=[2000000000,2000000000]"}),
+                 {"hidden = [2000000000,2000000000]", "GiB"}},
+        BadInput{"experiment_replay_beyond_memory",
+                 {"experiment", "main", "--algos", "dqn", "--seeds", "1", "--set", "dqn.replay_capacity=2000000000",
+                  "--emit", "jobs", "--out", "{OUT}"},
+                 {"main/dqn_s1", "replay_capacity = 2000000000"}}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
 
 // A bad value that reaches the tool only after parsing (a JSON spec) is

@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
   }
   const fs::path out = argv[1];
   try {
-    for (const char* target : {"safetensors", "scenario", "run_config"}) fs::create_directories(out / target);
+    for (const char* target : {"safetensors", "scenario", "run_config", "run_spec", "set_override"})
+      fs::create_directories(out / target);
 #ifdef AEROGRAD_FUZZ_CHECKPOINT
     // Checkpoints: one entry of every dtype, an empty one, and strings.
     fs::create_directories(out / "checkpoint");
@@ -124,8 +125,49 @@ int main(int argc, char** argv) {
     baseline.steps = 0;
     write_text(out / "run_config" / "run_astar.json", selector(0, 0, 0) + ag::apps::to_json(baseline).dump(2));
 
+    // fuzz_run_spec: spec files as `run --spec` reads them (the plan files of a
+    // study, a run's config.json): a training run with a robustness evaluation,
+    // a baseline, an evaluation of trained weights, each learned algorithm's.
+    write_text(out / "run_spec" / "sac_with_extra_eval.json", ag::apps::to_json(train).dump(2));
+    write_text(out / "run_spec" / "astar.json", ag::apps::to_json(baseline).dump(2));
+    ag::apps::RunSpec evaluation = train;
+    evaluation.steps = 0;
+    evaluation.eval_every = 0;
+    evaluation.extra_evals.clear();
+    evaluation.weights_from = "runs/sac_paper_s42";
+    write_text(out / "run_spec" / "eval_of_weights.json", ag::apps::to_json(evaluation).dump(2));
+    for (const auto& algo : {"td3", "ppo", "dqn"}) {
+      ag::apps::RunSpec spec;
+      spec.algo = algo;
+      spec.preset = "tuned";
+      spec.steps = 300;
+      spec.algo_config = ag::apps::preset_config(algo, "tuned");
+      write_text(out / "run_spec" / (std::string(algo) + "_tuned.json"), ag::apps::to_json(spec).dump(2));
+    }
+
     const auto& algos = ag::apps::algorithm_names();
     const auto& presets = ag::apps::preset_names();
+    // fuzz_set_override: bit 0 train (0) or study (1), then the algorithm
+    // (train: its index; study: a bit mask of --algos), bit 7 the preset.
+    for (std::size_t p = 0; p < presets.size(); ++p) {
+      for (std::size_t a = 0; a < algos.size(); ++a) {
+        const json config = ag::apps::preset_config(algos[a], presets[p]);
+        std::string train_sets, study_sets;
+        for (const auto& [key, value] : config.items()) {
+          train_sets += key + "=" + value.dump() + "\n";
+          study_sets += algos[a] + "." + key + "=" + value.dump() + "\n";
+        }
+        const char train_selector = static_cast<char>((a << 1) | (p << 7));
+        const char study_selector = static_cast<char>(1u | (15u << 1) | (p << 7));
+        write_text(out / "set_override" / ("train_" + algos[a] + "_" + presets[p] + ".txt"),
+                   std::string(1, train_selector) + train_sets);
+        write_text(out / "set_override" / ("study_" + algos[a] + "_" + presets[p] + ".txt"),
+                   std::string(1, study_selector) + study_sets);
+      }
+    }
+    write_text(out / "set_override" / "train_astar_none.txt", std::string(1, static_cast<char>(4 << 1)));
+    write_text(out / "set_override" / "train_dqn_twice.txt",
+               std::string(1, static_cast<char>(3 << 1)) + "gamma=0.9\ngamma=0.8\n");
     for (std::size_t a = 0; a < algos.size(); ++a) {
       for (std::size_t p = 0; p < presets.size(); ++p) {
         const json config = ag::apps::preset_config(algos[a], presets[p]);

@@ -5,13 +5,15 @@
 # the slow learning ones there, then runs each libFuzzer target of fuzz/ for
 # a bounded time. Any sanitizer report, leak, crash or test failure fails it.
 # Environment: AEROGRAD_SAN_BUILD_DIR (default: build-san), AEROGRAD_JOBS
-# (default: nproc), AEROGRAD_FUZZ_SECONDS (per target, default 60).
+# (default: nproc), AEROGRAD_FUZZ_SECONDS (the fuzzing budget, shared out
+# evenly over the targets, at least 10 s each; default 240: 40 s for each of
+# the six, 120 s of wall time on two cores).
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${AEROGRAD_SAN_BUILD_DIR:-$root/build-san}
 jobs=${AEROGRAD_JOBS:-$(nproc)}
-fuzz_seconds=${AEROGRAD_FUZZ_SECONDS:-60}
+fuzz_seconds=${AEROGRAD_FUZZ_SECONDS:-240}
 command -v clang++ >/dev/null || { echo "sanitize-and-fuzz: clang++ not found (bash scripts/setup.sh test installs it)" >&2; exit 1; }
 
 # -O2 without NDEBUG: Eigen needs inlining (a training step runs ~5x faster
@@ -39,7 +41,7 @@ started=$SECONDS
 ctest --test-dir "$build" --output-on-failure -j "$jobs" -LE '^(slow|fuzz)$'
 echo "== sanitized tests: $((SECONDS - started)) s"
 
-echo "== fuzzing each target for $fuzz_seconds s"
+echo "== fuzzing: $fuzz_seconds s shared out over the targets"
 started=$SECONDS
 ctest --test-dir "$build" --output-on-failure -j "$jobs" -L '^fuzz$'
 echo "== fuzzing: $((SECONDS - started)) s"

@@ -68,6 +68,23 @@ TEST_P(CliBadInput, ExitsTwoNamesTheValueAndWritesNothing) {
   write_file(s.inputs() / "deep.json", deep);
   write_file(s.inputs() / "dup.json", R"({"gamma": 0.9, "gamma": 0.8})");
   write_file(s.inputs() / "spec_dup.json", R"({"algo": "astar", "steps": 0, "eval_episodes": 2, "eval_episodes": 3})");
+  write_file(s.inputs() / "spec_astar.json", R"({"algo": "astar", "steps": 0, "eval_episodes": 1, "trajectories": 0})");
+  write_file(s.inputs() / "spec_negative_seed.json", R"({"algo": "astar", "steps": 0, "seed": -1, "eval_episodes": 1})");
+  // -4294967295 read as a 32-bit int wraps to 1: a valid count, unless the range is checked.
+  write_file(s.inputs() / "spec_wrapping_episodes.json",
+             R"({"algo": "astar", "steps": 0, "eval_episodes": -4294967295, "trajectories": 0})");
+  write_file(s.inputs() / "spec_too_many_steps.json", R"({"algo": "dqn", "steps": 1000000000001, "eval_episodes": 1})");
+  write_file(s.inputs() / "spec_too_many_episodes.json",
+             R"({"algo": "astar", "steps": 0, "eval_episodes": 100001, "trajectories": 0})");
+  write_file(s.inputs() / "scenario_dup.json",
+             R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "goal": [2, 0, 0]})");
+  write_file(s.inputs() / "scenario_negative_seed.json",
+             R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "config": {"seed": -1}})");
+  // 2^64 - 400: a signed 64-bit read makes it -400.
+  write_file(s.inputs() / "scenario_huge_max_steps.json",
+             R"({"obstacles": [], "start": [-3, 0, 0], "goal": [3, 0, 0], "config": {"max_steps": 18446744073709551216}})");
+  fs::create_directory(s.inputs() / "a_directory");
+  fs::create_symlink(s.inputs() / "nowhere", s.inputs() / "dangling");
   const CliResult r = s.run(substitute(c.args, s));
   EXPECT_EQ(r.exit_code, 2) << "stderr: " << r.err;
   for (const auto& m : c.mention) EXPECT_NE(r.err.find(m), std::string::npos) << "stderr lacks '" << m << "': " << r.err;
@@ -203,7 +220,136 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"report_too_few_resamples", {"report", "{IN}", "--resamples", "1", "--out", "{OUT}"},
                  {"--resamples", "1"}},
         BadInput{"run_missing_spec", {"run", "--spec", "{IN}/no_such_spec.json", "--out", "{OUT}"},
-                 {"no_such_spec.json"}}),
+                 {"no_such_spec.json"}},
+
+        // ---- whole numbers: every integer option, each JSON integer, run ids' seeds
+        BadInput{"train_overflowing_eval_episodes", train({"--algo", "dqn", "--eval-episodes", "99999999999999999999"}),
+                 {"--eval-episodes", "99999999999999999999", "[1, 100000]"}},
+        BadInput{"train_eval_episodes_beyond_the_limit", train({"--algo", "dqn", "--eval-episodes", "100001"}),
+                 {"--eval-episodes", "100001", "[1, 100000]"}},
+        BadInput{"train_negative_trajectories", train({"--algo", "dqn", "--trajectories", "-1"}),
+                 {"--trajectories", "'-1'"}},
+        BadInput{"train_trajectories_beyond_the_limit", train({"--algo", "dqn", "--trajectories", "1001"}),
+                 {"--trajectories", "1001", "[0, 1000]"}},
+        BadInput{"train_curve_episodes_in_hex", train({"--algo", "dqn", "--curve-episodes", "0x10"}),
+                 {"--curve-episodes", "0x10"}},
+        BadInput{"train_max_steps_beyond_32_bits", train({"--algo", "dqn", "--max-steps", "4294967696"}),
+                 {"--max-steps", "4294967696", "2147483647]"}},
+        BadInput{"train_obstacles_with_exponent", train({"--algo", "dqn", "--obstacles", "1e1"}),
+                 {"--obstacles", "1e1", "[0, 64]"}},
+        BadInput{"train_infinite_noise", train({"--algo", "dqn", "--noise", "1e999"}), {"--noise", "1e999", "finite"}},
+        BadInput{"train_nan_wind", train({"--algo", "dqn", "--wind", "nan"}), {"--wind", "nan", "finite"}},
+        BadInput{"train_seed_given_twice", train({"--algo", "dqn", "--seed", "1", "--seed", "2"}), {"--seed"}},
+        BadInput{"eval_overflowing_episodes", {"eval", "--run", "{IN}", "--episodes", "4294967297", "--out", "{OUT}"},
+                 {"--episodes", "4294967297"}},
+        BadInput{"baseline_overflowing_episodes",
+                 {"baseline", "--episodes", "99999999999999999999", "--json", "{OUT}"},
+                 {"--episodes", "99999999999999999999"}},
+        BadInput{"baseline_negative_obstacles", {"baseline", "--obstacles", "-1", "--json", "{OUT}"},
+                 {"--obstacles", "'-1'"}},
+        BadInput{"experiment_overflowing_jobs",
+                 {"experiment", "main", "--jobs", "99999999999999999999", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--jobs", "99999999999999999999", "[1, 1024]"}},
+        BadInput{"experiment_negative_robustness_seeds",
+                 {"experiment", "robustness", "--robustness-seeds", "-2", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--robustness-seeds", "'-2'"}},
+        BadInput{"experiment_overflowing_seed_in_list",
+                 {"experiment", "main", "--seeds", "42,18446744073709551616", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--seeds", "18446744073709551616", "[0, 18446744073709551615]"}},
+        BadInput{"experiment_negative_seed_in_list",
+                 {"experiment", "main", "--seeds", "42,-7", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--seeds", "'-7'"}},
+        BadInput{"report_overflowing_resamples",
+                 {"report", "{IN}", "--resamples", "99999999999999999999", "--out", "{OUT}"},
+                 {"--resamples", "99999999999999999999"}},
+        BadInput{"run_spec_negative_seed", {"run", "--spec", "{IN}/spec_negative_seed.json", "--out", "{OUT}"},
+                 {"spec_negative_seed.json", "seed", "-1", "non-negative"}},
+        BadInput{"run_spec_integer_that_wraps", {"run", "--spec", "{IN}/spec_wrapping_episodes.json", "--out", "{OUT}"},
+                 {"spec_wrapping_episodes.json", "eval_episodes", "-4294967295", "[-2147483648, 2147483647]"}},
+        BadInput{"run_spec_steps_beyond_the_limit", {"run", "--spec", "{IN}/spec_too_many_steps.json", "--out", "{OUT}"},
+                 {"spec_too_many_steps.json", "steps", "1000000000001", "at most 1000000000000"}},
+        BadInput{"run_spec_episodes_beyond_the_limit",
+                 {"run", "--spec", "{IN}/spec_too_many_episodes.json", "--out", "{OUT}"},
+                 {"spec_too_many_episodes.json", "eval_episodes", "at most 100000"}},
+        BadInput{"scenario_negative_seed",
+                 {"replay", "--scenario", "{IN}/scenario_negative_seed.json", "--actions", "{IN}/actions.txt", "--out",
+                  "{OUT}"},
+                 {"scenario_negative_seed.json", "config.seed", "non-negative"}},
+        BadInput{"scenario_integer_beyond_64_signed_bits",
+                 {"replay", "--scenario", "{IN}/scenario_huge_max_steps.json", "--actions", "{IN}/actions.txt", "--out",
+                  "{OUT}"},
+                 {"scenario_huge_max_steps.json", "config.max_steps", "18446744073709551216"}},
+
+        // ---- JSON: nesting and duplicate keys in scenarios too
+        BadInput{"scenario_nested_too_deep",
+                 {"replay", "--scenario", "{IN}/deep.json", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
+                 {"deep.json", "nested deeper than 64 levels"}},
+        BadInput{"scenario_duplicate_key",
+                 {"replay", "--scenario", "{IN}/scenario_dup.json", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
+                 {"scenario_dup.json", "key 'goal' appears twice"}},
+
+        // ---- --set: keys the algorithm has, once, for an algorithm the study runs
+        BadInput{"train_override_key_of_another_algorithm",
+                 train({"--algo", "ppo", "--set", "replay_capacity=1000"}), {"replay_capacity", "n_steps"}},
+        BadInput{"train_override_for_random", train({"--algo", "random", "--set", "hidden=[8]"}),
+                 {"--set hidden=[8]", "random has no hyperparameters"}},
+        BadInput{"experiment_override_for_astar",
+                 {"experiment", "main", "--set", "astar.gamma=0.9", "--emit", "jobs", "--out", "{OUT}"},
+                 {"astar.gamma=0.9", "astar has no hyperparameters"}},
+        BadInput{"experiment_override_for_an_algorithm_not_run",
+                 {"experiment", "main", "--algos", "dqn", "--set", "sac.gamma=0.9", "--emit", "jobs", "--out", "{OUT}"},
+                 {"--set sac.gamma=0.9", "trains no sac", "dqn"}},
+        BadInput{"experiment_algorithm_listed_twice",
+                 {"experiment", "main", "--algos", "dqn,dqn", "--emit", "jobs", "--out", "{OUT}"},
+                 {"'dqn' is listed twice"}},
+
+        // ---- a directory, a dangling link or nothing where a path is expected
+        BadInput{"train_config_is_a_directory", train({"--algo", "dqn", "--config", "{IN}/a_directory"}),
+                 {"--config", "a_directory", "directory"}},
+        BadInput{"run_spec_is_a_directory", {"run", "--spec", "{IN}/a_directory", "--out", "{OUT}"},
+                 {"--spec", "a_directory", "directory"}},
+        BadInput{"replay_scenario_is_a_directory",
+                 {"replay", "--scenario", "{IN}/a_directory", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
+                 {"--scenario", "a_directory", "is a directory"}},
+        BadInput{"replay_actions_is_a_directory",
+                 {"replay", "--scenario", "{IN}/scenario_dup.json", "--actions", "{IN}/a_directory", "--out", "{OUT}"},
+                 {"--actions", "a_directory", "is a directory"}},
+        BadInput{"replay_out_is_a_directory",
+                 {"replay", "--scenario", "{IN}/scenario_dup.json", "--actions", "{IN}/actions.txt", "--out",
+                  "{IN}/a_directory"},
+                 {"--out", "a_directory", "is a directory"}},
+        BadInput{"baseline_json_is_a_directory", {"baseline", "--episodes", "1", "--json", "{IN}/a_directory"},
+                 {"--json", "a_directory", "is a directory"}},
+        BadInput{"replay_empty_scenario_path",
+                 {"replay", "--scenario", "", "--actions", "{IN}/actions.txt", "--out", "{OUT}"},
+                 {"--scenario", "empty path"}},
+        BadInput{"experiment_out_with_a_newline",
+                 {"experiment", "main", "--algos", "dqn", "--emit", "slurm", "--out", "{OUT}\nrm -rf x"},
+                 {"--out", "control character"}},
+        BadInput{"run_out_is_a_dangling_link", {"run", "--spec", "{IN}/spec_astar.json", "--out", "{IN}/dangling"},
+                 {"dangling", "is a link to", "does not exist"}},
+
+        // ---- memory-sized hyperparameters, every algorithm: refused naming the field, not std::bad_alloc
+        BadInput{"train_dqn_replay_beyond_memory", train({"--algo", "dqn", "--set", "replay_capacity=2000000000"}),
+                 {"replay_capacity = 2000000000", "replay buffer", "GiB"}},
+        BadInput{"train_sac_hidden_beyond_memory", train({"--algo", "sac", "--set", "hidden=[2000000000,2000000000]"}),
+                 {"hidden = [2000000000,2000000000]", "networks", "GiB"}},
+        BadInput{"train_sac_batch_beyond_memory", train({"--algo", "sac", "--set", "batch_size=2000000000"}),
+                 {"batch_size = 2000000000", "activations", "GiB"}},
+        BadInput{"train_td3_hidden_beyond_memory", train({"--algo", "td3", "--set", "hidden=[2000000000]"}),
+                 {"hidden = [2000000000]", "GiB"}},
+        BadInput{"train_td3_n_step_beyond_memory", train({"--algo", "td3", "--set", "n_step=2000000000"}),
+                 {"n_step = 2000000000", "GiB"}},
+        BadInput{"train_ppo_hidden_beyond_memory", train({"--algo", "ppo", "--set", "hidden=[2000000000,8]"}),
+                 {"hidden = [2000000000,8]", "GiB"}},
+        BadInput{"train_ppo_rollout_beyond_memory", train({"--algo", "ppo", "--set", "n_steps=2000000000"}),
+                 {"n_steps = 2000000000", "GiB"}},
+        BadInput{"train_dqn_hidden_beyond_memory", train({"--algo", "dqn", "--set", "hidden=[2000000000,2000000000]"}),
+                 {"hidden = [2000000000,2000000000]", "GiB"}},
+        BadInput{"experiment_replay_beyond_memory",
+                 {"experiment", "main", "--algos", "dqn", "--seeds", "1", "--set", "dqn.replay_capacity=2000000000",
+                  "--emit", "jobs", "--out", "{OUT}"},
+                 {"main/dqn_s1", "replay_capacity = 2000000000"}}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
 
 // A bad value that reaches the tool only after parsing (a JSON spec) is
@@ -216,6 +362,28 @@ TEST(Cli, RunSpecWithBadFieldExitsTwoAndWritesNothing) {
   EXPECT_NE(r.err.find("eval_episodes"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("-3"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::is_empty(s.work()));
+}
+
+// Whole numbers are read as decimal whatever their leading zeros: CLI11
+// alone converts with base 0, which reads 010 as octal 8.
+TEST(Cli, WholeNumbersWithLeadingZerosAreDecimal) {
+  const Scratch s(current_test_name());
+  const CliResult r = s.run({"baseline", "--episodes", "010", "--seed", "0042", "--obstacles", "04", "--json", "b.json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json b = json::parse(read_file(s.work() / "b.json"));
+  EXPECT_EQ(b.at("episodes"), 10);
+  EXPECT_EQ(b.at("seed"), 42);
+  EXPECT_EQ(b.at("obstacles"), 4);
+}
+
+// Every seed --seed accepts can be a study's seed, and its run id reads back.
+TEST(Cli, TheLargestSeedPlansAStudyRun) {
+  const Scratch s(current_test_name());
+  const CliResult r = s.run({"experiment", "main", "--algos", "dqn", "--seeds", "18446744073709551615", "--steps",
+                             "300", "--emit", "jobs", "--out", "study"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json plan = json::parse(read_file(s.work() / "study" / "plan" / "main.dqn_s18446744073709551615.json"));
+  EXPECT_EQ(plan.at("seed").get<std::uint64_t>(), 18446744073709551615ull);
 }
 
 // ---------------------------------------------------------------- --help

@@ -31,6 +31,27 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 
+# The GEMM backend under the tape's matrix products (autograd/gemm.hpp):
+# libxsmm's JIT kernels when the package is found (Debian: libxsmm-dev), else
+# Eigen's products. Results differ between the two in the last bits; each
+# is deterministic. Every run's config.json records it under build.gemm.
+include(cmake/Libxsmm.cmake)
+if(TARGET Libxsmm::xsmm)
+  set(aerograd_gemm_default xsmm)
+else()
+  set(aerograd_gemm_default eigen)
+endif()
+set(AEROGRAD_GEMM "${aerograd_gemm_default}" CACHE STRING "GEMM backend of the tape's matrix products: xsmm (libxsmm) or eigen")
+set_property(CACHE AEROGRAD_GEMM PROPERTY STRINGS xsmm eigen)
+if(NOT AEROGRAD_GEMM MATCHES "^(xsmm|eigen)$")
+  message(FATAL_ERROR "AEROGRAD_GEMM=${AEROGRAD_GEMM}: allowed are xsmm and eigen")
+endif()
+if(AEROGRAD_GEMM STREQUAL "xsmm" AND NOT TARGET Libxsmm::xsmm)
+  message(FATAL_ERROR "AEROGRAD_GEMM=xsmm needs libxsmm (Debian package libxsmm-dev: libxsmm.h, libxsmm.a, "
+                      "libxsmmnoblas.a); install it or configure with -DAEROGRAD_GEMM=eigen")
+endif()
+message(STATUS "aerograd: GEMM backend ${AEROGRAD_GEMM}")
+
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 flags _mm512_undefined_pd() inside Eigen's AVX-512 GEMM kernels
@@ -115,3 +136,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/aerogradConfigVersi
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aerogradConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/aerogradConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aerograd)
+install(FILES cmake/Libxsmm.cmake RENAME aerogradLibxsmm.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aerograd)

@@ -66,7 +66,14 @@ class OpBackward {
   void add(std::size_t k, const Expr& g) {
     if (needs(k)) t_.accumulate(in_[k], g);
   }
-  // The same, element by element: f(i) is the share of element i (column-major).
+  // Like add, for a share that write(Mat<T>& dst, bool add) computes into
+  // input k's gradient buffer itself: assigns when add is false, else adds
+  // (the matrix products, which the GEMM backend writes in place).
+  template <class Write>
+  void add_with(std::size_t k, Write write) {
+    if (needs(k)) t_.accumulate_with(in_[k], write);
+  }
+  // Like add, element by element: f(i) is the share of element i (column-major).
   template <class F>
   void add_each(std::size_t k, F f) {
     if (needs(k)) t_.accumulate_each(in_[k], f);

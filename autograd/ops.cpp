@@ -1,6 +1,7 @@
 // Each op: check shapes, then record (autograd/op.hpp) its forward value and
 // the backward closure that adds each input's share of the output gradient.
 #include <autograd/ops.hpp>
+#include <autograd/gemm.hpp>
 #include <autograd/op.hpp>
 
 #include <algorithm>
@@ -73,35 +74,27 @@ Var<T> unary(const char* op, Var<T> x, Forward f, Derivative) {
 
 // ---------------------------------------------------------------- linear algebra
 
+namespace {
+// The backward of a product out = a b with upstream gradient g, written by
+// the GEMM backend straight into the gradient buffers: da (+)= g b^T,
+// db (+)= a^T g, each share complete before it is added (Write::add), so
+// that a second backward pass adds exactly the same gradient again.
+gemm::Write share(bool add) { return add ? gemm::Write::add : gemm::Write::assign; }
+
+template <class T, std::size_t N, class G>
+void add_product_shares(OpBackward<T, N>& bw, const G& g, std::size_t a, std::size_t b) {
+  bw.add_with(a, [&](Mat<T>& dst, bool add) { gemm::nt(g, bw.in(b), dst, share(add)); });
+  bw.add_with(b, [&](Mat<T>& dst, bool add) { gemm::tn(bw.in(a), g, dst, share(add)); });
+}
+}  // namespace
+
 template <class T>
 Var<T> matmul(Var<T> a, Var<T> b) {
   expect_inputs("matmul", a, b);
   if (a.cols() != b.rows()) shape_error("matmul", a, b, "columns of the first must equal rows of the second");
   return record(
-      "matmul", {a, b}, [](auto& fw) { fw.value().noalias() = fw.in(0) * fw.in(1); },
-      [](auto& bw) {
-        bw.add(0, bw.grad() * bw.in(1).transpose());
-        bw.add(1, bw.in(0).transpose() * bw.grad());
-      });
-}
-
-// out = x w + b (b broadcast over rows). Eigen's `=` product zeroes its
-// destination and then accumulates; a matrix-matrix product instead starts
-// from the broadcast bias, which saves the zeroing pass and the bias pass.
-// For depths up to Eigen's k-block (a few hundred) the kernel adds each
-// complete dot product to the destination once, so the result is bit for bit
-// that of x w + b. Products Eigen evaluates as matrix-vector
-// (one row or one column) accumulate in several steps, so for those the bias
-// is added afterwards, keeping the summation order of x w + b.
-template <class T>
-void affine(const Mat<T>& x, const Mat<T>& w, const Mat<T>& b, Mat<T>& out) {
-  if (x.rows() > 1 && w.cols() > 1) {
-    out = b.row(0).replicate(x.rows(), 1);
-    out.noalias() += x * w;
-  } else {
-    out.noalias() = x * w;
-    out.rowwise() += b.row(0);
-  }
+      "matmul", {a, b}, [](auto& fw) { gemm::nn(fw.in(0), fw.in(1), fw.value()); },
+      [](auto& bw) { add_product_shares(bw, bw.grad(), 0, 1); });
 }
 
 namespace {
@@ -118,10 +111,9 @@ template <class T>
 Var<T> linear(Var<T> x, Var<T> w, Var<T> b) {
   check_linear("linear", x, w, b);
   return record(
-      "linear", {x, w, b}, [](auto& fw) { affine(fw.in(0), fw.in(1), fw.in(2), fw.value()); },
+      "linear", {x, w, b}, [](auto& fw) { gemm::affine(fw.in(0), fw.in(1), fw.in(2), fw.value()); },
       [](auto& bw) {
-        bw.add(0, bw.grad() * bw.in(1).transpose());
-        bw.add(1, bw.in(0).transpose() * bw.grad());
+        add_product_shares(bw, bw.grad(), 0, 1);
         bw.add(2, bw.grad().colwise().sum());
       });
 }
@@ -136,7 +128,7 @@ Var<T> linear_relu(Var<T> x, Var<T> w, Var<T> b) {
   return record(
       "linear_relu", {x, w, b},
       [](auto& fw) {
-        affine(fw.in(0), fw.in(1), fw.in(2), fw.value());
+        gemm::affine(fw.in(0), fw.in(1), fw.in(2), fw.value());
         fw.value() = fw.value().cwiseMax(T(0));
       },
       [](auto& bw) {
@@ -146,8 +138,7 @@ Var<T> linear_relu(Var<T> x, Var<T> w, Var<T> b) {
         const T* gp = g.data();
         T* gm = masked.data();
         for (Eigen::Index i = 0; i < g.size(); ++i) gm[i] = y[i] > T(0) ? gp[i] : T(0);
-        bw.add(0, masked * bw.in(1).transpose());
-        bw.add(1, bw.in(0).transpose() * masked);
+        add_product_shares(bw, masked, 0, 1);
         bw.add(2, masked.colwise().sum());
       });
 }

@@ -225,6 +225,23 @@ class Tape {
     }
   }
 
+  // Like accumulate, for a share that `write(dst, add)` computes straight
+  // into the gradient buffer (a matrix product with beta 0 or 1): it must
+  // assign the share to dst (resizing it) when `add` is false and add it to
+  // dst, which then has the node's shape, when true.
+  template <class Write>
+  void accumulate_with(int id, Write write) {
+    Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    if (n.param) {
+      write(n.param->grad, true);
+    } else if (n.has_grad) {
+      write(n.grad, true);
+    } else {
+      write(n.grad, false);
+      n.has_grad = true;
+    }
+  }
+
   // Like accumulate, for a gradient given element by element: f(i) is the
   // contribution to element i (column-major). A plain loop, for masks that
   // Eigen's comparison-and-cast expressions would evaluate one scalar at a

@@ -1,5 +1,7 @@
 #include <nn/mlp.hpp>
 
+#include <autograd/gemm.hpp>
+
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -141,11 +143,12 @@ void MLP<T>::infer(const Eigen::Ref<const Mat<T>>& x, Mat<T>& out) const {
     const Linear<T>& l = layers_[static_cast<std::size_t>(i)];
     const bool last = i + 1 == n;
     Mat<T>& dst = last ? out : workspace_[static_cast<std::size_t>(i)];
+    // The tape's linear forward (gemm::affine), so that inference and a
+    // recorded forward agree to the bit.
     if (i == 0)
-      dst.noalias() = x * l.weight.value;
+      gemm::affine(x, l.weight.value, l.bias.value, dst);
     else
-      dst.noalias() = workspace_[static_cast<std::size_t>(i - 1)] * l.weight.value;
-    dst.rowwise() += l.bias.value.row(0);
+      gemm::affine(workspace_[static_cast<std::size_t>(i - 1)], l.weight.value, l.bias.value, dst);
     activate_in_place<T>(last ? output_ : hidden_, dst);
   }
 }

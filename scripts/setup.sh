@@ -14,7 +14,7 @@ case "$mode" in
 esac
 
 # Debian packages the build needs; the test suite needs a few more.
-packages=(cmake g++ make git libeigen3-dev googletest libgtest-dev libbenchmark-dev
+packages=(cmake g++ make git libeigen3-dev libxsmm-dev googletest libgtest-dev libbenchmark-dev
           libcli11-dev libboost-dev nlohmann-json3-dev gnuplot-nox parallel
           pybind11-dev python3-dev python3-numpy)
 if [ "$mode" = test ]; then
@@ -51,7 +51,8 @@ build=${AEROGRAD_BUILD_DIR:-$root/build}
 jobs=${AEROGRAD_JOBS:-$(nproc)}
 echo "== configuring and building in $build"
 # -DAEROGRAD_PYTHON=ON: the Python module too (docs/python.md), with Debian's python3.
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DAEROGRAD_PYTHON=ON >/dev/null
+# -DAEROGRAD_GEMM=xsmm: libxsmm's kernels under the tape's products (installed above).
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DAEROGRAD_PYTHON=ON -DAEROGRAD_GEMM=xsmm >/dev/null
 
 if [ "$mode" = run ]; then
   # Only the tool the study needs, not the tests and benchmarks.

@@ -9,7 +9,8 @@ function(aerograd_test name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR})  # <support/...>
   target_compile_definitions(${name} PRIVATE
-    AEROGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" AEROGRAD_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    AEROGRAD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" AEROGRAD_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    AEROGRAD_GEMM="${AEROGRAD_GEMM}")
   set(labels ${ARG_LABELS})
   if(NOT labels)
     set(labels unit)

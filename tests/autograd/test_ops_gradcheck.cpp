@@ -3,10 +3,12 @@
 // forward values of the numerically delicate ops against direct formulas.
 #include <gtest/gtest.h>
 
+#include <autograd/gemm.hpp>
 #include <autograd/gradcheck.hpp>
 #include <autograd/ops.hpp>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "tape_test_util.hpp"
@@ -69,6 +71,39 @@ TEST(OpsGradcheck, LinearRelu) {
   const Mat<double> fused = ag::linear_relu(t.param(x), t.param(w), t.param(b)).value();
   const Mat<double> separate = ag::relu(ag::linear(t.param(x), t.param(w), t.param(b))).value();
   EXPECT_EQ(fused, separate);
+}
+
+// The products above run on the GEMM backend's choice too; here that choice
+// is checked first: in an xsmm build the forward and both backward products
+// run on libxsmm kernels, so that a change of the rule cannot leave the
+// gradchecks quietly testing Eigen alone. In an eigen build, on Eigen.
+TEST(OpsGradcheck, ProductsOnTheGemmBackendsKernels) {
+  using ag::gemm::Op;
+  const Eigen::Index n = 12, in = 9, out = 10;
+  if (std::string(ag::gemm::backend()) == "xsmm") {
+    ASSERT_TRUE(ag::gemm::uses_xsmm<double>(Op::nn, n, out, in));
+    ASSERT_TRUE(ag::gemm::uses_xsmm<double>(Op::nt, n, in, out));
+    ASSERT_TRUE(ag::gemm::uses_xsmm<double>(Op::tn, in, out, n));
+  }
+  ag::Rng rng(113);
+  P x("x", normal_matrix(rng, n, in)), w("w", normal_matrix(rng, in, out)), b("b", normal_matrix(rng, 1, out));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::matmul(t.param(x), t.param(w)); }, {&x, &w}));
+  EXPECT_TRUE(
+      gradcheck_passes([&](Tape<double>& t) { return ag::linear(t.param(x), t.param(w), t.param(b)); }, {&x, &w, &b}));
+  // linear_relu away from the kink, with both sides of it present.
+  const Mat<double> pre = (x.value * w.value).rowwise() + b.value.row(0);
+  ASSERT_GT(pre.cwiseAbs().minCoeff(), 1e-3);
+  ASSERT_GT(pre.maxCoeff(), 0.0);
+  ASSERT_LT(pre.minCoeff(), 0.0);
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& t) { return ag::linear_relu(t.param(x), t.param(w), t.param(b)); }, {&x, &w, &b}));
+  // Two layers: the second's input gradient reaches the first through the backend.
+  P w2("w2", normal_matrix(rng, out, 11)), b2("b2", normal_matrix(rng, 1, 11));
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& t) {
+        return ag::linear(ag::tanh(ag::linear(t.param(x), t.param(w), t.param(b))), t.param(w2), t.param(b2));
+      },
+      {&x, &w, &b, &w2, &b2}));
 }
 
 TEST(OpsGradcheck, AddRowwise) {

@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "run.hpp"
 
+#include <autograd/gemm.hpp>
 #include <rl/agent.hpp>
 
 namespace {
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
   const std::string arch = AEROGRAD_ARCH;
   app.set_version_flag("--version", std::string(AEROGRAD_VERSION) + " (" + AEROGRAD_GIT_COMMIT + ", " +
                                         (arch.empty() ? "the compiler's default -march" : "-march=" + arch) + ", " +
-                                        AEROGRAD_COMPILER + ")");
+                                        AEROGRAD_COMPILER + ", GEMM " + ag::gemm::describe() + ")");
   ag::apps::register_train(app);
   ag::apps::register_eval(app);
   ag::apps::register_baseline(app);

@@ -5,6 +5,7 @@
 #include "progress.hpp"
 #include "run_files.hpp"
 
+#include <autograd/gemm.hpp>
 #include <nn/checkpoint.hpp>
 #include <nn/safetensors.hpp>
 #include <rl/agent_state.hpp>
@@ -32,7 +33,9 @@ using nlohmann::json;
 
 std::string project_version() { return AEROGRAD_VERSION; }
 std::string project_commit() { return AEROGRAD_GIT_COMMIT; }
-json project_build() { return {{"arch", AEROGRAD_ARCH}, {"compiler", AEROGRAD_COMPILER}}; }
+json project_build() {
+  return {{"arch", AEROGRAD_ARCH}, {"compiler", AEROGRAD_COMPILER}, {"gemm", gemm::describe()}};
+}
 
 namespace {
 

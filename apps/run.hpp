@@ -141,8 +141,10 @@ bool execute_run(const RunSpec& spec, const std::filesystem::path& dir, const Ru
 // The git commit and version compiled into the tool.
 std::string project_version();
 std::string project_commit();
-// The instruction set (-march) and compiler it was built with: results depend
-// on both, so config.json records them beside the commit.
+// The instruction set (-march), the compiler and the GEMM backend (with the
+// instruction set of its kernels) it was built with: results depend on all
+// three, so config.json records them beside the commit. Not part of a run's
+// identity (config_hash): runs made before the backend existed lack "gemm".
 nlohmann::json project_build();
 
 }  // namespace ag::apps

@@ -5,6 +5,7 @@
 // the shared machine's drift (both timed in thread CPU time). BM_Infer is single-observation actor latency.
 //
 //   bench_mlp --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <autograd/gemm.hpp>
 #include <nn/mlp.hpp>
 #include <nn/optim.hpp>
 
@@ -12,10 +13,12 @@
 
 #include <ctime>
 #include <cmath>
+#include <string_view>
 #include <vector>
 
 namespace {
 
+namespace gemm = ag::gemm;
 using ag::Mat;
 using ag::Rng;
 using ag::nn::Activation;
@@ -58,7 +61,8 @@ struct TapeStep {
   }
 };
 
-// The same network, loss and optimiser with every buffer preallocated.
+// The same network, loss and optimiser with every buffer preallocated, its
+// products through the tape's GEMM backend (autograd/gemm.hpp).
 struct HandStep {
   struct Layer {
     Mat<float> w, b, gw, gb, mw, vw, mb, vb;
@@ -102,7 +106,7 @@ struct HandStep {
     const int n = static_cast<int>(layers.size());
     for (int i = 0; i < n; ++i) {
       Mat<float>& out = h[static_cast<std::size_t>(i) + 1];
-      out.noalias() = h[static_cast<std::size_t>(i)] * layers[static_cast<std::size_t>(i)].w;
+      gemm::nn(h[static_cast<std::size_t>(i)], layers[static_cast<std::size_t>(i)].w, out);
       out.rowwise() += layers[static_cast<std::size_t>(i)].b.row(0);
       if (i + 1 < n) out = out.cwiseMax(0.0f);
     }
@@ -113,11 +117,11 @@ struct HandStep {
     for (int i = n - 1; i >= 0; --i) {
       Layer& L = layers[static_cast<std::size_t>(i)];
       const Mat<float>& g = dh[static_cast<std::size_t>(i)];
-      L.gw.noalias() = h[static_cast<std::size_t>(i)].transpose() * g;
+      gemm::tn(h[static_cast<std::size_t>(i)], g, L.gw);
       L.gb.noalias() = g.colwise().sum();
       if (i > 0) {
         Mat<float>& below = dh[static_cast<std::size_t>(i) - 1];
-        below.noalias() = g * L.w.transpose();
+        gemm::nt(g, L.w, below);
         below.array() *= (h[static_cast<std::size_t>(i)].array() > 0).cast<float>();
       }
     }
@@ -136,6 +140,7 @@ struct HandStep {
 void label(benchmark::State& state) {
   state.SetLabel(state.range(0) == 0 ? "actor 16-128-128-6" : "critic 19-128-128-1");
   state.counters["native"] = AEROGRAD_NATIVE_BUILD;
+  state.counters["xsmm"] = std::string_view(gemm::backend()) == "xsmm";
 }
 
 void BM_TapeStep(benchmark::State& state) {

@@ -2,7 +2,8 @@
 // replay sample, target forward, online forward, TD loss, backward, Adam.
 //
 //   BM_DqnUpdate      DqnAgent::update() on the tape (target: <= 130 us)
-//   BM_DqnFloor       the same 11 matrix products, the 64-row gather and Adam
+//   BM_DqnFloor       the same 11 matrix products (through the tape's GEMM
+//                     backend, autograd/gemm.hpp), the 64-row gather and Adam
 //                     written out in plain Eigen with preallocated buffers
 //   BM_DqnTapeVsFloor both alternated in one loop (thread CPU time), counter
 //                     tape_over_floor: robust to the shared machine's drift
@@ -19,6 +20,7 @@
 
 namespace {
 
+namespace gemm = ag::gemm;
 using ag::Mat;
 using ag::Rng;
 
@@ -94,18 +96,18 @@ struct FloorUpdate {
       a[static_cast<std::size_t>(i)] = store_action[static_cast<std::size_t>(k)];
     }
     // Target: 3 products.
-    t1.noalias() = x2 * target[0];
+    gemm::nn(x2, target[0], t1);
     t1 = (t1.rowwise() + target[1].row(0)).cwiseMax(0.0f);
-    t2.noalias() = t1 * target[2];
+    gemm::nn(t1, target[2], t2);
     t2 = (t2.rowwise() + target[3].row(0)).cwiseMax(0.0f);
-    q2.noalias() = t2 * target[4];
+    gemm::nn(t2, target[4], q2);
     q2.rowwise() += target[5].row(0);
     // Online: 3 products.
-    h1.noalias() = x * online[0].p;
+    gemm::nn(x, online[0].p, h1);
     h1 = (h1.rowwise() + online[1].p.row(0)).cwiseMax(0.0f);
-    h2.noalias() = h1 * online[2].p;
+    gemm::nn(h1, online[2].p, h2);
     h2 = (h2.rowwise() + online[3].p.row(0)).cwiseMax(0.0f);
-    q.noalias() = h2 * online[4].p;
+    gemm::nn(h2, online[4].p, q);
     q.rowwise() += online[5].p.row(0);
     // TD error on the gathered entries.
     g.setZero();
@@ -117,15 +119,15 @@ struct FloorUpdate {
       g(i, a[static_cast<std::size_t>(i)]) = 2.0f * e / kBatch;
     }
     // Backward: 5 products.
-    online[4].g.noalias() = h2.transpose() * g;
+    gemm::tn(h2, g, online[4].g);
     online[5].g = g.colwise().sum();
-    dh2.noalias() = g * online[4].p.transpose();
+    gemm::nt(g, online[4].p, dh2);
     dh2 = (h2.array() > 0.0f).select(dh2, 0.0f);
-    online[2].g.noalias() = h1.transpose() * dh2;
+    gemm::tn(h1, dh2, online[2].g);
     online[3].g = dh2.colwise().sum();
-    dh1.noalias() = dh2 * online[2].p.transpose();
+    gemm::nt(dh2, online[2].p, dh1);
     dh1 = (h1.array() > 0.0f).select(dh1, 0.0f);
-    online[0].g.noalias() = x.transpose() * dh1;
+    gemm::tn(x, dh1, online[0].g);
     online[1].g = dh1.colwise().sum();
     ag::bench::adam_step(online, ++t);
     return loss / kBatch;

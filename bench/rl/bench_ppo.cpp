@@ -4,7 +4,8 @@
 // global-norm clip, Adam.
 //
 //   BM_PpoMinibatch      PpoAgent::update_minibatch() on the tape
-//   BM_PpoFloor          the same 16 matrix products, gradients by hand and
+//   BM_PpoFloor          the same 16 matrix products (through the tape's GEMM
+//                        backend, autograd/gemm.hpp), gradients by hand and
 //                        Adam in plain Eigen with preallocated buffers
 //   BM_PpoTapeVsFloor    both alternated in one loop (thread CPU time),
 //                        counter tape_over_floor
@@ -22,6 +23,7 @@
 
 namespace {
 
+namespace gemm = ag::gemm;
 using ag::Mat;
 using ag::Rng;
 
@@ -63,23 +65,23 @@ struct HandMlp {
     dh1.resize(kBatch, kHidden);
   }
   void forward(const Mat<float>& x) {  // 3 products
-    h1.noalias() = x * w[0].p;
+    gemm::nn(x, w[0].p, h1);
     h1 = (h1.rowwise() + w[1].p.row(0)).cwiseMax(0.0f);
-    h2.noalias() = h1 * w[2].p;
+    gemm::nn(h1, w[2].p, h2);
     h2 = (h2.rowwise() + w[3].p.row(0)).cwiseMax(0.0f);
-    out.noalias() = h2 * w[4].p;
+    gemm::nn(h2, w[4].p, out);
     out.rowwise() += w[5].p.row(0);
   }
   void backward(const Mat<float>& x, const Mat<float>& g) {  // 5 products
-    w[4].g.noalias() = h2.transpose() * g;
+    gemm::tn(h2, g, w[4].g);
     w[5].g = g.colwise().sum();
-    dh2.noalias() = g * w[4].p.transpose();
+    gemm::nt(g, w[4].p, dh2);
     dh2 = (h2.array() > 0.0f).select(dh2, 0.0f);
-    w[2].g.noalias() = h1.transpose() * dh2;
+    gemm::tn(h1, dh2, w[2].g);
     w[3].g = dh2.colwise().sum();
-    dh1.noalias() = dh2 * w[2].p.transpose();
+    gemm::nt(dh2, w[2].p, dh1);
     dh1 = (h1.array() > 0.0f).select(dh1, 0.0f);
-    w[0].g.noalias() = x.transpose() * dh1;
+    gemm::tn(x, dh1, w[0].g);
     w[1].g = dh1.colwise().sum();
   }
 };

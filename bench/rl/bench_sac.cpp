@@ -5,6 +5,9 @@
 //   for that update, replayed back to back with plain Eigen into
 //   preallocated outputs. Counters: floor_us and tape_over_floor, both from
 //   the thread's CPU time (the reported time of BM_SacUpdate is that too).
+// - BM_SacPhases: the update's phases (critic and actor forward, backward,
+//   Adam; Polyak, noise) timed one after the other, beside the floor's
+//   products of each phase: where the update's time goes.
 // - BM_SacTrainingStep: whole training steps (action, environment step with
 //   8 obstacles, buffer, update) per second.
 // - BM_SacActDeterministic: one-observation actor inference.
@@ -20,6 +23,7 @@
 namespace {
 using ag::Mat;
 using MatF = Mat<float>;
+namespace gemm = ag::gemm;
 
 constexpr int kB = 64, kObs = 16, kAct = 3, kH = 128;
 
@@ -29,7 +33,8 @@ MatF rand_mat(ag::Rng& rng, int r, int c) {
   return m;
 }
 
-// The tape's products for one SAC update, in its order and shapes:
+// The tape's products for one SAC update, in its order and shapes, through
+// the same GEMM backend as the tape (autograd/gemm.hpp):
 // critic step 25 (target: actor 3 + two target critics 6; critics forward 6;
 // critics backward 5 each: 3 weight gradients, 2 input gradients - the first
 // layer's input is data), actor step 20 (actor 3; frozen critics forward 6 and
@@ -51,33 +56,33 @@ struct Floor {
         gw3c(kH, 1) {}
 
   void actor_forward() {
-    h1.noalias() = s * aw1;
-    h2.noalias() = h1 * aw2;
-    out6.noalias() = h2 * aw3;
+    gemm::nn(s, aw1, h1);
+    gemm::nn(h1, aw2, h2);
+    gemm::nn(h2, aw3, out6);
   }
   void critic_forward() {
-    h1.noalias() = sa * cw1;
-    h2.noalias() = h1 * cw2;
-    q.noalias() = h2 * cw3;
+    gemm::nn(sa, cw1, h1);
+    gemm::nn(h1, cw2, h2);
+    gemm::nn(h2, cw3, q);
   }
   void critic_backward_weights() {  // 5 products
-    gw3c.noalias() = h2.transpose() * g1;
-    gh.noalias() = g1 * cw3.transpose();
-    gw2.noalias() = h1.transpose() * gh;
-    h1.noalias() = gh * cw2.transpose();
-    gw1c.noalias() = sa.transpose() * h1;
+    gemm::tn(h2, g1, gw3c);
+    gemm::nt(g1, cw3, gh);
+    gemm::tn(h1, gh, gw2);
+    gemm::nt(gh, cw2, h1);
+    gemm::tn(sa, h1, gw1c);
   }
   void critic_backward_input() {  // 3 products
-    gh.noalias() = g1 * cw3.transpose();
-    h1.noalias() = gh * cw2.transpose();
-    gx19.noalias() = h1 * cw1.transpose();
+    gemm::nt(g1, cw3, gh);
+    gemm::nt(gh, cw2, h1);
+    gemm::nt(h1, cw1, gx19);
   }
   void actor_backward() {  // 5 products
-    gw3a.noalias() = h2.transpose() * g6;
-    gh.noalias() = g6 * aw3.transpose();
-    gw2.noalias() = h1.transpose() * gh;
-    h1.noalias() = gh * aw2.transpose();
-    gw1a.noalias() = s.transpose() * h1;
+    gemm::tn(h2, g6, gw3a);
+    gemm::nt(g6, aw3, gh);
+    gemm::tn(h1, gh, gw2);
+    gemm::nt(gh, aw2, h1);
+    gemm::tn(s, h1, gw1a);
   }
   void run() {
     // critic step
@@ -131,6 +136,96 @@ void BM_SacFloorProducts(benchmark::State& state) {
   for (auto _ : state) floor.run();
 }
 
+// One SAC update replayed phase by phase with the agent's own pieces
+// (sac_critic_loss, sac_actor_loss, Adam, Polyak) on the paper's networks
+// and a random batch, each phase timed as it runs in sequence; beside each,
+// the floor's products of that phase. Counters in microseconds per update.
+void BM_SacPhases(benchmark::State& state) {
+  using ag::nn::Activation;
+  using ag::nn::MLP;
+  ag::Rng rng(5);
+  MLP<float> actor({kObs, kH, kH, 2 * kAct}, Activation::relu, Activation::none, "actor", rng);
+  MLP<float> q1({kObs + kAct, kH, kH, 1}, Activation::relu, Activation::none, "q1", rng);
+  MLP<float> q2({kObs + kAct, kH, kH, 1}, Activation::relu, Activation::none, "q2", rng);
+  MLP<float> q1t = q1, q2t = q2;
+  auto both = [](MLP<float>& a, MLP<float>& b) {
+    std::vector<ag::Parameter<float>*> ps = a.parameters();
+    for (ag::Parameter<float>* p : b.parameters()) ps.push_back(p);
+    return ps;
+  };
+  const std::vector<ag::Parameter<float>*> critic_params = both(q1, q2), target_params = both(q1t, q2t);
+  const ag::nn::AdamConfig adam{3e-4, 0.9, 0.999, 1e-8, 0};
+  ag::nn::Adam<float> critic_opt(critic_params, adam), actor_opt(actor.parameters(), adam);
+  const MatF obs = rand_mat(rng, kB, kObs), next_obs = rand_mat(rng, kB, kObs), action = rand_mat(rng, kB, kAct),
+             reward = rand_mat(rng, kB, 1), terminated = MatF::Zero(kB, 1);
+  MatF noise(kB, kAct), next_noise(kB, kAct);
+  ag::Tape<float> critic_tape, actor_tape;
+  Floor floor(rng);
+  const float lo = -4, hi = 2;
+  enum { kNoise, kCriticForward, kCriticBackward, kCriticAdam, kActorForward, kActorBackward, kActorAdam, kPolyak,
+         kFloorCriticForward, kFloorCriticBackward, kFloorActorForward, kFloorActorBackward, kPhases };
+  double spent[kPhases] = {};
+  double t = 0;
+  auto lap = [&](int phase) {
+    const double now = ag::bench::thread_seconds();
+    spent[phase] += now - t;
+    t = now;
+  };
+  auto update = [&] {
+    t = ag::bench::thread_seconds();
+    for (Eigen::Index i = 0; i < noise.size(); ++i) {
+      noise(i) = static_cast<float>(rng.normal());
+      next_noise(i) = static_cast<float>(rng.normal());
+    }
+    lap(kNoise);
+    critic_tape.clear();
+    const auto critic_loss = ag::rl::sac_critic_loss(critic_tape, q1, q2, actor, q1t, q2t, obs, action, reward,
+                                                     next_obs, terminated, next_noise, 0.99f, 0.2f, lo, hi);
+    lap(kCriticForward);
+    critic_tape.backward(critic_loss);
+    lap(kCriticBackward);
+    critic_opt.step_and_zero_grad();
+    lap(kCriticAdam);
+    actor_tape.clear();
+    const auto actor_loss = ag::rl::sac_actor_loss(actor_tape, actor, q1, q2, obs, noise, 0.2f, lo, hi);
+    lap(kActorForward);
+    actor_tape.backward(actor_loss);
+    lap(kActorBackward);
+    actor_opt.step_and_zero_grad();
+    lap(kActorAdam);
+    ag::nn::polyak_update(target_params, critic_params, 0.005f);
+    lap(kPolyak);
+    floor.actor_forward();
+    for (int k = 0; k < 4; ++k) floor.critic_forward();
+    lap(kFloorCriticForward);
+    floor.critic_backward_weights();
+    floor.critic_backward_weights();
+    lap(kFloorCriticBackward);
+    floor.actor_forward();
+    floor.critic_forward();
+    floor.critic_forward();
+    lap(kFloorActorForward);
+    floor.critic_backward_input();
+    floor.critic_backward_input();
+    floor.actor_backward();
+    lap(kFloorActorBackward);
+    benchmark::DoNotOptimize(floor.gw1a.data());
+  };
+  for (int k = 0; k < 20; ++k) update();
+  for (double& s : spent) s = 0;
+  for (auto _ : state) update();
+  const char* names[kPhases] = {"noise",        "critic_fwd",   "critic_bwd",   "critic_adam",
+                                "actor_fwd",    "actor_bwd",    "actor_adam",   "polyak",
+                                "floor_critic_fwd", "floor_critic_bwd", "floor_actor_fwd", "floor_actor_bwd"};
+  const double n = static_cast<double>(state.iterations());
+  double update_s = 0;
+  for (int p = 0; p < kPhases; ++p) {
+    state.counters[names[p]] = 1e6 * spent[p] / n;
+    if (p < kFloorCriticForward) update_s += spent[p];
+  }
+  state.counters["update_us"] = 1e6 * update_s / n;
+}
+
 void BM_SacTrainingStep(benchmark::State& state) {
   ag::bench::training_steps<ag::rl::SacAgent>(state, ag::rl::SacConfig::paper());
 }
@@ -143,6 +238,7 @@ void BM_SacActDeterministic(benchmark::State& state) {
 
 BENCHMARK(BM_SacUpdate)->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SacFloorProducts)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SacPhases)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SacTrainingStep)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SacActDeterministic)->Unit(benchmark::kNanosecond);
 

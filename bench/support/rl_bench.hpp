@@ -3,6 +3,7 @@
 // loop, the hand-written Adam of the plain-Eigen floors, a replay buffer of
 // random transitions, and the training-step and inference benchmarks of the
 // off-policy agents.
+#include <autograd/gemm.hpp>
 #include <autograd/tape.hpp>
 #include <env/drone_env.hpp>
 #include <random/rng.hpp>
@@ -12,6 +13,7 @@
 
 #include <cmath>
 #include <ctime>
+#include <string_view>
 #include <vector>
 
 namespace ag::bench {
@@ -44,6 +46,7 @@ void tape_vs_floor(benchmark::State& state, Tape&& tape, Floor&& floor, bool man
   state.counters["tape_us"] = 1e6 * tape_s / n;
   state.counters["floor_us"] = 1e6 * floor_s / n;
   state.counters["tape_over_floor"] = tape_s / floor_s;
+  state.counters["xsmm"] = std::string_view(gemm::backend()) == "xsmm";  // both sides' products
 }
 
 inline Mat<float> gaussian(Eigen::Index r, Eigen::Index c, Rng& rng, float sd) {

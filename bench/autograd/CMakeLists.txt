@@ -1,0 +1,1 @@
+aerograd_bench(bench_gemm SOURCES bench_gemm.cpp LIBS aerograd::autograd)

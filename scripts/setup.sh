@@ -2,8 +2,10 @@
 # The two set-up commands of the README, in one script:
 #   bash scripts/setup.sh run    install what is missing, build, run the small default job
 #   bash scripts/setup.sh test   install what is missing, build, run the whole test suite, then
+#                                the autograd and nn tests on the other GEMM backend (eigen), then
 #                                the sanitizer build's tests and the fuzzers (scripts/sanitize-and-fuzz.sh)
-# Environment: AEROGRAD_BUILD_DIR (default: build), AEROGRAD_JOBS (default: nproc).
+# Environment: AEROGRAD_BUILD_DIR (default: build), AEROGRAD_EIGEN_BUILD_DIR (default:
+# build-eigen), AEROGRAD_JOBS (default: nproc).
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -69,6 +71,20 @@ else
   cmake --build "$build" -j "$jobs"
   echo "== running the test suite"
   ctest --test-dir "$build" --output-on-failure -j "$jobs"
+  # The other GEMM backend (autograd/gemm.hpp): the tape's and the networks'
+  # tests (every gradcheck, the allocation counts) and a bitwise-determinism
+  # test of training, not the whole suite a second time, which would not fit
+  # the time the command may take.
+  eigen_build=${AEROGRAD_EIGEN_BUILD_DIR:-$root/build-eigen}
+  echo "== the eigen GEMM backend in $eigen_build: autograd and nn tests"
+  cmake -S "$root" -B "$eigen_build" -DCMAKE_BUILD_TYPE=Release -DAEROGRAD_GEMM=eigen -DAEROGRAD_BUILD_BENCH=OFF >/dev/null
+  targets=()
+  for src in "$root"/tests/autograd/test_*.cpp "$root"/tests/nn/test_*.cpp; do targets+=("$(basename "$src" .cpp)"); done
+  cmake --build "$eigen_build" -j "$jobs" --target "${targets[@]}"
+  for folder in autograd nn; do
+    ctest --test-dir "$eigen_build/tests/$folder" --output-on-failure --no-tests=error -j "$jobs" -LE slow
+  done
+  ctest --test-dir "$eigen_build/tests/nn" --output-on-failure --no-tests=error -R '^LearnRegression\.SameSeedSameFinalWeightsBitwise$'
   # The same suite again under ASan + UBSan, then the fuzz targets.
   bash "$root/scripts/sanitize-and-fuzz.sh"
 fi

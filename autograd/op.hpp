@@ -72,7 +72,7 @@ class OpBackward {
   // (the matrix products, which the GEMM backend writes in place).
   template <class Write>
   void add_with(std::size_t k, Write write) {
-    if (needs(k)) t_.accumulate_with(in_[k], write);
+    if (needs(k)) A::accumulate_with(t_, in_[k], write);
   }
   // Like add, element by element: f(i) is the share of element i (column-major).
   template <class F>

@@ -251,7 +251,7 @@ class Tape {
   // dst, which then has the node's shape, when true.
   template <class Write>
   void accumulate_with(int id, Write write) {
-    Node<T>& n = nodes_[static_cast<std::size_t>(id)];
+    detail::Node<T>& n = nodes_[static_cast<std::size_t>(id)];
     if (n.param) {
       write(n.param->grad, true);
     } else if (n.has_grad) {
@@ -348,6 +348,10 @@ struct TapeAccess {
   template <class F>
   static void accumulate_each(Tape<T>& t, int id, F f) {
     t.accumulate_each(id, f);
+  }
+  template <class Write>
+  static void accumulate_with(Tape<T>& t, int id, Write write) {
+    t.accumulate_with(id, write);
   }
   static Mat<T>& grad_buffer(Tape<T>& t, int id) { return t.grad_buffer(id); }
   static typename Tape<T>::ScratchMap scratch(Tape<T>& t, Eigen::Index rows, Eigen::Index cols) {

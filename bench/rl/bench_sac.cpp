@@ -161,7 +161,13 @@ void BM_SacPhases(benchmark::State& state) {
   MatF noise(kB, kAct), next_noise(kB, kAct);
   ag::Tape<float> critic_tape, actor_tape;
   Floor floor(rng);
-  const float lo = -4, hi = 2;
+  const ag::rl::TwinCritics<float> critics{q1, q2, q1t, q2t};
+  const ag::rl::TransitionBatch<float> batch{obs, action, reward, next_obs, terminated};
+  ag::rl::SacLossOptions<float> loss_options;
+  loss_options.gamma = 0.99f;
+  loss_options.alpha = 0.2f;
+  loss_options.log_std_min = -4;
+  loss_options.log_std_max = 2;
   enum { kNoise, kCriticForward, kCriticBackward, kCriticAdam, kActorForward, kActorBackward, kActorAdam, kPolyak,
          kFloorCriticForward, kFloorCriticBackward, kFloorActorForward, kFloorActorBackward, kPhases };
   double spent[kPhases] = {};
@@ -179,15 +185,14 @@ void BM_SacPhases(benchmark::State& state) {
     }
     lap(kNoise);
     critic_tape.clear();
-    const auto critic_loss = ag::rl::sac_critic_loss(critic_tape, q1, q2, actor, q1t, q2t, obs, action, reward,
-                                                     next_obs, terminated, next_noise, 0.99f, 0.2f, lo, hi);
+    const auto critic_loss = ag::rl::sac_critic_loss(critic_tape, actor, critics, batch, next_noise, loss_options);
     lap(kCriticForward);
     critic_tape.backward(critic_loss);
     lap(kCriticBackward);
     critic_opt.step_and_zero_grad();
     lap(kCriticAdam);
     actor_tape.clear();
-    const auto actor_loss = ag::rl::sac_actor_loss(actor_tape, actor, q1, q2, obs, noise, 0.2f, lo, hi);
+    const auto actor_loss = ag::rl::sac_actor_loss(actor_tape, actor, q1, q2, obs, noise, loss_options);
     lap(kActorForward);
     actor_tape.backward(actor_loss);
     lap(kActorBackward);

@@ -39,7 +39,7 @@ MatF rand_mat(ag::Rng& rng, int r, int c) {
 // critics backward 5 each: 3 weight gradients, 2 input gradients - the first
 // layer's input is data), actor step 20 (actor 3; frozen critics forward 6 and
 // input gradients 3 each, no weight gradients; actor backward 5). 45 in all;
-// ANCHORS.md's 51 also computes critic weight gradients in the actor step.
+// the anchors' 51 (bench/README.md) also compute critic weight gradients in the actor step.
 struct Floor {
   static constexpr int kProducts = 45;
   // weights

@@ -72,7 +72,8 @@ else
   echo "== running the test suite"
   ctest --test-dir "$build" --output-on-failure -j "$jobs"
   # The other GEMM backend (autograd/gemm.hpp): the tape's and the networks'
-  # tests (every gradcheck, the allocation counts) and a bitwise-determinism
+  # tests (every gradcheck, the allocation counts), the losses' gradchecks of
+  # rl/, and a bitwise-determinism
   # test of training, not the whole suite a second time, which would not fit
   # the time the command may take.
   eigen_build=${AEROGRAD_EIGEN_BUILD_DIR:-$root/build-eigen}
@@ -80,11 +81,15 @@ else
   cmake -S "$root" -B "$eigen_build" -DCMAKE_BUILD_TYPE=Release -DAEROGRAD_GEMM=eigen -DAEROGRAD_BUILD_BENCH=OFF >/dev/null
   targets=()
   for src in "$root"/tests/autograd/test_*.cpp "$root"/tests/nn/test_*.cpp; do targets+=("$(basename "$src" .cpp)"); done
+  # The learning library's tests that gradcheck its losses (SAC, TD3, PPO, DQN).
+  rl_gradchecks=(test_sac_losses test_td3_losses test_ppo test_dqn)
+  targets+=("${rl_gradchecks[@]}")
   cmake --build "$eigen_build" -j "$jobs" --target "${targets[@]}"
   for folder in autograd nn; do
     ctest --test-dir "$eigen_build/tests/$folder" --output-on-failure --no-tests=error -j "$jobs" -LE slow
   done
   ctest --test-dir "$eigen_build/tests/nn" --output-on-failure --no-tests=error -R '^LearnRegression\.SameSeedSameFinalWeightsBitwise$'
+  for t in "${rl_gradchecks[@]}"; do "$eigen_build/tests/rl/$t" --gtest_brief=1; done
   # The same suite again under ASan + UBSan, then the fuzz targets.
   bash "$root/scripts/sanitize-and-fuzz.sh"
 fi

@@ -1,5 +1,6 @@
 #include <aerograd/nn/checkpoint.hpp>
 #include <aerograd/nn/file_io.hpp>
+#include <aerograd/nn/header_json.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -174,9 +175,11 @@ StateDict parse_checkpoint(std::string_view bytes, const std::string& source) {
   if (header_len > payload.size() - 8) refuse("header length " + std::to_string(header_len) + " beyond the payload");
   json header;
   try {
-    header = json::parse(payload.substr(8, header_len));
+    header = detail::parse_header_json(payload.substr(8, header_len));
   } catch (const json::exception& e) {
     refuse(std::string("header is not valid JSON: ") + e.what());
+  } catch (const std::invalid_argument& e) {
+    refuse(std::string("header: ") + e.what());
   }
   if (!header.is_object()) refuse("header is not a JSON object");
   const std::string_view data = payload.substr(8 + header_len);

@@ -1,4 +1,5 @@
 #include <aerograd/nn/file_io.hpp>
+#include <aerograd/nn/header_json.hpp>
 #include <aerograd/nn/safetensors.hpp>
 
 #include <nlohmann/json.hpp>
@@ -65,10 +66,12 @@ Parsed parse(const char* who, const std::string& file, std::string_view bytes) {
                             std::to_string(available) + " bytes follow the length)");
   Parsed p;
   try {
-    p.header = json::parse(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(n));
+    p.header = detail::parse_header_json(bytes.substr(8, static_cast<std::size_t>(n)));
   } catch (const json::exception& e) {
     // Not only parse_error: a number too large for a double is out_of_range.
     io_error(who, file, std::string("header is not valid JSON: ") + e.what());
+  } catch (const std::invalid_argument& e) {
+    io_error(who, file, std::string("header: ") + e.what());
   }
   if (!p.header.is_object()) io_error(who, file, "header is not a JSON object");
   p.data = bytes.substr(8 + n);

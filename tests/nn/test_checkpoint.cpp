@@ -4,6 +4,7 @@
 #include <aerograd/nn/file_io.hpp>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -154,6 +155,10 @@ TEST(Checkpoint, ForgedPayloadWithValidChecksumIsStillChecked) {
            Forged{R"({"__metadata__":{"algo":7}})", "not a string"},
            Forged{R"([1,2])", "not a JSON object"},
            Forged{R"({"w":)", "not valid JSON"},
+           Forged{R"({"__metadata__":{"a":)" + std::string(100000, '[') + std::string(100000, ']') + "}}",
+                  "nested deeper than 16 levels"},
+           Forged{R"({"w":{"dtype":"F32","shape":[2,2],"data_offsets":[0,16]},"w":{"dtype":"F32","shape":[2,2],"data_offsets":[0,16]}})",
+                  "key 'w' appears twice"},
        }) {
     const std::string m = refusal(wrap(image_of(f.header, data)));
     EXPECT_NE(m.find("run/checkpoint.agck"), std::string::npos) << f.header << ": " << m;
@@ -184,7 +189,8 @@ TEST(Checkpoint, WrongShapeOrDtypeNamesTheEntryAndBothShapes) {
 }
 
 TEST(Checkpoint, SaveReplacesTheFileAtomicallyAndLeavesNoTemporary) {
-  const std::filesystem::path dir = std::filesystem::current_path() / "checkpoint_scratch";
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("aerograd_checkpoint_scratch_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const auto file = dir / "checkpoint.agck";
@@ -197,6 +203,7 @@ TEST(Checkpoint, SaveReplacesTheFileAtomicallyAndLeavesNoTemporary) {
   const StateDict back = ag::nn::load_checkpoint(file);
   EXPECT_EQ(back.entries().size(), 1u);
   EXPECT_EQ(ag::nn::read_file_bytes(file), ag::nn::serialize_checkpoint(second));
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

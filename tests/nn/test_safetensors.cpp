@@ -192,6 +192,36 @@ TEST_F(SafetensorsErrors, GarbageHeader) {
   EXPECT_FALSE(error_of([&] { ag::nn::read_safetensors_metadata(file); }).empty());
 }
 
+// A header written by hand: length, JSON padded to 8 bytes, the data.
+static std::string safetensors_image(std::string header, const std::string& data) {
+  header.append((8 - header.size() % 8) % 8, ' ');
+  std::string bytes(8, '\0');
+  const std::uint64_t n = header.size();
+  std::memcpy(bytes.data(), &n, 8);
+  return bytes + header + data;
+}
+
+TEST_F(SafetensorsErrors, DeeplyNestedHeaderIsRefusedNamingTheDepth) {
+  // 100,000 levels would overflow a recursive reader's stack; 17 already is
+  // deeper than any header this library writes.
+  for (int depth : {17, 100000}) {
+    const std::string header = R"({"__metadata__":{"a":)" + std::string(depth, '[') + std::string(depth, ']') + "}}";
+    write_bytes(file, safetensors_image(header, ""));
+    const std::string msg = failed_load({&target_weight});
+    EXPECT_NE(msg.find(file.string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find("nested deeper than 16 levels"), std::string::npos) << depth << ": " << msg;
+    EXPECT_NE(error_of([&] { ag::nn::read_safetensors_metadata(file); }).find("nested deeper"), std::string::npos);
+  }
+}
+
+TEST_F(SafetensorsErrors, HeaderGivingATensorTwiceIsRefused) {
+  // nlohmann-json would keep the second entry of the two without a word.
+  const std::string entry = R"({"dtype":"F32","shape":[1,128],"data_offsets":[0,512]})";
+  write_bytes(file, safetensors_image(R"({"net.bias":)" + entry + R"(,"net.bias":)" + entry + "}", std::string(512, '\0')));
+  const std::string msg = failed_load({&target_bias});
+  EXPECT_NE(msg.find("key 'net.bias' appears twice"), std::string::npos) << msg;
+}
+
 TEST_F(SafetensorsErrors, HeaderLengthBeyondTheFile) {
   std::string bytes = read_bytes(file);
   const std::uint64_t huge = bytes.size();  // more than the bytes after the length field

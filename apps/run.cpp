@@ -9,6 +9,7 @@
 #include <aerograd/nn/checkpoint.hpp>
 #include <aerograd/nn/safetensors.hpp>
 #include <aerograd/rl/agent_state.hpp>
+#include <aerograd/rl/train_loop.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -703,8 +704,12 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
     Progress progress(label, spec.steps);
     std::deque<bool> recent;  // the last 20 episodes' success, for progress
     long n_episodes = 0;
-    rl::TrainCallbacks callbacks;
-    callbacks.on_episode = [&](const rl::EpisodeRecord& e) {
+    // rl::train runs the loop (chunks at the evaluation and checkpoint
+    // boundaries, one step at a time so that SIGTERM or SIGINT stops it after
+    // the current step, the non-finite guard, the curve's evaluations); the
+    // hooks write what it hands them into the run directory.
+    rl::TrainHooks hooks;
+    hooks.on_episode = [&](const rl::EpisodeRecord& e) {
       episodes.row(episode_row(e));
       n_episodes = e.episode;
       recent.push_back(e.success);
@@ -717,47 +722,33 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
                                         std::to_string(100 * s / static_cast<int>(recent.size())) + "%");
       }
     };
-    auto curve_point = [&](long step) {
-      const auto s = rl::summarize(rl::evaluate_policy(rl::deterministic_policy(*agent), spec.eval_env, spec.eval_seed(),
-                                               spec.curve_episodes, 0));
+    hooks.on_eval = [&](long step, const rl::EvalSummary& s, const rl::Diagnostics& diagnostics) {
       std::string row = std::to_string(step) + "," + fmt(s.success_rate) + "," + fmt(s.battery_used) + "," +
                         fmt(s.mean_return) + "," + fmt(s.crash_rate) + "," + fmt(s.mean_length) + "," +
                         fmt(s.out_of_bounds_rate) + "," + fmt(s.truncation_rate);
-      for (const auto& d : agent->diagnostics()) {
+      for (const auto& d : diagnostics) {
         row += ',';
         row += fmt(d.value);
       }
       curve.row(row);
     };
-    // A boundary of `period` at `done` (period 0: never).
-    auto at = [](long done, long period) { return period > 0 && done % period == 0; };
-    if (spec.eval_every > 0 && !resumed) curve_point(0);
-    while (agent->steps_done() < spec.steps) {
-      const long done_before = agent->steps_done();
-      long chunk = spec.steps - done_before;
-      for (long period : {spec.eval_every, options.checkpoint_every})
-        if (period > 0) chunk = std::min(chunk, period - done_before % period);
-      // One step at a time, so that SIGTERM or SIGINT stops training after
-      // the current step (train(env, n) continues where the last call ended:
-      // the steps are the same however they are split).
-      for (long k = 0; k < chunk && stop_signal() == 0; ++k) agent->train(env, 1, callbacks);
-      const long done = agent->steps_done();
-      rl::require_finite_parameters(agent->parameters(), done);
-      bool checkpointed = false;
-      if (done > done_before) {
-        if (spec.eval_every > 0 && (at(done, spec.eval_every) || done == spec.steps)) curve_point(done);
-        if (at(done, options.checkpoint_every) && done < spec.steps) {
-          write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
-          checkpointed = true;
-        }
-      }
-      if (const int sig = stop_signal(); sig != 0 && done < spec.steps) {
-        if (!checkpointed)
-          write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
-        throw Interrupted(sig, dir.string() + ": stopped by " + signal_name(sig) + " after step " +
-                                   std::to_string(done) + " of " + std::to_string(spec.steps) +
-                                   "; checkpoint written, continue with --resume");
-      }
+    hooks.on_checkpoint = [&](long) {
+      write_checkpoint(checkpoint, spec, *agent, env, {episodes.bytes_written(), curve.bytes_written()});
+    };
+    hooks.should_stop = [] { return stop_signal() != 0; };
+    rl::TrainSchedule schedule;
+    schedule.steps = spec.steps;
+    schedule.eval_every = spec.eval_every;
+    schedule.checkpoint_every = options.checkpoint_every;
+    schedule.eval_env = spec.eval_env;
+    schedule.eval_seed = spec.eval_seed();
+    schedule.eval_episodes = spec.curve_episodes;
+    schedule.eval_at_start = !resumed;  // a resumed curve has its first point
+    if (rl::train(*agent, env, schedule, hooks) == rl::TrainStatus::stopped) {
+      const int sig = stop_signal();
+      throw Interrupted(sig, dir.string() + ": stopped by " + signal_name(sig) + " after step " +
+                                 std::to_string(agent->steps_done()) + " of " + std::to_string(spec.steps) +
+                                 "; checkpoint written, continue with --resume");
     }
     if (!quiet) progress.finish("episodes " + std::to_string(n_episodes));
     nn::save_safetensors(dir / "weights.safetensors", agent->parameters(),

@@ -63,9 +63,10 @@ void PpoConfig::validate() const {
 
 // ---------------------------------------------------------------- GAE
 
-void compute_gae(std::span<const float> reward, std::span<const float> value, std::span<const float> next_value,
-                 std::span<const std::uint8_t> terminated, std::span<const std::uint8_t> done, double gamma,
-                 double lambda, std::span<float> advantage, std::span<float> returns) {
+void compute_gae(const GaeRollout& rollout, const GaeOptions& options, std::span<float> advantage,
+                 std::span<float> returns) {
+  const auto& [reward, value, next_value, terminated, done] = rollout;
+  const double gamma = options.gamma, lambda = options.lambda;
   const std::size_t n = reward.size();
   if (value.size() != n || next_value.size() != n || terminated.size() != n || done.size() != n ||
       advantage.size() != n || returns.size() != n)
@@ -88,9 +89,9 @@ void compute_gae(std::span<const float> reward, std::span<const float> value, st
 // ---------------------------------------------------------------- the loss
 
 template <class T>
-PpoLoss<T> ppo_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& critic, Var<T> log_std, const Mat<T>& obs,
-                    const Mat<T>& actions, const Mat<T>& old_log_prob, const Mat<T>& advantages,
-                    const Mat<T>& returns, const PpoLossOptions<T>& options) {
+PpoLoss<T> ppo_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& critic, Var<T> log_std, const PpoBatch<T>& batch,
+                    const PpoLossOptions<T>& options) {
+  const auto& [obs, actions, old_log_prob, advantages, returns] = batch;
   const Eigen::Index n = obs.rows();
   if (actions.rows() != n || old_log_prob.rows() != n || old_log_prob.cols() != 1 || advantages.rows() != n ||
       advantages.cols() != 1 || returns.rows() != n || returns.cols() != 1 || log_std.rows() != 1 ||
@@ -119,12 +120,10 @@ PpoLoss<T> ppo_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& critic, Var<T>
   return {total, policy, value, entropy, ratio};
 }
 
-template PpoLoss<float> ppo_loss(Tape<float>&, nn::MLP<float>&, nn::MLP<float>&, Var<float>, const Mat<float>&,
-                                 const Mat<float>&, const Mat<float>&, const Mat<float>&, const Mat<float>&,
+template PpoLoss<float> ppo_loss(Tape<float>&, nn::MLP<float>&, nn::MLP<float>&, Var<float>, const PpoBatch<float>&,
                                  const PpoLossOptions<float>&);
 template PpoLoss<double> ppo_loss(Tape<double>&, nn::MLP<double>&, nn::MLP<double>&, Var<double>,
-                                  const Mat<double>&, const Mat<double>&, const Mat<double>&, const Mat<double>&,
-                                  const Mat<double>&, const PpoLossOptions<double>&);
+                                  const PpoBatch<double>&, const PpoLossOptions<double>&);
 
 // ---------------------------------------------------------------- the agent
 
@@ -277,10 +276,12 @@ void PpoAgent::train(env::DroneEnv& env, long steps, const TrainCallbacks& callb
 
 void PpoAgent::compute_advantages() {
   const auto n = static_cast<std::size_t>(filled_);
-  compute_gae(std::span<const float>(reward_.data(), n), std::span<const float>(value_.data(), n),
-              std::span<const float>(next_value_.data(), n), std::span<const std::uint8_t>(terminated_.data(), n),
-              std::span<const std::uint8_t>(done_.data(), n), config_.gamma, config_.gae_lambda,
-              std::span<float>(advantage_.data(), n), std::span<float>(return_.data(), n));
+  const GaeRollout rollout{std::span<const float>(reward_.data(), n), std::span<const float>(value_.data(), n),
+                           std::span<const float>(next_value_.data(), n),
+                           std::span<const std::uint8_t>(terminated_.data(), n),
+                           std::span<const std::uint8_t>(done_.data(), n)};
+  compute_gae(rollout, GaeOptions{config_.gamma, config_.gae_lambda}, std::span<float>(advantage_.data(), n),
+              std::span<float>(return_.data(), n));
 }
 
 void PpoAgent::update() {
@@ -334,8 +335,9 @@ float PpoAgent::update_minibatch(std::span<const int> rows) {
 
   tape_.clear();
   const Var<float> log_std = config_.learn_log_std ? tape_.param(log_std_) : tape_.frozen(log_std_);
-  const PpoLoss<float> loss = ppo_loss(tape_, actor_, critic_, log_std, mb_obs_, mb_actions_, mb_log_prob_, mb_adv_,
-                                       mb_ret_, loss_options_);
+  const PpoLoss<float> loss =
+      ppo_loss(tape_, actor_, critic_, log_std, PpoBatch<float>{mb_obs_, mb_actions_, mb_log_prob_, mb_adv_, mb_ret_},
+               loss_options_);
   require_finite_loss(loss.total.item(), "PPO loss", steps_);
   tape_.backward(loss.total);  // the gradients are zero: every update leaves them so
   if (config_.grad_clip_norm > 0) nn::clip_grad_norm(trained_, static_cast<float>(config_.grad_clip_norm));

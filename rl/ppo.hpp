@@ -58,18 +58,32 @@ struct PpoConfig {
   void validate() const;
 };
 
-// Generalised advantage estimation over a rollout of n steps. For step t:
-//   reward[t], value[t] = V(s_t), next_value[t] = V(s'_t) of the observation
-//   the step produced (the final observation when it was truncated; ignored
-//   when it terminated), terminated[t] (true terminal), done[t] (terminated
-//   or truncated: the episode does not continue into step t+1).
+// A rollout of n steps as GAE reads it. For step t: reward[t], value[t] =
+// V(s_t), next_value[t] = V(s'_t) of the observation the step produced (the
+// final observation when it was truncated; ignored when it terminated),
+// terminated[t] (true terminal), done[t] (terminated or truncated: the
+// episode does not continue into step t+1).
+struct GaeRollout {
+  std::span<const float> reward;
+  std::span<const float> value;
+  std::span<const float> next_value;
+  std::span<const std::uint8_t> terminated;
+  std::span<const std::uint8_t> done;
+};
+
+struct GaeOptions {
+  double gamma = 0.99;
+  double lambda = 0.95;
+};
+
+// Generalised advantage estimation over a rollout of n steps:
 //   delta_t = r_t + gamma (1 - terminated_t) next_value_t - value_t
 //   A_t     = delta_t + gamma lambda (1 - done_t) A_{t+1},  A_n = 0
 //   return_t = A_t + value_t
-// Spans must have equal sizes (std::invalid_argument otherwise).
-void compute_gae(std::span<const float> reward, std::span<const float> value, std::span<const float> next_value,
-                 std::span<const std::uint8_t> terminated, std::span<const std::uint8_t> done, double gamma,
-                 double lambda, std::span<float> advantage, std::span<float> returns);
+// into advantage and returns (n each). Spans must have equal sizes
+// (std::invalid_argument otherwise).
+void compute_gae(const GaeRollout& rollout, const GaeOptions& options, std::span<float> advantage,
+                 std::span<float> returns);
 
 template <class T>
 struct PpoLossOptions {
@@ -87,14 +101,23 @@ struct PpoLoss {
   Var<T> ratio;    // rho, (n, 1)
 };
 
-// The PPO loss on a minibatch of n rows: obs (n, obs_dim), actions (n, act_dim)
-// (the unclipped samples), old_log_prob, advantages, returns (n, 1). log_std
-// is a (1, act_dim) node: tape.param of a learnable parameter, or a constant.
-// The actor's output (its output activation included) is the mean.
+// A minibatch of n rollout rows: obs (n, obs_dim), actions (n, act_dim)
+// (the unclipped samples), and old_log_prob, advantages, returns (n, 1).
 template <class T>
-PpoLoss<T> ppo_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& critic, Var<T> log_std, const Mat<T>& obs,
-                    const Mat<T>& actions, const Mat<T>& old_log_prob, const Mat<T>& advantages,
-                    const Mat<T>& returns, const PpoLossOptions<T>& options);
+struct PpoBatch {
+  const Mat<T>& obs;
+  const Mat<T>& actions;
+  const Mat<T>& old_log_prob;
+  const Mat<T>& advantages;
+  const Mat<T>& returns;
+};
+
+// The PPO loss on a minibatch. log_std is a (1, act_dim) node: tape.param of
+// a learnable parameter, or a constant. The actor's output (its output
+// activation included) is the mean.
+template <class T>
+PpoLoss<T> ppo_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& critic, Var<T> log_std, const PpoBatch<T>& batch,
+                    const PpoLossOptions<T>& options);
 
 class PpoAgent final : public Agent {
  public:

@@ -37,7 +37,7 @@ TEST(PpoGae, HandWorkedTruncationAndTerminal) {
   const std::vector<float> reward{1, 2, 10, 3}, value{2, 4, 2, 1}, next_value{4, 6, 99, 2};
   const std::vector<std::uint8_t> terminated{0, 0, 1, 0}, done{0, 1, 1, 0};
   std::vector<float> adv(4), ret(4);
-  ag::rl::compute_gae(reward, value, next_value, terminated, done, 0.5, 0.5, adv, ret);
+  ag::rl::compute_gae({reward, value, next_value, terminated, done}, {.gamma = 0.5, .lambda = 0.5}, adv, ret);
   EXPECT_FLOAT_EQ(adv[0], 1.25f);
   EXPECT_FLOAT_EQ(adv[1], 1.0f);
   EXPECT_FLOAT_EQ(adv[2], 8.0f);
@@ -55,7 +55,7 @@ TEST(PpoGae, LambdaOneIsTheDiscountedReturnMinusValue) {
   const std::vector<float> reward{1, 1, 1}, value{0, 0, 0}, next_value{0, 0, 5};
   const std::vector<std::uint8_t> terminated{0, 0, 1}, done{0, 0, 1};
   std::vector<float> adv(3), ret(3);
-  ag::rl::compute_gae(reward, value, next_value, terminated, done, 0.9, 1.0, adv, ret);
+  ag::rl::compute_gae({reward, value, next_value, terminated, done}, {.gamma = 0.9, .lambda = 1.0}, adv, ret);
   EXPECT_NEAR(adv[0], 2.71f, 1e-6);
   EXPECT_NEAR(adv[1], 1.9f, 1e-6);
   EXPECT_NEAR(adv[2], 1.0f, 1e-6);
@@ -65,7 +65,7 @@ TEST(PpoGae, MismatchedSizesThrow) {
   const std::vector<float> a{1, 2}, b{1};
   const std::vector<std::uint8_t> f{0, 0};
   std::vector<float> out(2), out2(2);
-  EXPECT_THROW(ag::rl::compute_gae(a, b, a, f, f, 0.9, 0.9, out, out2), std::invalid_argument);
+  EXPECT_THROW(ag::rl::compute_gae({a, b, a, f, f}, {}, out, out2), std::invalid_argument);
 }
 
 constexpr int kObs = 4, kAct = 3, kBatch = 6;
@@ -86,6 +86,10 @@ struct PpoProblem {
   Mat<double> advantages = (Mat<double>(kBatch, 1) << 1.3, -0.7, 0.4, -1.1, 0.9, -0.2).finished();
   Mat<double> returns = gaussian(kBatch, 1, rng, 2.0);
   PpoLossOptions<double> options{0.2, 0.5, 0.01};
+
+  ag::rl::PpoBatch<double> batch(const Mat<double>& old_log_prob) const {
+    return {.obs = obs, .actions = actions, .old_log_prob = old_log_prob, .advantages = advantages, .returns = returns};
+  }
 
   // log N(a; mean(s), sigma) by the textbook formula.
   Mat<double> log_prob() {
@@ -130,15 +134,12 @@ void check_ppo(const Mat<double>& log_ratio) {
   PpoProblem p;
   const Mat<double> old_lp = old_log_prob_for_ratios(p, log_ratio);
   ag::Tape<double> tape;
-  const auto loss = ag::rl::ppo_loss(tape, p.actor, p.critic, tape.param(p.log_std), p.obs, p.actions, old_lp,
-                                     p.advantages, p.returns, p.options);
+  const auto loss = ag::rl::ppo_loss(tape, p.actor, p.critic, tape.param(p.log_std), p.batch(old_lp), p.options);
   EXPECT_NEAR(loss.total.item(), reference_total(p, old_lp), 1e-10);
   for (int i = 0; i < kBatch; ++i) EXPECT_NEAR(loss.ratio.value()(i, 0), std::exp(log_ratio(i, 0)), 1e-10);
 
   const auto f = [&](ag::Tape<double>& t) {
-    return ag::rl::ppo_loss(t, p.actor, p.critic, t.param(p.log_std), p.obs, p.actions, old_lp, p.advantages,
-                            p.returns, p.options)
-        .total;
+    return ag::rl::ppo_loss(t, p.actor, p.critic, t.param(p.log_std), p.batch(old_lp), p.options).total;
   };
   std::vector<ag::Parameter<double>*> params = p.actor.parameters();
   for (auto* q : p.critic.parameters()) params.push_back(q);
@@ -167,8 +168,7 @@ TEST(PpoLossTest, FullyClippedPolicyTermGivesTheActorNoGradient) {
   const Mat<double> log_ratio = (Mat<double>(kBatch, 1) << 0.4, 0.4, 0.4, -0.4, -0.4, -0.4).finished();
   const Mat<double> old_lp = old_log_prob_for_ratios(p, log_ratio);
   ag::Tape<double> tape;
-  const auto loss = ag::rl::ppo_loss(tape, p.actor, p.critic, tape.param(p.log_std), p.obs, p.actions, old_lp,
-                                     p.advantages, p.returns, p.options);
+  const auto loss = ag::rl::ppo_loss(tape, p.actor, p.critic, tape.param(p.log_std), p.batch(old_lp), p.options);
   tape.backward(loss.policy);
   for (auto* q : p.actor.parameters()) EXPECT_EQ(q->grad.cwiseAbs().maxCoeff(), 0.0) << q->name;
   // The policy loss is then -mean(clip(rho) A) = -(3 * 1.2 - 3 * 0.8) / 6 = -0.2.
@@ -179,8 +179,8 @@ TEST(PpoLossTest, EntropyOfTheDiagonalGaussian) {
   // log sigma = (-0.5, -0.3, -0.7): H = -1.5 + 1.5 log(2 pi e) = -1.5 + 1.5 * 2.837877 = 2.756816.
   PpoProblem p;
   ag::Tape<double> tape;
-  const auto loss = ag::rl::ppo_loss(tape, p.actor, p.critic, tape.param(p.log_std), p.obs, p.actions, p.log_prob(),
-                                     p.advantages, p.returns, p.options);
+  const Mat<double> log_prob = p.log_prob();
+  const auto loss = ag::rl::ppo_loss(tape, p.actor, p.critic, tape.param(p.log_std), p.batch(log_prob), p.options);
   EXPECT_NEAR(loss.entropy.item(), 2.756816, 1e-6);
 }
 

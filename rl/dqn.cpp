@@ -105,9 +105,13 @@ template Var<float> q_values(Var<float>, bool);
 template Var<double> q_values(Var<double>, bool);
 
 template <class T>
-Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const Mat<T>& obs,
-                   std::span<const int> actions, const Mat<T>& reward, const Mat<T>& next_obs,
-                   const Mat<T>& terminated, const TdLossOptions<T>& options) {
+Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const DiscreteTransitionBatch<T>& batch,
+                   const TdLossOptions<T>& options) {
+  const Mat<T>& obs = batch.obs;
+  const std::span<const int> actions = batch.action;
+  const Mat<T>& reward = batch.reward;
+  const Mat<T>& next_obs = batch.next_obs;
+  const Mat<T>& terminated = batch.terminated;
   const Eigen::Index n = obs.rows();
   if (next_obs.rows() != n || reward.rows() != n || reward.cols() != 1 || terminated.rows() != n ||
       terminated.cols() != 1 || static_cast<Eigen::Index>(actions.size()) != n)
@@ -145,12 +149,10 @@ Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const 
   return options.loss == TdLossKind::huber ? huber_loss(q_sa, y, options.huber_delta) : mse_loss(q_sa, y);
 }
 
-template Var<float> dqn_td_loss(Tape<float>&, nn::MLP<float>&, nn::MLP<float>&, const Mat<float>&,
-                                std::span<const int>, const Mat<float>&, const Mat<float>&, const Mat<float>&,
+template Var<float> dqn_td_loss(Tape<float>&, nn::MLP<float>&, nn::MLP<float>&, const DiscreteTransitionBatch<float>&,
                                 const TdLossOptions<float>&);
-template Var<double> dqn_td_loss(Tape<double>&, nn::MLP<double>&, nn::MLP<double>&, const Mat<double>&,
-                                 std::span<const int>, const Mat<double>&, const Mat<double>&, const Mat<double>&,
-                                 const TdLossOptions<double>&);
+template Var<double> dqn_td_loss(Tape<double>&, nn::MLP<double>&, nn::MLP<double>&,
+                                 const DiscreteTransitionBatch<double>&, const TdLossOptions<double>&);
 
 // ---------------------------------------------------------------- the agent
 
@@ -232,9 +234,9 @@ float DqnAgent::update() {
   if (multi_step) fold_slot_discounts(batch_, slot_discount_, bootstrap_terminated_);
   TdLossOptions<float> options = loss_options_;
   if (multi_step) options.gamma = 1.0f;
-  const Var<float> loss =
-      dqn_td_loss(tape_, q_, q_target_, batch_.obs, batch_.action_index, batch_.reward, batch_.next_obs,
-                  multi_step ? bootstrap_terminated_ : batch_.terminated, options);
+  const DiscreteTransitionBatch<float> batch{batch_.obs, batch_.action_index, batch_.reward, batch_.next_obs,
+                                             multi_step ? bootstrap_terminated_ : batch_.terminated};
+  const Var<float> loss = dqn_td_loss(tape_, q_, q_target_, batch, options);
   require_finite_loss(loss.item(), "DQN TD loss", steps_);
   tape_.backward(loss);  // the gradients are zero: every update leaves them so
   if (config_.grad_clip_norm > 0) nn::clip_grad_norm(adam_.parameters(), static_cast<float>(config_.grad_clip_norm));

@@ -101,15 +101,24 @@ struct TdLossOptions {
 template <class T>
 Var<T> q_values(Var<T> output, bool dueling);
 
-// Mean TD loss over a batch of n transitions: Q_online(obs) gathered at
-// `actions` against the target y computed without gradient from `target`
-// (Double DQN: argmax from `online`, value from `target`). obs, next_obs are
-// (n, obs_dim); reward and terminated are (n, 1), terminated 1 for a true
-// terminal. Only `online` receives gradients.
+// A minibatch of n transitions with discrete actions: obs, next_obs
+// (n, obs_dim), the action indices (n), reward and terminated (n, 1),
+// terminated 1 for a true terminal (a time-limit end still bootstraps).
 template <class T>
-Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const Mat<T>& obs,
-                   std::span<const int> actions, const Mat<T>& reward, const Mat<T>& next_obs,
-                   const Mat<T>& terminated, const TdLossOptions<T>& options);
+struct DiscreteTransitionBatch {
+  const Mat<T>& obs;
+  std::span<const int> action;
+  const Mat<T>& reward;
+  const Mat<T>& next_obs;
+  const Mat<T>& terminated;
+};
+
+// Mean TD loss over a batch: Q_online(obs) gathered at the actions against
+// the target y computed without gradient from `target` (Double DQN: argmax
+// from `online`, value from `target`). Only `online` receives gradients.
+template <class T>
+Var<T> dqn_td_loss(Tape<T>& tape, nn::MLP<T>& online, nn::MLP<T>& target, const DiscreteTransitionBatch<T>& batch,
+                   const TdLossOptions<T>& options);
 
 class DqnAgent final : public Agent {
  public:

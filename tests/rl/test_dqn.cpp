@@ -44,6 +44,10 @@ struct TdProblem {
   Mat<double> reward = gaussian(kBatch, 1, rng, 3.0);
   Mat<double> terminated = (Mat<double>(kBatch, 1) << 0, 1, 0, 0, 1, 0).finished();
   std::vector<int> actions{0, 3, 1, 4, 2, 3};
+
+  ag::rl::DiscreteTransitionBatch<double> batch() const {
+    return {.obs = obs, .action = actions, .reward = reward, .next_obs = next_obs, .terminated = terminated};
+  }
 };
 
 // Q = V + A - mean(A) from a dueling output [V, A], written out per element.
@@ -89,13 +93,11 @@ double reference_loss(TdProblem& p, const TdLossOptions<double>& o) {
 void check_loss(const TdLossOptions<double>& options) {
   TdProblem p(options.dueling);
   ag::Tape<double> tape;
-  const double value = ag::rl::dqn_td_loss(tape, p.online, p.target, p.obs, p.actions, p.reward, p.next_obs,
-                                           p.terminated, options)
-                           .item();
+  const double value = ag::rl::dqn_td_loss(tape, p.online, p.target, p.batch(), options).item();
   EXPECT_NEAR(value, reference_loss(p, options), 1e-12);
 
   const auto f = [&](ag::Tape<double>& t) {
-    return ag::rl::dqn_td_loss(t, p.online, p.target, p.obs, p.actions, p.reward, p.next_obs, p.terminated, options);
+    return ag::rl::dqn_td_loss(t, p.online, p.target, p.batch(), options);
   };
   const ag::GradcheckResult r = ag::gradcheck(f, p.online.parameters());
   EXPECT_TRUE(r.ok) << r.report;
@@ -167,8 +169,8 @@ TEST(DqnTdLoss, TerminalStopsBootstrapOnly) {
   const TdLossOptions<double> o{0.5, TdLossKind::mse, 1.0, false};
   const Mat<double> not_terminal = Mat<double>::Zero(1, 1), terminal = Mat<double>::Ones(1, 1);
   ag::Tape<double> tape;
-  const double live = ag::rl::dqn_td_loss(tape, p.online, p.target, s, a, r, s2, not_terminal, o).item();
-  const double dead = ag::rl::dqn_td_loss(tape, p.online, p.target, s, a, r, s2, terminal, o).item();
+  const double live = ag::rl::dqn_td_loss(tape, p.online, p.target, {s, a, r, s2, not_terminal}, o).item();
+  const double dead = ag::rl::dqn_td_loss(tape, p.online, p.target, {s, a, r, s2, terminal}, o).item();
   EXPECT_NEAR(live, std::pow(q(0, 2) - (2 + 0.5 * qn.maxCoeff()), 2), 1e-12);
   EXPECT_NEAR(dead, std::pow(q(0, 2) - 2, 2), 1e-12);
 }
@@ -177,8 +179,8 @@ TEST(DqnTdLoss, BadShapesThrow) {
   TdProblem p;
   ag::Tape<double> tape;
   const std::vector<int> short_actions{0, 1};
-  EXPECT_THROW(ag::rl::dqn_td_loss(tape, p.online, p.target, p.obs, short_actions, p.reward, p.next_obs,
-                                   p.terminated, TdLossOptions<double>{}),
+  EXPECT_THROW(ag::rl::dqn_td_loss(tape, p.online, p.target,
+                                   {p.obs, short_actions, p.reward, p.next_obs, p.terminated}, TdLossOptions<double>{}),
                std::invalid_argument);
 }
 

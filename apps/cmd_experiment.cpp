@@ -124,10 +124,7 @@ void run_experiment(ExperimentOptions& o) {
   fs::create_directories(root / "plan");
   std::string jobs;
   for (const auto& r : runs) {
-    std::string flat = r.id;
-    for (char& c : flat)
-      if (c == '/') c = '.';
-    const fs::path spec_file = root / "plan" / (flat + ".json");
+    const fs::path spec_file = root / r.run.plan_file();
     write_json_atomic(spec_file, to_json(r.spec));
     jobs += shell_quote(self_exe()) + " run --spec " + shell_quote(spec_file.string()) + " --out " +
             shell_quote((root / r.id).string()) + " --checkpoint-every " + std::to_string(o.checkpoint_every) +

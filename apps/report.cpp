@@ -361,22 +361,25 @@ class Report {
     plan_options.preset_in_ids = study_.preset_in_ids;
     std::set<std::string> found_ids;
     for (const auto& r : study_.runs) found_ids.insert(r.id);
-    std::vector<std::string> missing;
+    std::vector<RunId> missing_runs;
     for (const auto& planned : plan_experiment("all", plan_options))
-      if (!found_ids.count(planned.id)) missing.push_back(planned.id);
-    std::sort(missing.begin(), missing.end());
+      if (!found_ids.count(planned.id)) missing_runs.push_back(planned.run);
+    std::sort(missing_runs.begin(), missing_runs.end(),
+              [](const RunId& a, const RunId& b) { return a.str() < b.str(); });
+    std::vector<std::string> missing;
+    for (const auto& r : missing_runs) missing.push_back(r.str());
     json_["missing"] = missing;
     json_["plan_seeds"] = seeds_json(seeds);
     if (missing.empty()) {
       md_ += "\nMissing runs: none (the full study plan of experiments.hpp for seeds " + seeds_text(seeds) + ").\n";
     } else {
-      std::map<std::string, std::vector<std::string>> by_group;
-      for (const auto& id : missing) by_group[id.substr(0, id.find('/'))].push_back(id);
+      std::map<std::string, std::vector<std::string>> by_group;  // by the group's name, as before
+      for (const auto& r : missing_runs) by_group[std::string(to_string(r.group))].push_back(r.name());
       md_ += "\nMissing runs (the study plan of experiments.hpp for seeds " + seeds_text(seeds) + "): " +
              std::to_string(missing.size()) + ".\n\n";
       for (const auto& [g, ids] : by_group) {
         std::string list;
-        for (const auto& id : ids) list += (list.empty() ? "" : ", ") + id.substr(id.find('/') + 1);
+        for (const auto& id : ids) list += (list.empty() ? "" : ", ") + id;
         md_ += "- " + g + " (" + std::to_string(ids.size()) + "): " + list + "\n";
       }
     }

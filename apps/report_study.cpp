@@ -156,17 +156,16 @@ std::string stale_reason(const fs::path& root, const Run& run) {
     if (*hash != config_hash(config))
       return "config.json is not the configuration its COMPLETE marker was written for (edited after the run?)";
   }
-  std::string flat = run.id;
-  std::replace(flat.begin(), flat.end(), '/', '.');
-  const fs::path plan = root / "plan" / (flat + ".json");
+  const std::string plan_file = run.rid.plan_file();
+  const fs::path plan = root / plan_file;
   if (here && fs::is_regular_file(plan)) {
     try {
       const json asked = normalised_config(read_json(plan));
       if (asked != *here)
-        return "the study's plan (plan/" + flat + ".json) asks for another configuration: " +
+        return "the study's plan (" + plan_file + ") asks for another configuration: " +
                describe_difference(*here, asked);
     } catch (const std::exception& e) {
-      return "the study's plan (plan/" + flat + ".json) is not a valid run spec: " + e.what();
+      return "the study's plan (" + plan_file + ") is not a valid run spec: " + e.what();
     }
   }
   return "";

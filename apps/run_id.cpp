@@ -95,15 +95,19 @@ const char* run_id_forms() {
          "density/ALGO[-PRESET]_oK_sSEED";
 }
 
-std::string RunId::str() const {
+std::string RunId::name() const {
   const std::string why = check(*this);
   if (!why.empty()) throw std::invalid_argument("run id: " + why + " (expected " + run_id_forms() + ")");
-  std::string s = std::string(to_string(group)) + "/" + algo;
+  std::string s = algo;
   if (!preset.empty()) s += "-" + preset;
   if (!variant.empty()) s += "_" + variant;
   if (group == RunGroup::density) s += "_o" + std::to_string(obstacles);
   return s + "_s" + std::to_string(seed);
 }
+
+std::string RunId::str() const { return std::string(to_string(group)) + "/" + name(); }
+
+std::string RunId::plan_file() const { return "plan/" + std::string(to_string(group)) + "." + name() + ".json"; }
 
 std::optional<RunId> RunId::parse(const std::string& id, std::string* reason) {
   auto fail = [&](const std::string& why) -> std::optional<RunId> {

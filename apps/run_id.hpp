@@ -32,6 +32,13 @@ struct RunId {
   // The directory name, e.g. "ablation/sac-tuned_no_energy_s42". Throws
   // std::invalid_argument for a combination parse() would refuse.
   std::string str() const;
+  // The directory name inside its group, e.g. "sac-tuned_no_energy_s42":
+  // str() is the group, a '/', and this. Throws like str().
+  std::string name() const;
+  // The file of the study's plan that asks for this run, relative to the
+  // study root: plan/<group>.<name>.json (e.g. plan/main.sac_s42.json).
+  // `experiment` writes it and the report checks a run against it.
+  std::string plan_file() const;
   // nullopt for a path that is not a run id; *reason (when given) then says
   // what is expected.
   static std::optional<RunId> parse(const std::string& id, std::string* reason = nullptr);

@@ -80,6 +80,22 @@ TEST(RunId, RefusesWhatIsNotARunOfTheStudyAndSaysWhy) {
 }
 
 // A seed is any 64-bit value, as --seed takes it; one more does not wrap.
+// The name inside the group and the plan's file are built from the same
+// parts as the id, so `experiment` and the report cannot spell them apart.
+TEST(RunId, NameAndPlanFileAreTheIdsParts) {
+  const auto r = RunId::parse("ablation/sac-tuned_no_energy_s42");
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->name(), "sac-tuned_no_energy_s42");
+  EXPECT_EQ(r->plan_file(), "plan/ablation.sac-tuned_no_energy_s42.json");
+  const auto d = RunId::parse("density/astar_o12_s0");
+  ASSERT_TRUE(d.has_value());
+  EXPECT_EQ(d->name(), "astar_o12_s0");
+  EXPECT_EQ(d->plan_file(), "plan/density.astar_o12_s0.json");
+  RunId bad;
+  bad.algo = "sax";
+  EXPECT_THROW(bad.name(), std::invalid_argument);
+}
+
 TEST(RunId, SeedsUseAll64BitsAndNoMore) {
   const auto largest = RunId::parse("main/sac_s18446744073709551615");
   ASSERT_TRUE(largest.has_value());

@@ -1,6 +1,6 @@
 // aerograd report ROOT: the study report (report.md, report.json, figures/).
 #include "commands.hpp"
-#include "report.hpp"
+#include "report/report.hpp"
 
 #include <cstdio>
 #include <memory>

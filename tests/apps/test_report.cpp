@@ -2,7 +2,7 @@
 // are chosen here, so every expected table value is worked out by hand.
 #include "archive.hpp"
 #include "commands.hpp"
-#include "report.hpp"
+#include "report/report.hpp"
 
 #include <aerograd/stats/corrections.hpp>
 #include <aerograd/stats/hypothesis.hpp>

@@ -1,10 +1,10 @@
-#include "report.hpp"
+#include "report/report.hpp"
 
 #include "algorithms.hpp"
 #include "experiments.hpp"
-#include "report_claims.hpp"
-#include "report_paper.hpp"
-#include "report_study.hpp"
+#include "report/claims.hpp"
+#include "report/paper.hpp"
+#include "report/load.hpp"
 #include "run_id.hpp"
 #include "run_files.hpp"
 

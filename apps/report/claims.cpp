@@ -1,7 +1,7 @@
-#include "report_claims.hpp"
+#include "report/claims.hpp"
 
 #include "experiments.hpp"
-#include "report_paper.hpp"
+#include "report/paper.hpp"
 
 #include <aerograd/stats/corrections.hpp>
 #include <aerograd/stats/descriptive.hpp>

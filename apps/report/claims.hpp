@@ -3,7 +3,7 @@
 // table's headline), what a study measured, the test, its p-value and a
 // verdict in words. The claims are data (paper_claims()); the rules that turn
 // a measurement into a verdict are in docs/report.md ("The claims table").
-#include "report_study.hpp"
+#include "report/load.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -1,6 +1,6 @@
 #pragma once
 // The paper's numbers, copied once from the paper: the tables set each
-// measured value beside them and the claims table (report_claims.hpp) tests
+// measured value beside them and the claims table (claims.hpp) tests
 // them.
 #include <cstdint>
 #include <map>

@@ -3,7 +3,7 @@
 // study's root, recognised by its id (RunId, run_id.hpp), each run's
 // evaluation averaged into one score (the unit of replication), and the
 // study's methods: each algorithm once per preset it was run at.
-#include "report.hpp"
+#include "report/report.hpp"
 #include "run_id.hpp"
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-#include "report_study.hpp"
+#include "report/load.hpp"
 
 #include "algorithms.hpp"
 #include "experiments.hpp"

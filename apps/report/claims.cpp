@@ -14,179 +14,6 @@
 #include <stdexcept>
 
 namespace ag::apps::report {
-using nlohmann::json;
-
-// ---------------------------------------------------------------- the claims, as data
-
-const std::vector<Claim>& paper_claims() {
-  static const std::vector<Claim> claims = [] {
-    auto claim = [](std::string id, std::string source, std::string text) {
-      Claim c;
-      c.id = std::move(id);
-      c.source = std::move(source);
-      c.text = std::move(text);
-      return c;
-    };
-    auto main = [](const std::string& algo, Metric m) { return Sample{Source::main, algo, m, "", 8}; };
-    auto ablation = [](const std::string& mode, Metric m) { return Sample{Source::ablation, "sac", m, mode, 8}; };
-    auto retrained = [](const std::string& c) { return Sample{Source::retrained, "sac", Metric::success, c, 8}; };
-    auto not_retrained = [](const std::string& c) {
-      return Sample{Source::not_retrained, "sac", Metric::success, c, 8};
-    };
-    auto density = [](const std::string& algo, int k) { return Sample{Source::density, algo, Metric::success, "", k}; };
-    auto mean_sd = [&](std::string id, std::string source, std::string text, Sample s, double mean, double sd,
-                      double n) {
-      Claim c = claim(std::move(id), std::move(source), std::move(text));
-      c.kind = ClaimKind::mean_sd;
-      c.sample = std::move(s);
-      c.mean = mean;
-      c.sd = sd;
-      c.n = n;
-      return c;
-    };
-    auto in_ci = [&](std::string id, std::string source, std::string text, Sample s, double value) {
-      Claim c = claim(std::move(id), std::move(source), std::move(text));
-      c.kind = ClaimKind::in_ci;
-      c.sample = std::move(s);
-      c.mean = value;
-      return c;
-    };
-    auto family = [&](std::string id, std::string source, std::string text, ClaimKind kind,
-                     std::vector<Comparison> comparisons, double bound = 0) {
-      Claim c = claim(std::move(id), std::move(source), std::move(text));
-      c.kind = kind;
-      c.comparisons = std::move(comparisons);
-      c.bound = bound;
-      return c;
-    };
-    using paper::kTable7;
-    std::vector<Claim> v;
-    for (const auto& [algo, name] : std::vector<std::pair<std::string, std::string>>{
-             {"sac", "SAC"}, {"ppo", "PPO"}, {"dqn", "DQN"}, {"astar", "A*+PID"}}) {
-      const auto& t = kTable7.at(algo);
-      char text[160];
-      std::snprintf(text, sizeof text, "%s: %.1f ± %.1f %% success (5 seeds)", name.c_str(), t.success.mean,
-                    t.success.sd);
-      v.push_back(mean_sd("abstract." + algo + ".success", "abstract", text, main(algo, Metric::success),
-                          t.success.mean, t.success.sd, 5));
-      std::snprintf(text, sizeof text, "%s: %.1f ± %.1f %% battery used (5 seeds)", name.c_str(), t.battery.mean,
-                    t.battery.sd);
-      v.push_back(mean_sd("abstract." + algo + ".battery", "abstract", text, main(algo, Metric::battery),
-                          t.battery.mean, t.battery.sd, 5));
-    }
-    {
-      Claim c = claim("abstract.anova", "abstract, Table 6",
-                      "One-way ANOVA over the success of SAC, PPO and DQN: F = 93.96, p < 0.001");
-      c.kind = ClaimKind::anova;
-      c.groups = {main("sac", Metric::success), main("ppo", Metric::success), main("dqn", Metric::success)};
-      c.bound = 0.001;
-      v.push_back(c);
-    }
-    const auto sr = Metric::success;
-    const auto bat = Metric::battery;
-    v.push_back(family("abstract.pairwise", "abstract, Table 6",
-                       "All pairwise comparisons of success are significant after Bonferroni correction, in the "
-                       "order SAC > PPO > DQN > A*+PID",
-                       ClaimKind::pairs_bonferroni,
-                       {{main("sac", sr), main("ppo", sr)},
-                        {main("sac", sr), main("dqn", sr)},
-                        {main("sac", sr), main("astar", sr)},
-                        {main("ppo", sr), main("dqn", sr)},
-                        {main("ppo", sr), main("astar", sr)},
-                        {main("dqn", sr), main("astar", sr)}}));
-    v.push_back(family("abstract.cohens_d", "abstract, Table 6",
-                       "Cohen's d ≥ 3.6 for every pair of Table 6 (SAC–PPO 3.63, SAC–DQN 9.09, PPO–DQN 4.82)",
-                       ClaimKind::min_effect,
-                       {{main("sac", sr), main("ppo", sr)},
-                        {main("sac", sr), main("dqn", sr)},
-                        {main("ppo", sr), main("dqn", sr)}},
-                       3.6));
-    {
-      std::vector<Comparison> parts;
-      for (const auto& mode : ablation_modes()) {
-        parts.push_back({ablation("full", sr), ablation(mode, sr), +1});
-        parts.push_back({ablation("full", bat), ablation(mode, bat), -1});
-      }
-      v.push_back(family("abstract.ablation", "abstract, Table 8",
-                         "Ablation confirms each reward component contributes independently: every reduced reward "
-                         "gives lower success and higher battery use than the full reward",
-                         ClaimKind::directional, parts));
-    }
-    {
-      const auto& t = paper::kTable9.at("noise5_wind03");
-      v.push_back(mean_sd("abstract.robustness", "abstract, Table 9",
-                          "SAC maintains above 68.7 % success under combined sensor noise and wind without "
-                          "retraining (Table 9: 68.7 ± 4.3, 3 seeds)",
-                          not_retrained("noise5_wind03"), t.success.mean, t.success.sd, 3));
-    }
-    v.push_back(family("table7.pareto", "Table 7, section 4.1",
-                       "SAC is best and Pareto-optimal: higher success and lower battery use than PPO, DQN and "
-                       "A*+PID",
-                       ClaimKind::directional,
-                       {{main("sac", sr), main("ppo", sr), +1},
-                        {main("sac", sr), main("dqn", sr), +1},
-                        {main("sac", sr), main("astar", sr), +1},
-                        {main("sac", bat), main("ppo", bat), -1},
-                        {main("sac", bat), main("dqn", bat), -1},
-                        {main("sac", bat), main("astar", bat), -1}}));
-    v.push_back(family("table8.energy", "Table 8, conclusions",
-                       "The energy-aware reward saves battery: 18.5 pp less than the conventional reward (24.2 % vs "
-                       "42.7 %)",
-                       ClaimKind::directional, {{ablation("full", bat), ablation("standard", bat), -1}}));
-    for (const auto& mode : ablation_modes()) {
-      const auto& t = paper::kTable8.at(mode);
-      char text[200];
-      std::snprintf(text, sizeof text, "Reward without %s: %+.1f pp success, %+.1f pp battery against the full reward (p %s)",
-                    mode == "no_energy" ? "the energy penalty"
-                    : mode == "no_bat_scale" ? "the battery-scaled goal bonus"
-                                             : "either (the standard reward)",
-                    t.delta_success, t.delta_battery, t.p);
-      v.push_back(family("table8." + mode, "Table 8", text, ClaimKind::directional,
-                         {{ablation("full", sr), ablation(mode, sr), +1},
-                          {ablation("full", bat), ablation(mode, bat), -1}}));
-    }
-    {
-      std::vector<Comparison> re, nre;
-      for (const auto& c : robustness_conditions()) {
-        re.push_back({retrained("clean"), retrained(c.name), +1});
-        nre.push_back({not_retrained("clean"), not_retrained(c.name), +1});
-      }
-      v.push_back(family("table9.retrained", "Table 9",
-                         "SAC's success drops under every condition (−3.8 to −13.5 pp), retrained under it",
-                         ClaimKind::directional, re));
-      v.push_back(family("table9.not_retrained", "Table 9, abstract",
-                         "SAC's success drops under every condition (−3.8 to −13.5 pp), trained clean and not "
-                         "retrained",
-                         ClaimKind::directional, nre));
-    }
-    v.push_back(in_ci("density.sac16", "conclusions, Figure 5b", "SAC keeps 58.3 % success at 16 obstacles",
-                      density("sac", 16), paper::kDensity.at("sac").at(16)));
-    v.push_back(in_ci("density.dqn16", "conclusions, Figure 5b", "DQN keeps 32.8 % success at 16 obstacles",
-                      density("dqn", 16), paper::kDensity.at("dqn").at(16)));
-    v.push_back(family("density.sac_over_dqn", "conclusions, Figure 5b",
-                       "At 16 obstacles SAC succeeds more often than DQN (58.3 % vs 32.8 %)", ClaimKind::directional,
-                       {{density("sac", 16), density("dqn", 16), +1}}));
-    v.push_back(family("density.trend", "Figure 5b",
-                       "Success falls as obstacles are added: lower at 16 obstacles than at 4, for SAC and DQN",
-                       ClaimKind::directional,
-                       {{density("sac", 4), density("sac", 16), +1}, {density("dqn", 4), density("dqn", 16), +1}}));
-    v.push_back(family("table10.steps", "Table 10, conclusions",
-                       "SAC reaches 50 % success in the fewest steps: 72k vs PPO 118k and DQN 148k (2.06× faster "
-                       "than DQN)",
-                       ClaimKind::directional,
-                       {{main("sac", Metric::steps_to_50), main("ppo", Metric::steps_to_50), -1},
-                        {main("sac", Metric::steps_to_50), main("dqn", Metric::steps_to_50), -1}}));
-    v.push_back(in_ci("table10.sac_steps", "Table 10", "SAC reaches 50 % success at 72,000 steps",
-                      main("sac", Metric::steps_to_50), paper::kTable10.at("sac").steps));
-    v.push_back(family("table10.auc", "Table 10",
-                       "SAC has the largest normalised AUC of the success curve: 0.742 vs PPO 0.618, DQN 0.481",
-                       ClaimKind::directional,
-                       {{main("sac", Metric::auc), main("ppo", Metric::auc), +1},
-                        {main("sac", Metric::auc), main("dqn", Metric::auc), +1}}));
-    return v;
-  }();
-  return claims;
-}
 
 // ---------------------------------------------------------------- samples from a view
 
@@ -214,7 +41,6 @@ std::string value_text(double v, Metric m) {
   if (m == Metric::auc) return printf_string("%.3f", v);
   return printf_string("%.1f", v);
 }
-json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 struct Values {
   std::vector<double> v;
@@ -235,13 +61,13 @@ class ViewData {
     switch (s.source) {
       case Source::main: runs = main_runs(s.algo); break;
       case Source::ablation:
-        runs = s.variant == "full" ? main_runs("sac") : select("ablation", "sac", [&](const Run& r) {
-          return r.variant == s.variant;
+        runs = s.variant == "full" ? main_runs("sac") : select(RunGroup::ablation, "sac", [&](const Run& r) {
+          return r.rid.variant == s.variant;
         });
         break;
       case Source::retrained:
-        runs = on_seeds(s.variant == "clean" ? main_runs("sac") : select("robustness", "sac", [&](const Run& r) {
-          return r.variant == s.variant;
+        runs = on_seeds(s.variant == "clean" ? main_runs("sac") : select(RunGroup::robustness, "sac", [&](const Run& r) {
+          return r.rid.variant == s.variant;
         }), robustness_seeds());
         break;
       case Source::not_retrained:
@@ -250,7 +76,7 @@ class ViewData {
         break;
       case Source::density:
         runs = s.obstacles == 8 ? on_seeds(main_runs(s.algo), density_seeds())
-                                : select("density", s.algo, [&](const Run& r) { return r.obstacles == s.obstacles; });
+                                : select(RunGroup::density, s.algo, [&](const Run& r) { return r.rid.obstacles == s.obstacles; });
         break;
     }
     std::vector<double> success;
@@ -286,40 +112,40 @@ class ViewData {
 
  private:
   bool matches(const Run& r, const std::string& algo) const {
-    return r.algo == algo && (!is_learned(algo) || r.preset == view_.preset);
+    return r.rid.algo == algo && (!is_learned(algo) || r.preset == view_.preset);
   }
   template <class Keep>
-  std::vector<const Run*> select(const std::string& group, const std::string& algo, Keep keep) const {
+  std::vector<const Run*> select(RunGroup group, const std::string& algo, Keep keep) const {
     std::vector<const Run*> out;
     for (const auto& r : view_.study->runs)
-      if (r.group == group && matches(r, algo) && keep(r)) out.push_back(&r);
+      if (r.rid.group == group && matches(r, algo) && keep(r)) out.push_back(&r);
     return out;
   }
   std::vector<const Run*> main_runs(const std::string& algo) const {
-    return select("main", algo, [](const Run&) { return true; });
+    return select(RunGroup::main, algo, [](const Run&) { return true; });
   }
   static std::vector<const Run*> on_seeds(const std::vector<const Run*>& runs, const std::set<std::uint64_t>& seeds) {
     std::vector<const Run*> out;
     for (const Run* r : runs)
-      if (seeds.count(r->seed)) out.push_back(r);
+      if (seeds.count(r->rid.seed)) out.push_back(r);
     return out;
   }
   // As the report's Table 9: the seeds of SAC's robustness runs, else its main seeds.
   std::set<std::uint64_t> robustness_seeds() const {
     std::set<std::uint64_t> s;
-    for (const Run* r : select("robustness", "sac", [](const Run&) { return true; })) s.insert(r->seed);
+    for (const Run* r : select(RunGroup::robustness, "sac", [](const Run&) { return true; })) s.insert(r->rid.seed);
     if (s.empty())
-      for (const Run* r : main_runs("sac")) s.insert(r->seed);
+      for (const Run* r : main_runs("sac")) s.insert(r->rid.seed);
     return s;
   }
   // As the report's density table: the seeds of any density run, else every main seed.
   std::set<std::uint64_t> density_seeds() const {
     std::set<std::uint64_t> s;
     for (const auto& r : view_.study->runs)
-      if (r.group == "density") s.insert(r.seed);
+      if (r.rid.group == RunGroup::density) s.insert(r.rid.seed);
     if (s.empty())
       for (const auto& r : view_.study->runs)
-        if (r.group == "main") s.insert(r.seed);
+        if (r.rid.group == RunGroup::main) s.insert(r.rid.seed);
     return s;
   }
   static std::string describe_sample(const Sample& s) {
@@ -361,23 +187,7 @@ std::string untestable_reason(const Values& x, const Sample& s, std::size_t need
   return "";
 }
 
-enum class Verdict { reproduced, not_reproduced, reversed, untestable };
-const char* to_string(Verdict v) {
-  switch (v) {
-    case Verdict::reproduced: return "reproduced";
-    case Verdict::not_reproduced: return "not reproduced";
-    case Verdict::reversed: return "reversed";
-    case Verdict::untestable: return "untestable";
-  }
-  return "";
-}
-
-struct Result {
-  Verdict verdict = Verdict::untestable;
-  std::string reason, measured, test;
-  std::vector<double> p, p_adjusted;
-  json parts = json::array();
-};
+using Result = ClaimResult;
 
 // A two-sample t-test where both samples may be constant: equal constant
 // samples give t = 0, p = 1; different ones t = ±inf, p = 0 (the limit).
@@ -585,16 +395,18 @@ Result eval_family(const Claim& c, const ViewData& data) {
         ++flat;
       }
     }
-    r.parts.push_back({{"comparison", name},
-                       {"first", num(p.a.v.empty() ? kNaN : stats::mean(p.a.v))},
-                       {"second", num(p.b.v.empty() ? kNaN : stats::mean(p.b.v))},
-                       {"first_runs", p.a.v.size()},
-                       {"second_runs", p.b.v.size()},
-                       {"p", num(effect || !p.why.empty() ? kNaN : p.t.p)},
-                       {"p_adjusted", num(p.p_adj)},
-                       {"cohens_d", num(p.d)},
-                       {"verdict", to_string(p.v)},
-                       {"reason", p.why}});
+    ClaimPart part;
+    part.comparison = name;
+    part.first = p.a.v.empty() ? kNaN : stats::mean(p.a.v);
+    part.second = p.b.v.empty() ? kNaN : stats::mean(p.b.v);
+    part.first_runs = p.a.v.size();
+    part.second_runs = p.b.v.size();
+    part.p = effect || !p.why.empty() ? kNaN : p.t.p;
+    part.p_adjusted = p.p_adj;
+    part.cohens_d = p.d;
+    part.verdict = p.v;
+    part.reason = p.why;
+    r.parts.push_back(std::move(part));
   }
   r.measured = measured;
   if (!effect && !ps.empty()) r.test += ": p = " + ps;
@@ -640,13 +452,17 @@ Result evaluate(const Claim& c, const ViewData& data) {
   return {};
 }
 
-std::string cell(const std::string& s) {
-  std::string out;
-  for (char ch : s) out += ch == '|' ? std::string("\\|") : std::string(1, ch);
-  return out;
-}
-
 }  // namespace
+
+const char* to_string(Verdict v) {
+  switch (v) {
+    case Verdict::reproduced: return "reproduced";
+    case Verdict::not_reproduced: return "not reproduced";
+    case Verdict::reversed: return "reversed";
+    case Verdict::untestable: return "untestable";
+  }
+  return "";
+}
 
 std::vector<ClaimView> claim_views(const Study& study, const std::string& suffix) {
   std::vector<ClaimView> views;
@@ -655,70 +471,21 @@ std::vector<ClaimView> claim_views(const Study& study, const std::string& suffix
   return views;
 }
 
-ClaimsOutput claims_table(const std::vector<ClaimView>& views) {
-  ClaimsOutput out;
+ClaimsTable claims_table(const std::vector<ClaimView>& views) {
+  ClaimsTable out;
+  out.views = views;
+  out.tally.assign(views.size(), {0, 0, 0, 0});
   std::vector<ViewData> data;
   for (const auto& v : views) data.emplace_back(v);
-  std::string md = "| Claim (where) |";
-  std::string rule = "| --- |";
-  std::string short_md = "| Claim |";
-  std::string short_rule = "| --- |";
-  for (const auto& v : views) {
-    md += " measured " + v.label + " | test, p " + v.label + " | verdict " + v.label + " |";
-    rule += " --- | --- | --- |";
-    short_md += " " + v.label + " |";
-    short_rule += " --- |";
-  }
-  md += "\n" + rule + "\n";
-  short_md += "\n" + short_rule + "\n";
-  json rows = json::array();
-  std::map<std::string, std::map<std::string, int>> tally;  // view -> verdict -> count
   for (const auto& c : paper_claims()) {
-    md += "| " + cell(c.text) + " (" + c.source + ") |";
-    short_md += "| " + cell(c.text) + " |";
-    json results = json::array();
+    ClaimRow row;
+    row.claim = &c;
     for (std::size_t i = 0; i < views.size(); ++i) {
-      const Result r = evaluate(c, data[i]);
-      ++tally[views[i].label][to_string(r.verdict)];
-      const std::string verdict = std::string("**") + to_string(r.verdict) + "**";
-      md.append(" ").append(cell(r.measured)).append(" | ").append(cell(r.test)).append(" | ").append(verdict);
-      if (!r.reason.empty()) md.append(": ").append(cell(r.reason));
-      md.append(" |");
-      short_md.append(" ").append(verdict);
-      if (!r.measured.empty() && r.measured != kDash) short_md.append(": ").append(cell(r.measured));
-      short_md.append(" |");
-      json p = json::array(), pa = json::array();
-      for (double x : r.p) p.push_back(num(x));
-      for (double x : r.p_adjusted) pa.push_back(num(x));
-      results.push_back({{"view", views[i].label},
-                         {"verdict", to_string(r.verdict)},
-                         {"reason", r.reason},
-                         {"measured", r.measured},
-                         {"test", r.test},
-                         {"p", p},
-                         {"p_adjusted", pa},
-                         {"parts", r.parts}});
+      row.results.push_back(evaluate(c, data[i]));
+      ++out.tally[i][static_cast<std::size_t>(row.results.back().verdict)];
     }
-    md += "\n";
-    short_md += "\n";
-    rows.push_back({{"id", c.id}, {"source", c.source}, {"claim", c.text}, {"results", results}});
+    out.rows.push_back(std::move(row));
   }
-  std::string counts;
-  json tally_json = json::object();
-  for (const auto& v : views) {
-    std::string line;
-    for (const auto verdict : {Verdict::reproduced, Verdict::not_reproduced, Verdict::reversed, Verdict::untestable}) {
-      const int k = tally[v.label][to_string(verdict)];
-      tally_json[v.label][to_string(verdict)] = k;
-      line += (line.empty() ? "" : ", ") + std::to_string(k) + " " + to_string(verdict);
-    }
-    counts += "- " + v.label + ": " + line + "\n";
-  }
-  out.markdown = md + "\n" + counts;
-  out.short_markdown = short_md;
-  json views_json = json::array();
-  for (const auto& v : views) views_json.push_back({{"label", v.label}, {"preset", v.preset}});
-  out.json = {{"views", views_json}, {"rows", rows}, {"tally", tally_json}};
   return out;
 }
 

@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstdio>
+#include <fstream>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -57,31 +59,27 @@ namespace {
 
 // Parses the run's id (RunId) and checks it against config.json. Returns
 // false (with a reason) for a directory that is not one of the study's runs.
-bool classify(Run& run, std::string& reason) {
-  const auto rid = RunId::parse(run.id, &reason);
+bool classify(Run& run, const std::string& id, std::string& reason) {
+  const auto rid = RunId::parse(id, &reason);
   if (!rid) return false;
   run.rid = *rid;
-  run.group = std::string(to_string(rid->group));
-  run.algo = rid->algo;
-  run.variant = rid->variant;
-  run.obstacles = rid->obstacles;
-  run.seed = rid->seed;
+  run.id = rid->str();
   const json config = read_json(run.dir / "config.json");
   const std::string algo = config.value("algo", std::string());
-  if (algo != run.algo) {
-    reason = "config.json says algo '" + algo + "', the id says '" + run.algo + "'";
+  if (algo != run.rid.algo) {
+    reason = "config.json says algo '" + algo + "', the id says '" + run.rid.algo + "'";
     return false;
   }
   if (!config.contains("seed") || !config.at("seed").is_number_unsigned() ||
-      config.at("seed").get<std::uint64_t>() != run.seed) {
+      config.at("seed").get<std::uint64_t>() != run.rid.seed) {
     reason = "config.json's seed " + (config.contains("seed") ? config.at("seed").dump() : std::string("(none)")) +
-             " differs from the id's " + std::to_string(run.seed);
+             " differs from the id's " + std::to_string(run.rid.seed);
     return false;
   }
   const std::string preset = config.contains("preset") && config.at("preset").is_string()
                                  ? config.at("preset").get<std::string>()
                                  : std::string();
-  run.preset = is_learned(run.algo) && preset != "none" ? preset : "";
+  run.preset = is_learned(run.rid.algo) && preset != "none" ? preset : "";
   if (!rid->preset.empty()) {
     if (run.preset.empty()) run.preset = rid->preset;
     if (run.preset != rid->preset) {
@@ -110,7 +108,7 @@ void find_methods(Study& study) {
   std::map<std::string, std::set<std::string>> presets_of;
   std::set<std::string> presets;
   for (const auto& r : study.runs) {
-    presets_of[r.algo].insert(r.preset);
+    presets_of[r.rid.algo].insert(r.preset);
     if (!r.preset.empty()) presets.insert(r.preset);
     if (!r.rid.preset.empty()) study.preset_in_ids = true;
   }
@@ -124,11 +122,13 @@ void find_methods(Study& study) {
     const auto it = presets_of.find(algo);
     if (it == presets_of.end()) continue;
     const bool several = it->second.size() > 1;
+    int rank = 0;
     for (const auto& p : order)
       if (it->second.count(p)) {
         Method m;
         m.algo = algo;
         m.preset = p;
+        m.rank = rank++;
         m.key = several ? algo + "-" + (p.empty() ? std::string("none") : p) : algo;
         m.label = display(algo) + (several ? " (" + (p.empty() ? std::string("no preset") : p) + ")" : "");
         study.methods.push_back(m);
@@ -136,7 +136,7 @@ void find_methods(Study& study) {
   }
   for (auto& r : study.runs)
     for (const auto& m : study.methods)
-      if (m.algo == r.algo && m.preset == r.preset) r.method = m.key;
+      if (m.algo == r.rid.algo && m.preset == r.preset) r.method = m.key;
 }
 
 // A run is complete only for the configuration it was made with: a COMPLETE
@@ -196,10 +196,10 @@ Study load_study(const fs::path& root) {
   for (const auto& dir : complete) {
     Run run;
     run.dir = dir;
-    run.id = dir.lexically_relative(root).generic_string();
+    const std::string id = dir.lexically_relative(root).generic_string();
     std::string reason;
-    if (!classify(run, reason)) {
-      study.ignored.push_back({run.id, reason});
+    if (!classify(run, id, reason)) {
+      study.ignored.push_back({id, reason});
       continue;
     }
     if (const std::string stale = stale_reason(root, run); !stale.empty()) {
@@ -218,6 +218,74 @@ Study load_study(const fs::path& root) {
   std::sort(study.ignored.begin(), study.ignored.end(), [](const Ignored& a, const Ignored& b) { return a.id < b.id; });
   find_methods(study);
   return study;
+}
+
+namespace {
+
+std::string ending_of(const json& outcome) {
+  auto flag = [&](const char* k) { return outcome.is_object() && outcome.value(k, false); };
+  if (flag("success")) return "success";
+  if (flag("crash")) return "crash";
+  if (flag("out_of_bounds")) return "out of bounds";
+  if (flag("depleted")) return "battery depleted";
+  if (flag("truncated")) return "truncated (step limit)";
+  return "failure";
+}
+
+std::vector<double> numbers(const json& v) {
+  std::vector<double> out;
+  for (const auto& x : v) out.push_back(x.get<double>());
+  return out;
+}
+
+}  // namespace
+
+std::vector<RecordedEpisode> recorded_episodes(const Run& run) {
+  std::vector<RecordedEpisode> out;
+  const fs::path eval_file = run.dir / "eval.json";
+  const json eval = read_json(eval_file);
+  if (!eval.contains("layouts") || !eval.at("layouts").is_array() || eval.at("layouts").empty()) return out;
+  const fs::path traj_file = run.dir / "trajectories.csv";
+  std::map<int, std::vector<std::array<double, 3>>> paths;
+  std::ifstream in(traj_file);
+  if (!in) throw std::runtime_error(traj_file.string() + ": cannot open (eval.json lists recorded layouts)");
+  std::string line;
+  std::getline(in, line);  // header episode,step,x,y,z
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty()) continue;
+    int episode = 0;
+    long step = 0;
+    double x = 0, y = 0, z = 0;
+    if (std::sscanf(line.c_str(), "%d,%ld,%lf,%lf,%lf", &episode, &step, &x, &y, &z) != 5)
+      throw std::runtime_error(traj_file.string() + ":" + std::to_string(line_no) +
+                               ": expected episode,step,x,y,z numbers");
+    paths[episode].push_back({x, y, z});
+  }
+  const json& episodes = eval.at("episodes");
+  for (const auto& l : eval.at("layouts")) {
+    RecordedEpisode e;
+    e.episode = l.value("episode", -1);
+    e.success = l.value("success", false);
+    const bool has_outcome = e.episode >= 0 && static_cast<std::size_t>(e.episode) < episodes.size();
+    e.ending = has_outcome ? ending_of(episodes.at(static_cast<std::size_t>(e.episode)))
+                           : (e.success ? "success" : "failure");
+    e.path = paths[e.episode];
+    if (e.path.empty()) continue;
+    try {
+      e.obstacle_radius = l.value("obstacle_radius", 0.6);
+      for (const auto& o : l.value("obstacles", json::array()))
+        e.obstacles.push_back({o.at(0).get<double>(), o.at(1).get<double>(), o.size() > 2 ? o.at(2).get<double>() : 0.0});
+      e.start = numbers(l.at("start"));
+      e.goal = numbers(l.at("goal"));
+    } catch (const json::exception& x) {
+      throw std::runtime_error(eval_file.string() + ": layout of episode " + std::to_string(e.episode) + ": " +
+                               x.what());
+    }
+    out.push_back(std::move(e));
+  }
+  return out;
 }
 
 }  // namespace ag::apps::report

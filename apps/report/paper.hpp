@@ -1,11 +1,15 @@
 #pragma once
-// The paper's numbers, copied once from the paper: the tables set each
-// measured value beside them and the claims table (claims.hpp) tests
-// them.
+// The paper, as data: its numbers, copied once from its Tables 5-10 and
+// conclusions (the tables set each measured value beside them), and its
+// claims, each a record naming where the paper says it, its words, the kind
+// of test and the samples it compares (paper_claims(), in paper.cpp; the
+// claims table, claims.hpp, tests them). The rules that turn a measurement
+// into a verdict are in docs/report.md ("The claims table").
 #include <cstdint>
 #include <map>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace ag::apps::report {
 
@@ -83,5 +87,56 @@ inline const std::map<std::string, EfficiencyClaim> kTable10 = {
 inline const std::map<std::string, std::map<int, double>> kDensity = {{"sac", {{16, 58.3}}}, {"dqn", {{16, 32.8}}}};
 
 }  // namespace paper
+
+// ---------------------------------------------------------------- the claims
+
+enum class Metric { success, battery, steps_to_50, auc };
+
+// Where a sample of per-run values comes from.
+enum class Source {
+  main,           // the main runs of the algorithm
+  ablation,       // SAC under a reward mode (variant; "full" = the main SAC runs)
+  retrained,      // SAC trained and evaluated under a condition (variant; "clean" = main SAC), robustness seeds
+  not_retrained,  // the clean-trained main SAC runs evaluated under a condition (variant), robustness seeds
+  density,        // the algorithm with `obstacles` obstacles (8 = the main runs), density seeds
+};
+
+struct Sample {
+  Source source = Source::main;
+  std::string algo;
+  Metric metric = Metric::success;
+  std::string variant;
+  int obstacles = 8;
+};
+
+// "a > b" (direction +1) or "a < b" (direction -1) is claimed.
+struct Comparison {
+  Sample a, b;
+  int direction = +1;
+};
+
+enum class ClaimKind {
+  mean_sd,           // a claimed mean ± sd over n runs against our runs: Welch from summary statistics
+  in_ci,             // a claimed single number: inside our 95% t interval of the mean?
+  anova,             // one-way ANOVA over groups: p below a claimed bound?
+  pairs_bonferroni,  // every pair significant in the claimed direction (Student, Bonferroni), as the paper tested
+  min_effect,        // Cohen's d of every pair, in the claimed direction, at least a bound (no test)
+  directional,       // every comparison significant in the claimed direction (Welch, Holm over the claim's family)
+};
+
+struct Claim {
+  std::string id;      // short stable name, e.g. "abstract.sac.success"
+  std::string source;  // where the paper says it: "abstract", "Table 8", ...
+  std::string text;    // what the paper claims, in its words or close to them
+  ClaimKind kind = ClaimKind::mean_sd;
+  Sample sample;                        // mean_sd, in_ci
+  double mean = 0, sd = 0, n = 0;       // mean_sd (n runs); in_ci uses mean
+  std::vector<Sample> groups;           // anova
+  double bound = 0;                     // anova: p below it; min_effect: d at least it
+  std::vector<Comparison> comparisons;  // pairs_bonferroni, min_effect, directional
+};
+
+// Every claim of the paper the report tests, in the order of the claims table.
+const std::vector<Claim>& paper_claims();
 
 }  // namespace ag::apps::report

@@ -1,42 +1,29 @@
 #pragma once
 // The study report: reads every complete run directory under a study's root
-// (run ids as in experiments.hpp), turns each run's evaluation episodes into
-// one score per run, and writes report.md, report.json and figures/ (gnuplot
-// scripts, the data they plot, and the PNGs). See docs/report.md.
+// (run ids as in run_id.hpp), turns each run's evaluation episodes into one
+// score per run, and writes report.md, report.json, claims.md and figures/
+// (gnuplot scripts, the data they plot, and the PNGs). See docs/report.md.
+//
+// One job per file, in the order the data flows:
+//   load.hpp      the study: its run directories, found through RunId
+//   paper.hpp     the paper's numbers and claims, as data
+//   claims.hpp    each claim tested against the study's views
+//   analysis.hpp  every table's numbers, one typed struct per table
+//   render.hpp    the markdown, the JSON and the figures, each read from
+//                 those structs alone, so that they cannot disagree
+//   report.cpp    write_report: the steps above, and the files written
 //
 // Deterministic: the same run directories give byte-identical report.md and
 // report.json (no timestamps; the bootstrap intervals are seeded).
+#include "report/curves.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
-#include <optional>
 #include <string>
 #include <vector>
 
 namespace ag::apps {
-
-// One row of a run's curve.csv (success_rate in [0, 1], battery_used in %).
-struct CurvePoint {
-  double step = 0;
-  double success_rate = 0;
-  double battery_used = 0;
-};
-
-// The training step at which a learning curve first reaches `threshold`: the
-// first point with success_rate >= threshold, interpolated linearly between it
-// and the point before it (the first point itself if the curve starts there).
-// nullopt if the curve never reaches it. Throws std::invalid_argument for an
-// empty curve or steps that do not strictly increase.
-std::optional<double> steps_to_threshold(const std::vector<CurvePoint>& curve, double threshold = 0.5);
-
-// Trapezoid area under success_rate over step, divided by the last step, so a
-// curve that starts at step 0 gives a value in [0, 1]. nullopt with fewer than
-// two points or a last step <= 0. Throws like steps_to_threshold.
-std::optional<double> normalised_auc(const std::vector<CurvePoint>& curve);
-
-// Reads curve.csv (header naming at least step and success_rate); throws
-// std::runtime_error naming the file and line for anything malformed.
-std::vector<CurvePoint> read_curve_csv(const std::filesystem::path& file);
 
 struct ReportOptions {
   std::filesystem::path root;

@@ -1,0 +1,181 @@
+// The paper's claims as records (paper.hpp): built here from the paper's
+// numbers above them, so that a number is copied from the paper once.
+#include "report/paper.hpp"
+
+#include "experiments.hpp"
+
+#include <cstdio>
+
+namespace ag::apps::report {
+
+const std::vector<Claim>& paper_claims() {
+  static const std::vector<Claim> claims = [] {
+    auto claim = [](std::string id, std::string source, std::string text) {
+      Claim c;
+      c.id = std::move(id);
+      c.source = std::move(source);
+      c.text = std::move(text);
+      return c;
+    };
+    auto main = [](const std::string& algo, Metric m) { return Sample{Source::main, algo, m, "", 8}; };
+    auto ablation = [](const std::string& mode, Metric m) { return Sample{Source::ablation, "sac", m, mode, 8}; };
+    auto retrained = [](const std::string& c) { return Sample{Source::retrained, "sac", Metric::success, c, 8}; };
+    auto not_retrained = [](const std::string& c) {
+      return Sample{Source::not_retrained, "sac", Metric::success, c, 8};
+    };
+    auto density = [](const std::string& algo, int k) { return Sample{Source::density, algo, Metric::success, "", k}; };
+    auto mean_sd = [&](std::string id, std::string source, std::string text, Sample s, double mean, double sd,
+                      double n) {
+      Claim c = claim(std::move(id), std::move(source), std::move(text));
+      c.kind = ClaimKind::mean_sd;
+      c.sample = std::move(s);
+      c.mean = mean;
+      c.sd = sd;
+      c.n = n;
+      return c;
+    };
+    auto in_ci = [&](std::string id, std::string source, std::string text, Sample s, double value) {
+      Claim c = claim(std::move(id), std::move(source), std::move(text));
+      c.kind = ClaimKind::in_ci;
+      c.sample = std::move(s);
+      c.mean = value;
+      return c;
+    };
+    auto family = [&](std::string id, std::string source, std::string text, ClaimKind kind,
+                     std::vector<Comparison> comparisons, double bound = 0) {
+      Claim c = claim(std::move(id), std::move(source), std::move(text));
+      c.kind = kind;
+      c.comparisons = std::move(comparisons);
+      c.bound = bound;
+      return c;
+    };
+    using paper::kTable7;
+    std::vector<Claim> v;
+    for (const auto& [algo, name] : std::vector<std::pair<std::string, std::string>>{
+             {"sac", "SAC"}, {"ppo", "PPO"}, {"dqn", "DQN"}, {"astar", "A*+PID"}}) {
+      const auto& t = kTable7.at(algo);
+      char text[160];
+      std::snprintf(text, sizeof text, "%s: %.1f ± %.1f %% success (5 seeds)", name.c_str(), t.success.mean,
+                    t.success.sd);
+      v.push_back(mean_sd("abstract." + algo + ".success", "abstract", text, main(algo, Metric::success),
+                          t.success.mean, t.success.sd, 5));
+      std::snprintf(text, sizeof text, "%s: %.1f ± %.1f %% battery used (5 seeds)", name.c_str(), t.battery.mean,
+                    t.battery.sd);
+      v.push_back(mean_sd("abstract." + algo + ".battery", "abstract", text, main(algo, Metric::battery),
+                          t.battery.mean, t.battery.sd, 5));
+    }
+    {
+      Claim c = claim("abstract.anova", "abstract, Table 6",
+                      "One-way ANOVA over the success of SAC, PPO and DQN: F = 93.96, p < 0.001");
+      c.kind = ClaimKind::anova;
+      c.groups = {main("sac", Metric::success), main("ppo", Metric::success), main("dqn", Metric::success)};
+      c.bound = 0.001;
+      v.push_back(c);
+    }
+    const auto sr = Metric::success;
+    const auto bat = Metric::battery;
+    v.push_back(family("abstract.pairwise", "abstract, Table 6",
+                       "All pairwise comparisons of success are significant after Bonferroni correction, in the "
+                       "order SAC > PPO > DQN > A*+PID",
+                       ClaimKind::pairs_bonferroni,
+                       {{main("sac", sr), main("ppo", sr)},
+                        {main("sac", sr), main("dqn", sr)},
+                        {main("sac", sr), main("astar", sr)},
+                        {main("ppo", sr), main("dqn", sr)},
+                        {main("ppo", sr), main("astar", sr)},
+                        {main("dqn", sr), main("astar", sr)}}));
+    v.push_back(family("abstract.cohens_d", "abstract, Table 6",
+                       "Cohen's d ≥ 3.6 for every pair of Table 6 (SAC–PPO 3.63, SAC–DQN 9.09, PPO–DQN 4.82)",
+                       ClaimKind::min_effect,
+                       {{main("sac", sr), main("ppo", sr)},
+                        {main("sac", sr), main("dqn", sr)},
+                        {main("ppo", sr), main("dqn", sr)}},
+                       3.6));
+    {
+      std::vector<Comparison> parts;
+      for (const auto& mode : ablation_modes()) {
+        parts.push_back({ablation("full", sr), ablation(mode, sr), +1});
+        parts.push_back({ablation("full", bat), ablation(mode, bat), -1});
+      }
+      v.push_back(family("abstract.ablation", "abstract, Table 8",
+                         "Ablation confirms each reward component contributes independently: every reduced reward "
+                         "gives lower success and higher battery use than the full reward",
+                         ClaimKind::directional, parts));
+    }
+    {
+      const auto& t = paper::kTable9.at("noise5_wind03");
+      v.push_back(mean_sd("abstract.robustness", "abstract, Table 9",
+                          "SAC maintains above 68.7 % success under combined sensor noise and wind without "
+                          "retraining (Table 9: 68.7 ± 4.3, 3 seeds)",
+                          not_retrained("noise5_wind03"), t.success.mean, t.success.sd, 3));
+    }
+    v.push_back(family("table7.pareto", "Table 7, section 4.1",
+                       "SAC is best and Pareto-optimal: higher success and lower battery use than PPO, DQN and "
+                       "A*+PID",
+                       ClaimKind::directional,
+                       {{main("sac", sr), main("ppo", sr), +1},
+                        {main("sac", sr), main("dqn", sr), +1},
+                        {main("sac", sr), main("astar", sr), +1},
+                        {main("sac", bat), main("ppo", bat), -1},
+                        {main("sac", bat), main("dqn", bat), -1},
+                        {main("sac", bat), main("astar", bat), -1}}));
+    v.push_back(family("table8.energy", "Table 8, conclusions",
+                       "The energy-aware reward saves battery: 18.5 pp less than the conventional reward (24.2 % vs "
+                       "42.7 %)",
+                       ClaimKind::directional, {{ablation("full", bat), ablation("standard", bat), -1}}));
+    for (const auto& mode : ablation_modes()) {
+      const auto& t = paper::kTable8.at(mode);
+      char text[200];
+      std::snprintf(text, sizeof text, "Reward without %s: %+.1f pp success, %+.1f pp battery against the full reward (p %s)",
+                    mode == "no_energy" ? "the energy penalty"
+                    : mode == "no_bat_scale" ? "the battery-scaled goal bonus"
+                                             : "either (the standard reward)",
+                    t.delta_success, t.delta_battery, t.p);
+      v.push_back(family("table8." + mode, "Table 8", text, ClaimKind::directional,
+                         {{ablation("full", sr), ablation(mode, sr), +1},
+                          {ablation("full", bat), ablation(mode, bat), -1}}));
+    }
+    {
+      std::vector<Comparison> re, nre;
+      for (const auto& c : robustness_conditions()) {
+        re.push_back({retrained("clean"), retrained(c.name), +1});
+        nre.push_back({not_retrained("clean"), not_retrained(c.name), +1});
+      }
+      v.push_back(family("table9.retrained", "Table 9",
+                         "SAC's success drops under every condition (−3.8 to −13.5 pp), retrained under it",
+                         ClaimKind::directional, re));
+      v.push_back(family("table9.not_retrained", "Table 9, abstract",
+                         "SAC's success drops under every condition (−3.8 to −13.5 pp), trained clean and not "
+                         "retrained",
+                         ClaimKind::directional, nre));
+    }
+    v.push_back(in_ci("density.sac16", "conclusions, Figure 5b", "SAC keeps 58.3 % success at 16 obstacles",
+                      density("sac", 16), paper::kDensity.at("sac").at(16)));
+    v.push_back(in_ci("density.dqn16", "conclusions, Figure 5b", "DQN keeps 32.8 % success at 16 obstacles",
+                      density("dqn", 16), paper::kDensity.at("dqn").at(16)));
+    v.push_back(family("density.sac_over_dqn", "conclusions, Figure 5b",
+                       "At 16 obstacles SAC succeeds more often than DQN (58.3 % vs 32.8 %)", ClaimKind::directional,
+                       {{density("sac", 16), density("dqn", 16), +1}}));
+    v.push_back(family("density.trend", "Figure 5b",
+                       "Success falls as obstacles are added: lower at 16 obstacles than at 4, for SAC and DQN",
+                       ClaimKind::directional,
+                       {{density("sac", 4), density("sac", 16), +1}, {density("dqn", 4), density("dqn", 16), +1}}));
+    v.push_back(family("table10.steps", "Table 10, conclusions",
+                       "SAC reaches 50 % success in the fewest steps: 72k vs PPO 118k and DQN 148k (2.06× faster "
+                       "than DQN)",
+                       ClaimKind::directional,
+                       {{main("sac", Metric::steps_to_50), main("ppo", Metric::steps_to_50), -1},
+                        {main("sac", Metric::steps_to_50), main("dqn", Metric::steps_to_50), -1}}));
+    v.push_back(in_ci("table10.sac_steps", "Table 10", "SAC reaches 50 % success at 72,000 steps",
+                      main("sac", Metric::steps_to_50), paper::kTable10.at("sac").steps));
+    v.push_back(family("table10.auc", "Table 10",
+                       "SAC has the largest normalised AUC of the success curve: 0.742 vs PPO 0.618, DQN 0.481",
+                       ClaimKind::directional,
+                       {{main("sac", Metric::auc), main("ppo", Metric::auc), +1},
+                        {main("sac", Metric::auc), main("dqn", Metric::auc), +1}}));
+    return v;
+  }();
+  return claims;
+}
+
+}  // namespace ag::apps::report

@@ -6,11 +6,13 @@
 //
 // One job per file, in the order the data flows:
 //   load.hpp      the study: its run directories, found through RunId
+//   curves.hpp    a run's learning curve and what Table 10 takes from it
 //   paper.hpp     the paper's numbers and claims, as data
 //   claims.hpp    each claim tested against the study's views
 //   analysis.hpp  every table's numbers, one typed struct per table
 //   render.hpp    the markdown, the JSON and the figures, each read from
 //                 those structs alone, so that they cannot disagree
+//                 (format.hpp: how they print a number)
 //   report.cpp    write_report: the steps above, and the files written
 //
 // Deterministic: the same run directories give byte-identical report.md and

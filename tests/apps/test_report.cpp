@@ -642,6 +642,43 @@ TEST_F(ReportStudy, ClaimsAreInTheMarkdownAndTheShortForm) {
       << short_form;
 }
 
+// report.md and report.json are rendered from the same tables: each
+// Table 7 row of the markdown prints the JSON's mean ± sd, each claim's
+// verdict and measurement is in both, and every figure the JSON lists has
+// its section in the markdown.
+TEST_F(ReportStudy, MarkdownAndJsonShowTheSameNumbers) {
+  const std::string md = slurp(tmp_->path() / "out" / "report.md");
+  const json& j = *report_;
+  const auto table7 = md.find("## Table 7");
+  ASSERT_NE(table7, std::string::npos);
+  auto line_of = [&](const std::string& start) {  // the row of Table 7 that starts so
+    const auto at = md.find("\n" + start, table7);
+    return at == std::string::npos ? std::string() : md.substr(at + 1, md.find('\n', at + 1) - at - 1);
+  };
+  auto pm = [](const json& stat) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.1f ± %.1f", stat["mean"].get<double>(), stat["sd"].get<double>());
+    return std::string(buf);
+  };
+  const std::map<std::string, std::string> labels = {{"sac", "SAC"}, {"ppo", "PPO"}, {"dqn", "DQN"}, {"astar", "A*+P"}};
+  for (const auto& [key, label] : labels) {
+    const json& m = j["table7"]["methods"][key];
+    const std::string row = line_of("| " + label + " |");
+    ASSERT_FALSE(row.empty()) << label;
+    for (const char* field : {"success", "battery", "return"})
+      EXPECT_NE(row.find(pm(m[field])), std::string::npos) << label << " " << field << ": " << row;
+  }
+  for (const auto& claim : j["claims"]["rows"]) {
+    const json& r = claim["results"][0];
+    EXPECT_NE(md.find("**" + r["verdict"].get<std::string>() + "**"), std::string::npos);
+    const std::string measured = r["measured"].get<std::string>();
+    EXPECT_NE(md.find(measured), std::string::npos) << claim["id"] << ": " << measured;
+  }
+  ASSERT_FALSE(j["figures"].empty());
+  for (const auto& f : j["figures"])
+    EXPECT_NE(md.find("](" + f["png"].get<std::string>() + ")"), std::string::npos) << f["name"];
+}
+
 // ------------------------------------------------------------ several presets in one study
 
 // SAC at paper (40 %, 60 %) and at tuned (90 %, 100 %), A*+P (100 %), seeds 42 and 123.

@@ -1,0 +1,67 @@
+// write_report: load the study (and the compared one), test the claims,
+// fill the tables, then render them: the figures, report.md, report.json
+// and claims.md. Only this file decides what is written where.
+#include "report/report.hpp"
+
+#include "report/analysis.hpp"
+#include "report/claims.hpp"
+#include "report/load.hpp"
+#include "report/render.hpp"
+#include "run_files.hpp"
+
+#include <optional>
+#include <set>
+#include <stdexcept>
+
+namespace ag::apps {
+namespace fs = std::filesystem;
+
+ReportOutput write_report(const ReportOptions& options) {
+  using namespace report;
+  if (options.bootstrap_resamples < 2)
+    throw std::invalid_argument("bootstrap_resamples = " + std::to_string(options.bootstrap_resamples) +
+                                ": need at least 2");
+  const Study study = load_study(options.root);
+  std::optional<Study> other;
+  ClaimsSection claims;
+  std::vector<ClaimView> views = claim_views(study);
+  if (!options.compare.empty()) {
+    other = load_study(options.compare);
+    const fs::path here = fs::weakly_canonical(fs::absolute(options.root));
+    const fs::path there = fs::weakly_canonical(fs::absolute(options.compare));
+    if (here == there)
+      throw std::invalid_argument("report: --compare '" + options.compare.string() + "' is the study root itself");
+    claims.compare_root = there.lexically_relative(here).generic_string();
+    // The other study's columns are told apart by a suffix when their labels clash.
+    std::set<std::string> labels;
+    for (const auto& v : views) labels.insert(v.label);
+    bool clash = false;
+    for (const auto& v : claim_views(*other)) clash = clash || labels.count(v.label);
+    for (const auto& v : claim_views(*other, clash ? " (compared)" : "")) views.push_back(v);
+  }
+  claims.table = claims_table(views);
+
+  AnalysisOptions analysis_options;
+  analysis_options.bootstrap_resamples = options.bootstrap_resamples;
+  analysis_options.bootstrap_seed = options.bootstrap_seed;
+  const Analysis analysis = analyse(study, std::move(claims), analysis_options);
+
+  const fs::path out = options.out.empty() ? options.root / "report" : options.out;
+  fs::create_directories(out);
+  const std::vector<Figure> figs = figures(analysis);
+  const DrawnFigures drawn = write_figures(out / "figures", figs, options.draw_figures);
+
+  ReportOutput result;
+  result.markdown = out / "report.md";
+  result.json = out / "report.json";
+  result.claims = out / "claims.md";
+  write_file_atomic(result.markdown, markdown(analysis, figs));
+  write_json_atomic(result.json, report_json(analysis, figs));
+  write_file_atomic(result.claims, claims_markdown(analysis.claims.table));
+  result.figures = drawn.drawn;
+  result.figures_not_drawn = drawn.not_drawn;
+  result.summary = summary(analysis.main);
+  return result;
+}
+
+}  // namespace ag::apps

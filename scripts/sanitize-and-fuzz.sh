@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The sanitizer half of `bash scripts/setup.sh test` (docs/sanitizers.md):
+# The sanitizer stage of CI, `bash scripts/setup.sh sanitize` (docs/sanitizers.md):
 # builds the whole project with clang, AddressSanitizer and
 # UndefinedBehaviorSanitizer in its own build directory, runs every test but
 # the slow learning ones there, then runs each libFuzzer target of fuzz/ for
@@ -14,7 +14,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${AEROGRAD_SAN_BUILD_DIR:-$root/build-san}
 jobs=${AEROGRAD_JOBS:-$(nproc)}
 fuzz_seconds=${AEROGRAD_FUZZ_SECONDS:-240}
-command -v clang++ >/dev/null || { echo "sanitize-and-fuzz: clang++ not found (bash scripts/setup.sh test installs it)" >&2; exit 1; }
+command -v clang++ >/dev/null || { echo "sanitize-and-fuzz: clang++ not found (bash scripts/setup.sh sanitize installs it)" >&2; exit 1; }
 
 # -O2 without NDEBUG: Eigen needs inlining (a training step runs ~5x faster
 # than at -O1 under the sanitizers, which pays for the longer compile), and

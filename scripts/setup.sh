@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The two set-up commands of the README, in one script:
-#   bash scripts/setup.sh run    install what is missing, build, run the small default job
-#   bash scripts/setup.sh test   install what is missing, build, run the whole test suite, then
-#                                the autograd and nn tests on the other GEMM backend (eigen), then
-#                                the sanitizer build's tests and the fuzzers (scripts/sanitize-and-fuzz.sh)
+#   bash scripts/setup.sh run       install what is missing, build, run the small default job
+#   bash scripts/setup.sh test      install what is missing, build, run the whole test suite, then
+#                                   the autograd, nn and rl-loss tests on the other GEMM backend (eigen)
+# and the third stage of CI (.ci/run runs test, then this):
+#   bash scripts/setup.sh sanitize  install what is missing, then the sanitizer build's tests and
+#                                   the fuzzers (scripts/sanitize-and-fuzz.sh, docs/sanitizers.md)
 # Environment: AEROGRAD_BUILD_DIR (default: build), AEROGRAD_EIGEN_BUILD_DIR (default:
 # build-eigen), AEROGRAD_JOBS (default: nproc).
 set -euo pipefail
@@ -11,15 +13,15 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 mode=${1:-}
 case "$mode" in
-  run|test) ;;
-  *) echo "usage: bash scripts/setup.sh run|test   (got '${mode}')" >&2; exit 2 ;;
+  run|test|sanitize) ;;
+  *) echo "usage: bash scripts/setup.sh run|test|sanitize   (got '${mode}')" >&2; exit 2 ;;
 esac
 
 # Debian packages the build needs; the test suite needs a few more.
 packages=(cmake g++ make git libeigen3-dev libxsmm-dev googletest libgtest-dev libbenchmark-dev
           libcli11-dev libboost-dev nlohmann-json3-dev gnuplot-nox parallel
           pybind11-dev python3-dev python3-numpy)
-if [ "$mode" = test ]; then
+if [ "$mode" != run ]; then
   # clang + its runtime libraries (ASan, UBSan, libFuzzer: only recommended by
   # clang, so named) and llvm (llvm-symbolizer, for readable sanitizer reports).
   packages+=(slurmctld slurmd slurm-client munge clang libclang-rt-14-dev llvm)
@@ -47,6 +49,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   fi
   DEBIAN_FRONTEND=noninteractive $sudo apt-get -o DPkg::Lock::Timeout=600 install -y -qq \
     --no-install-recommends "${missing[@]}"
+fi
+
+if [ "$mode" = sanitize ]; then
+  # The whole suite again under ASan + UBSan in its own clang build, then the
+  # fuzz targets. Apart from `test`, which must stay well under 30 minutes on
+  # two cores; CI runs both.
+  exec bash "$root/scripts/sanitize-and-fuzz.sh"
 fi
 
 build=${AEROGRAD_BUILD_DIR:-$root/build}
@@ -90,6 +99,4 @@ else
   done
   ctest --test-dir "$eigen_build/tests/nn" --output-on-failure --no-tests=error -R '^LearnRegression\.SameSeedSameFinalWeightsBitwise$'
   for t in "${rl_gradchecks[@]}"; do "$eigen_build/tests/rl/$t" --gtest_brief=1; done
-  # The same suite again under ASan + UBSan, then the fuzz targets.
-  bash "$root/scripts/sanitize-and-fuzz.sh"
 fi

@@ -142,6 +142,27 @@ std::optional<Figure> tradeoff_figure(const FigureData& d) {
   return f;
 }
 
+// Two bars with error bars per row of `dat` (columns: label, mean, error,
+// mean, error), on a 0-105 % axis; `many` rows get slanted labels and a
+// wider image.
+Figure paired_bars_figure(const std::string& name, const std::string& caption, const std::string& dat,
+                          const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                          const std::string& first, const std::string& second, bool many) {
+  Figure f;
+  f.name = name;
+  f.caption = caption;
+  f.data.push_back({name + ".dat", dat});
+  f.script = "set title \"" + title + "\"\nset xlabel \"" + xlabel + "\"\nset ylabel \"" + ylabel +
+             "\"\nset yrange [0:105]\nset grid ytics\n"
+             "set style data histograms\nset style histogram errorbars gap 2 lw 1.5\n"
+             "set style fill solid 0.7 border -1\nset key top right\n" +
+             std::string(many ? "set xtics rotate by -25\n" : "") + "plot \"" + name +
+             ".dat\" using 2:3:xtic(1) title \"" + first + "\" lc rgb \"#1f77b4\", \"\" using 4:5 title \"" + second +
+             "\" lc rgb \"#ff7f0e\"\n";
+  f.width = many ? 1100 : 900;
+  return f;
+}
+
 std::optional<Figure> ablation_figure(const AblationTable& t) {
   std::string d = "# mode success_mean success_sd battery_mean battery_sd runs\n";
   int rows = 0;
@@ -154,19 +175,10 @@ std::optional<Figure> ablation_figure(const AblationTable& t) {
       ++rows;
     }
   if (rows == 0) return std::nullopt;
-  Figure f;
-  f.name = "ablation";
-  f.caption = "Reward ablation (SAC): success and battery used per reward mode, mean ± 1 sd over seeds";
-  f.data.push_back({"ablation.dat", d});
-  f.script = "set title \"Reward ablation (SAC)\"\nset xlabel \"reward mode\"\nset ylabel \"% (success rate; "
-             "battery used)\"\nset yrange [0:105]\nset grid ytics\n"
-             "set style data histograms\nset style histogram errorbars gap 2 lw 1.5\n"
-             "set style fill solid 0.7 border -1\nset key top right\n" +
-             std::string(rows > 4 ? "set xtics rotate by -25\n" : "") +
-             "plot \"ablation.dat\" using 2:3:xtic(1) title \"success (%)\" lc rgb \"#1f77b4\", "
-             "\"\" using 4:5 title \"battery used (%)\" lc rgb \"#ff7f0e\"\n";
-  f.width = rows > 4 ? 1100 : 900;
-  return f;
+  return paired_bars_figure("ablation",
+                            "Reward ablation (SAC): success and battery used per reward mode, mean ± 1 sd over seeds",
+                            d, "Reward ablation (SAC)", "reward mode", "% (success rate; battery used)", "success (%)",
+                            "battery used (%)", rows > 4);
 }
 
 std::optional<Figure> trajectory_figure(const FigureData& d) {
@@ -247,20 +259,12 @@ std::optional<Figure> robustness_figure(const RobustnessTable& t) {
     }
   }
   if (!any) return std::nullopt;
-  Figure f;
-  f.name = "robustness";
-  f.caption = "Robustness of SAC: success under each condition, retrained vs clean-trained (not retrained), mean ± 1 sd";
-  f.data.push_back({"robustness.dat", d});
-  f.script = "set title \"Robustness of SAC (seeds " + seeds_line +
-             ")\"\nset xlabel \"condition (noise5: sensor noise 0.05; noise10: 0.10; wind05: wind 0.5; "
-             "noise5_wind03: both)\"\nset ylabel \"success rate (%)\"\nset yrange [0:105]\nset grid ytics\n"
-             "set style data histograms\nset style histogram errorbars gap 2 lw 1.5\n"
-             "set style fill solid 0.7 border -1\nset key top right\n" +
-             std::string(rows > 5 ? "set xtics rotate by -25\n" : "") +
-             "plot \"robustness.dat\" using 2:3:xtic(1) title \"retrained\" lc rgb \"#1f77b4\", "
-             "\"\" using 4:5 title \"not retrained\" lc rgb \"#ff7f0e\"\n";
-  f.width = rows > 5 ? 1100 : 900;
-  return f;
+  return paired_bars_figure(
+      "robustness",
+      "Robustness of SAC: success under each condition, retrained vs clean-trained (not retrained), mean ± 1 sd", d,
+      "Robustness of SAC (seeds " + seeds_line + ")",
+      "condition (noise5: sensor noise 0.05; noise10: 0.10; wind05: wind 0.5; noise5_wind03: both)",
+      "success rate (%)", "retrained", "not retrained", rows > 5);
 }
 
 std::optional<Figure> efficiency_figure(const SampleEfficiencyTable& t) {

@@ -3,7 +3,7 @@
 #   bash scripts/setup.sh run       install what is missing, build, run the small default job
 #   bash scripts/setup.sh test      install what is missing, build, run the whole test suite, then
 #                                   the autograd, nn and rl-loss tests on the other GEMM backend (eigen)
-# and the third stage of CI (.ci/run runs test, then this):
+# and the second stage of CI (.ci/run runs test, then this):
 #   bash scripts/setup.sh sanitize  install what is missing, then the sanitizer build's tests and
 #                                   the fuzzers (scripts/sanitize-and-fuzz.sh, docs/sanitizers.md)
 # Environment: AEROGRAD_BUILD_DIR (default: build), AEROGRAD_EIGEN_BUILD_DIR (default:

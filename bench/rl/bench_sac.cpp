@@ -163,11 +163,7 @@ void BM_SacPhases(benchmark::State& state) {
   Floor floor(rng);
   const ag::rl::TwinCritics<float> critics{q1, q2, q1t, q2t};
   const ag::rl::TransitionBatch<float> batch{obs, action, reward, next_obs, terminated};
-  ag::rl::SacLossOptions<float> loss_options;
-  loss_options.gamma = 0.99f;
-  loss_options.alpha = 0.2f;
-  loss_options.log_std_min = -4;
-  loss_options.log_std_max = 2;
+  const ag::rl::SacLossOptions<float> loss_options;  // the defaults: gamma 0.99, alpha 0.2, log sigma in [-4, 2]
   enum { kNoise, kCriticForward, kCriticBackward, kCriticAdam, kActorForward, kActorBackward, kActorAdam, kPolyak,
          kFloorCriticForward, kFloorCriticBackward, kFloorActorForward, kFloorActorBackward, kPhases };
   double spent[kPhases] = {};

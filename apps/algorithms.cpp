@@ -12,9 +12,13 @@
 #include <cstdint>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <stdexcept>
+#include <string_view>
 
 #include <unistd.h>
 
@@ -234,7 +238,8 @@ void check_memory(const char* algo, const std::vector<MemoryPart>& parts) {
     throw std::invalid_argument(std::string(algo) + " configuration: " + largest->field + ": " + largest->what +
                                 " would take about " + gib(largest->bytes) + ", the agent about " + gib(total) +
                                 " in all; at most " + gib(limit) +
-                                " is allowed (the smaller of 64 GiB and the machine's physical memory)");
+                                " is allowed (the smallest of 64 GiB, the machine's physical memory and its"
+                                " control group's limit)");
 }
 
 }  // namespace
@@ -326,11 +331,64 @@ std::pair<std::string, std::string> split_study_override(const std::string& item
   return {algo, item.substr(dot + 1)};
 }
 
+double memory_limit_from_cgroup_text(std::string_view text) {
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.remove_suffix(1);
+  if (text.empty() || text.size() > 20 || text.find_first_not_of("0123456789") != std::string_view::npos)
+    return std::numeric_limits<double>::infinity();  // "max" (cgroup v2), or nothing to read
+  return std::stod(std::string(text));
+}
+
+namespace {
+
+namespace fs = std::filesystem;
+
+double read_cgroup_limit(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) return std::numeric_limits<double>::infinity();
+  std::string text;
+  std::getline(in, text);
+  return memory_limit_from_cgroup_text(text);
+}
+
+// The memory limits of this process's control groups: cgroup v2's memory.max
+// and v1's memory.limit_in_bytes, at the root of the mount (what a container
+// sees as its own) and at the process's own group below it.
+double cgroup_memory_limit() {
+  double limit = std::numeric_limits<double>::infinity();
+  limit = std::min(limit, read_cgroup_limit("/sys/fs/cgroup/memory.max"));
+  limit = std::min(limit, read_cgroup_limit("/sys/fs/cgroup/memory/memory.limit_in_bytes"));
+  std::ifstream groups("/proc/self/cgroup");
+  for (std::string line; std::getline(groups, line);) {
+    const auto first = line.find(':'), second = line.find(':', first + 1);
+    if (first == std::string::npos || second == std::string::npos) continue;
+    const std::string controllers = line.substr(first + 1, second - first - 1), path = line.substr(second + 1);
+    if (path.empty() || path.front() != '/' || path.find("..") != std::string::npos) continue;
+    if (controllers.empty()) limit = std::min(limit, read_cgroup_limit("/sys/fs/cgroup" + path + "/memory.max"));
+    if (controllers == "memory")
+      limit = std::min(limit, read_cgroup_limit("/sys/fs/cgroup/memory" + path + "/memory.limit_in_bytes"));
+  }
+  return limit;
+}
+
+}  // namespace
+
 double agent_memory_limit() {
   const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
   const double physical =
       pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : kMaxAgentBytes;
-  return std::min(kMaxAgentBytes, physical);
+  return std::min({kMaxAgentBytes, physical, cgroup_memory_limit()});
+}
+
+double agent_memory_bytes(const std::string& algo, const nlohmann::json& config) {
+  check_algorithm(algo);
+  std::vector<MemoryPart> parts;
+  if (algo == "sac") parts = memory_parts(parse_config<rl::SacConfig>(config, "sac"));
+  if (algo == "td3") parts = memory_parts(parse_config<rl::Td3Config>(config, "td3"));
+  if (algo == "ppo") parts = memory_parts(parse_config<rl::PpoConfig>(config, "ppo"));
+  if (algo == "dqn") parts = memory_parts(parse_config<rl::DqnConfig>(config, "dqn"));
+  double total = 0;
+  for (const auto& p : parts) total += p.bytes;
+  return total;
 }
 
 void check_agent_memory(const std::string& algo, const nlohmann::json& config) {

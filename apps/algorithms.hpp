@@ -10,6 +10,7 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -47,9 +48,16 @@ std::pair<std::string, std::string> split_study_override(const std::string& item
 // std::invalid_argument naming the field that needs the most, and both
 // figures, when it exceeds agent_memory_limit(). make_agent checks it.
 void check_agent_memory(const std::string& algo, const nlohmann::json& config);
-// The smaller of kMaxAgentBytes and the machine's physical memory.
+// The smallest of kMaxAgentBytes, the machine's physical memory and the
+// memory limit of the process's control group (cgroup v1 or v2), if any.
 inline constexpr double kMaxAgentBytes = 64.0 * (1ull << 30);  // 64 GiB
 double agent_memory_limit();
+// A cgroup memory-limit file's text as bytes: "max" (v2's no limit), an empty
+// or unreadable text: infinity.
+double memory_limit_from_cgroup_text(std::string_view text);
+// The estimate check_agent_memory compares with the limit, in bytes; `algo`
+// one of algorithm_names() (std::invalid_argument otherwise).
+double agent_memory_bytes(const std::string& algo, const nlohmann::json& config);
 
 // Parses and validates the configuration without building anything.
 void validate_algo_config(const std::string& algo, const nlohmann::json& config);

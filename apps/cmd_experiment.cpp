@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -87,6 +88,26 @@ void run_experiment(ExperimentOptions& o) {
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument("run " + r.id + ": " + e.what());
       }
+    }
+  }
+  // Run here with --jobs N, N agents live at once: the N largest must fit
+  // together. (With --emit, where and how many run at once is the caller's.)
+  if (o.emit.empty() && o.jobs > 1) {
+    std::vector<std::pair<double, std::string>> sizes;
+    for (const auto& r : runs)
+      if (r.spec.trains()) sizes.emplace_back(agent_memory_bytes(r.spec.algo, r.spec.algo_config), r.id);
+    std::sort(sizes.begin(), sizes.end(), std::greater<>());
+    const std::size_t at_once = std::min<std::size_t>(sizes.size(), static_cast<std::size_t>(o.jobs));
+    double together = 0;
+    for (std::size_t i = 0; i < at_once; ++i) together += sizes[i].first;
+    const double limit = agent_memory_limit();
+    if (!(together <= limit)) {
+      char text[200];
+      std::snprintf(text, sizeof text, "about %.2f GiB for the %zu largest agents together, at most %.2f GiB",
+                    together / (1ull << 30), at_once, limit / (1ull << 30));
+      throw std::invalid_argument("--jobs " + std::to_string(o.jobs) + ": " + text +
+                                  " is allowed (the largest is run " + sizes.front().second +
+                                  "); run fewer at a time");
     }
   }
 

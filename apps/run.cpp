@@ -392,10 +392,14 @@ void write_checkpoint(const fs::path& file, const RunSpec& spec, rl::Agent& agen
   nn::save_checkpoint(file, dict);
 }
 
+// A checkpoint holds one agent's state, which the memory check bounds by the
+// memory there is: a larger file is refused instead of read.
+std::uintmax_t checkpoint_size_limit() { return static_cast<std::uintmax_t>(agent_memory_limit()); }
+
 // Restores agent and env from `file`; everything is checked before the
 // caller touches the run directory.
 TrainingState read_checkpoint(const fs::path& file, const RunSpec& spec, rl::Agent& agent, env::DroneEnv& env) {
-  nn::StateDict dict = nn::load_checkpoint(file);
+  nn::StateDict dict = nn::load_checkpoint(file, checkpoint_size_limit());
   const std::string& algo = dict.get_string("algo");
   if (algo != spec.algo)
     throw std::runtime_error(file.string() + ": entry 'algo': checkpoint of a " + algo + " run, this run is " +
@@ -547,7 +551,7 @@ RunDirectory inspect_run_directory(const RunSpec& spec, const fs::path& dir, con
     bool ours = false;
     if (spec.trains()) {
       try {
-        const nn::StateDict dict = nn::load_checkpoint(checkpoint);
+        const nn::StateDict dict = nn::load_checkpoint(checkpoint, checkpoint_size_limit());
         const json saved = normalised_config(parse_json_text(dict.get_string("run"), "checkpoint entry 'run'"));
         ours = saved == asked;
         if (!ours) whose = "of an interrupted run of another configuration: " + describe_difference(saved, asked);
@@ -653,7 +657,8 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
     if (!source.trains())
       throw std::invalid_argument(src.string() + ": run of '" + source.algo + "' has no weights");
     agent = make_agent(source.algo, source.algo_config, source.seed);
-    nn::load_safetensors(src / "weights.safetensors", agent->parameters());
+    nn::load_safetensors(src / "weights.safetensors", agent->parameters(),
+                         nn::max_safetensors_bytes(agent->parameters()));
   } else if (spec.trains()) {
     agent = make_agent(spec.algo, spec.algo_config, spec.seed);
     train_env = std::make_unique<env::DroneEnv>(spec.train_env, spec.seed);

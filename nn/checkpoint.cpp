@@ -231,8 +231,8 @@ void save_checkpoint(const std::filesystem::path& file, const StateDict& state) 
   write_file_atomic(file, serialize_checkpoint(state));
 }
 
-StateDict load_checkpoint(const std::filesystem::path& file) {
-  return parse_checkpoint(read_file_bytes(file), file.string());
+StateDict load_checkpoint(const std::filesystem::path& file, std::uintmax_t max_bytes) {
+  return parse_checkpoint(read_file_bytes(file, max_bytes), file.string());
 }
 
 }  // namespace ag::nn

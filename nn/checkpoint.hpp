@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <span>
 #include <string>
@@ -78,7 +79,10 @@ StateDict parse_checkpoint(std::string_view bytes, const std::string& source);
 // Atomic write (temporary file, fsync, rename): the previous checkpoint stays
 // intact until the new one is complete on disk.
 void save_checkpoint(const std::filesystem::path& file, const StateDict& state);
-StateDict load_checkpoint(const std::filesystem::path& file);
+// A file of more than `max_bytes` (and a directory, a FIFO) is refused before
+// it is read: a caller that knows how large its state can be passes that.
+StateDict load_checkpoint(const std::filesystem::path& file,
+                          std::uintmax_t max_bytes = std::numeric_limits<std::uintmax_t>::max());
 
 // FNV-1a, 64 bit.
 std::uint64_t fnv1a64(std::string_view bytes);

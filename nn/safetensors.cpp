@@ -4,7 +4,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <bit>
+#include <limits>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -41,9 +43,11 @@ std::string shape_string(std::int64_t rows, std::int64_t cols) {
   throw std::runtime_error("load_safetensors(" + source + "): tensor '" + tensor + "': " + what);
 }
 
-std::string read_file(const char* who, const std::filesystem::path& file) {
+std::string read_file(const char* who, const std::filesystem::path& file,
+                      std::uintmax_t max_bytes = std::numeric_limits<std::uintmax_t>::max(),
+                      bool head_only = false) {
   try {
-    return read_file_bytes(file);
+    return head_only ? read_file_head(file, max_bytes) : read_file_bytes(file, max_bytes);
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string(who) + ": " + e.what());
   }
@@ -61,6 +65,9 @@ Parsed parse(const char* who, const std::string& file, std::string_view bytes) {
   std::uint64_t n = 0;
   std::memcpy(&n, bytes.data(), 8);
   const std::uint64_t available = bytes.size() - 8;
+  if (n > kMaxSafetensorsHeaderBytes)
+    io_error(who, file, "header length " + std::to_string(n) + " is more than the " +
+                            std::to_string(kMaxSafetensorsHeaderBytes) + " bytes a header may have");
   if (n > available)
     io_error(who, file, "header length " + std::to_string(n) + " is beyond the file (" +
                             std::to_string(available) + " bytes follow the length)");
@@ -124,8 +131,17 @@ void save_safetensors(const std::filesystem::path& file, const std::vector<Param
 }
 
 template <class T>
-void load_safetensors(const std::filesystem::path& file, const std::vector<Parameter<T>*>& params) {
-  load_safetensors_from_bytes(read_file("load_safetensors", file), file.string(), params);
+void load_safetensors(const std::filesystem::path& file, const std::vector<Parameter<T>*>& params,
+                      std::uintmax_t max_bytes) {
+  load_safetensors_from_bytes(read_file("load_safetensors", file, max_bytes), file.string(), params);
+}
+
+template <class T>
+std::uintmax_t max_safetensors_bytes(const std::vector<Parameter<T>*>& params) {
+  std::uintmax_t data = 0;
+  for (const Parameter<T>* p : params)
+    if (p) data += static_cast<std::uintmax_t>(p->size()) * sizeof(T);
+  return 8 + kMaxSafetensorsHeaderBytes + data;
 }
 
 template <class T>
@@ -199,7 +215,14 @@ void load_safetensors_from_bytes(std::string_view bytes, const std::string& file
 }
 
 std::map<std::string, std::string> read_safetensors_metadata(const std::filesystem::path& file) {
-  return safetensors_metadata_from_bytes(read_file("read_safetensors_metadata", file), file.string());
+  // The 8-byte length, then that many bytes of header: never the tensors.
+  const std::string length = read_file("read_safetensors_metadata", file, 8, /*head_only=*/true);
+  std::uint64_t n = 0;
+  if (length.size() == 8) std::memcpy(&n, length.data(), 8);
+  // A length beyond the limit is refused by the parse, from these 8 bytes alone.
+  const std::uint64_t head = n > kMaxSafetensorsHeaderBytes ? 8 : 8 + n;
+  return safetensors_metadata_from_bytes(read_file("read_safetensors_metadata", file, head, /*head_only=*/true),
+                                         file.string());
 }
 
 std::map<std::string, std::string> safetensors_metadata_from_bytes(std::string_view bytes, const std::string& file) {
@@ -220,8 +243,12 @@ template void save_safetensors<float>(const std::filesystem::path&, const std::v
                                       const std::map<std::string, std::string>&);
 template void save_safetensors<double>(const std::filesystem::path&, const std::vector<Parameter<double>*>&,
                                        const std::map<std::string, std::string>&);
-template void load_safetensors<float>(const std::filesystem::path&, const std::vector<Parameter<float>*>&);
-template void load_safetensors<double>(const std::filesystem::path&, const std::vector<Parameter<double>*>&);
+template void load_safetensors<float>(const std::filesystem::path&, const std::vector<Parameter<float>*>&,
+                                      std::uintmax_t);
+template void load_safetensors<double>(const std::filesystem::path&, const std::vector<Parameter<double>*>&,
+                                       std::uintmax_t);
+template std::uintmax_t max_safetensors_bytes<float>(const std::vector<Parameter<float>*>&);
+template std::uintmax_t max_safetensors_bytes<double>(const std::vector<Parameter<double>*>&);
 template void load_safetensors_from_bytes<float>(std::string_view, const std::string&,
                                                  const std::vector<Parameter<float>*>&);
 template void load_safetensors_from_bytes<double>(std::string_view, const std::string&,

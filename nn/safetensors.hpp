@@ -11,7 +11,9 @@
 // same matrix.
 #include <aerograd/autograd/tape.hpp>
 
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <string_view>
@@ -32,11 +34,23 @@ void save_safetensors(const std::filesystem::path& file, const std::vector<Param
 // they were; a successful one bumps each parameter's version. Errors throw
 // std::runtime_error naming the file and the tensor: missing name, wrong shape
 // ("expected 128x16, file has 16x128"), wrong dtype, truncated data, header
-// length beyond the file, bad JSON, non-finite values.
+// length beyond the file or beyond kMaxSafetensorsHeaderBytes, bad JSON,
+// non-finite values; a file of more than `max_bytes` (a directory, a FIFO) is
+// refused before it is read.
 template <class T>
-void load_safetensors(const std::filesystem::path& file, const std::vector<Parameter<T>*>& params);
+void load_safetensors(const std::filesystem::path& file, const std::vector<Parameter<T>*>& params,
+                      std::uintmax_t max_bytes = std::numeric_limits<std::uintmax_t>::max());
 
-// The "__metadata__" map (empty when absent).
+// The largest header a reader accepts: the reference implementation's limit.
+inline constexpr std::uint64_t kMaxSafetensorsHeaderBytes = 100'000'000;
+
+// The size of the file save_safetensors writes for these parameters, at most
+// (the header's length is bounded by kMaxSafetensorsHeaderBytes): the bound
+// for load_safetensors when the file should hold these parameters only.
+template <class T>
+std::uintmax_t max_safetensors_bytes(const std::vector<Parameter<T>*>& params);
+
+// The "__metadata__" map (empty when absent); reads the header only.
 std::map<std::string, std::string> read_safetensors_metadata(const std::filesystem::path& file);
 
 // The same two loads from bytes already in memory (the whole file's content);

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -97,6 +99,29 @@ TEST(AlgorithmConfig, MemorySizedFieldsAreCheckedAgainstTheLimit) {
   if (ag::apps::agent_memory_limit() > 4.0 * (1ull << 30)) {
     EXPECT_NO_THROW(ag::apps::check_agent_memory("dqn", big));
   }
+}
+
+// cgroup limit files: v2 writes "max" for no limit, v1 a number (a huge one
+// for none); the limit is the smallest of 64 GiB, the machine and the group.
+TEST(AlgorithmConfig, ControlGroupLimitsAreReadAsBytes) {
+  EXPECT_EQ(ag::apps::memory_limit_from_cgroup_text("1073741824\n"), 1073741824.0);
+  EXPECT_EQ(ag::apps::memory_limit_from_cgroup_text("9223372036854771712"), 9223372036854771712.0);
+  EXPECT_TRUE(std::isinf(ag::apps::memory_limit_from_cgroup_text("max\n")));
+  EXPECT_TRUE(std::isinf(ag::apps::memory_limit_from_cgroup_text("")));
+  EXPECT_TRUE(std::isinf(ag::apps::memory_limit_from_cgroup_text("-1")));
+  EXPECT_TRUE(std::isinf(ag::apps::memory_limit_from_cgroup_text("123456789012345678901234")));
+}
+
+// The estimate behind the check, as a number: it grows with the replay
+// buffer by its transition size; a planner has no agent to estimate.
+TEST(AlgorithmConfig, AgentMemoryEstimateGrowsWithTheReplayBufferByItsTransitionSize) {
+  nlohmann::json c = preset_config("sac", "paper");
+  const double base = ag::apps::agent_memory_bytes("sac", c);
+  c["replay_capacity"] = c["replay_capacity"].get<long long>() + 1000;
+  const double more = ag::apps::agent_memory_bytes("sac", c);
+  EXPECT_GT(base, 0.0);
+  EXPECT_EQ(more - base, 1000.0 * (2 * 16 + 3 + 5) * 4);
+  EXPECT_THROW(ag::apps::agent_memory_bytes("astar", nlohmann::json::object()), std::invalid_argument);
 }
 
 }  // namespace

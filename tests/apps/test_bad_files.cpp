@@ -25,6 +25,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -329,6 +330,32 @@ INSTANTIATE_TEST_SUITE_P(
                   bytes.clear();
                   return {"0 bytes", "8-byte"};
                 }),
+                kEval, {"weights.safetensors"}},
+        // Not a file, or far larger than the agent's parameters and the largest
+        // header: refused before it is read (a FIFO used to wait for a writer,
+        // a huge file to be read whole). The sparse file costs no disk.
+        BadFile{"weights_is_a_directory",
+                [](const fs::path& inputs) {
+                  const fs::path file = copy_run(inputs);
+                  fs::remove(file);
+                  fs::create_directory(file);
+                  return std::vector<std::string>{"is a directory"};
+                },
+                kEval, {"weights.safetensors"}},
+        BadFile{"weights_is_a_fifo",
+                [](const fs::path& inputs) {
+                  const fs::path file = copy_run(inputs);
+                  fs::remove(file);
+                  if (::mkfifo(file.c_str(), 0600) != 0) return std::vector<std::string>{"<mkfifo failed>"};
+                  return std::vector<std::string>{"is not a regular file"};
+                },
+                kEval, {"weights.safetensors"}},
+        BadFile{"weights_beyond_the_largest_header",
+                [](const fs::path& inputs) {
+                  const fs::path file = copy_run(inputs);
+                  fs::resize_file(file, fs::file_size(file) + 100'000'001);  // trailing zeros, a valid file otherwise
+                  return std::vector<std::string>{"bytes, more than the"};
+                },
                 kEval, {"weights.safetensors"}},
         BadFile{"eval_run_config_bad_field",
                 [](const fs::path& inputs) {
@@ -674,6 +701,14 @@ INSTANTIATE_TEST_SUITE_P(
                   std::memcpy(e.bytes.data(), &nan, sizeof nan);
                   return std::string("NaN");
                 })),
+                resume_args(), {"checkpoint.agck"}},
+        BadFile{"checkpoint_is_a_fifo",
+                [](const fs::path& inputs) {
+                  const fs::path file = copy_interrupted_run(inputs);
+                  fs::remove(file);
+                  if (::mkfifo(file.c_str(), 0600) != 0) return std::vector<std::string>{"<mkfifo failed>"};
+                  return std::vector<std::string>{"is not a regular file"};  // not a wait for a writer
+                },
                 resume_args(), {"checkpoint.agck"}},
         BadFile{"checkpoint_of_other_hidden_sizes", checkpoint_of("dqn", {"--set", "hidden=[64,64]"}), resume_args(),
                 {"checkpoint.agck", "algo_config"}},

@@ -1,5 +1,7 @@
 // The `aerograd` tool as its users see it: the built binary run as a
 // subprocess, its exit code, its messages and the files it leaves behind.
+#include "algorithms.hpp"
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -93,6 +95,14 @@ TEST_P(CliBadInput, ExitsTwoNamesTheValueAndWritesNothing) {
   // Nothing at all written: not the output path, nor a default one in the working directory.
   EXPECT_FALSE(fs::exists(s.work() / "out"));
   EXPECT_TRUE(fs::is_empty(s.work())) << "the tool left files in its working directory";
+}
+
+// "sac.replay_capacity=N" for a replay buffer of about `share` of the memory
+// an agent may take on this machine (agent_memory_limit()).
+std::string sac_replay_for(double share) {
+  const double transition_bytes = (2 * 16 + 3 + 5) * 4;  // apps/algorithms.cpp's replay_bytes
+  return "sac.replay_capacity=" +
+         std::to_string(static_cast<long long>(share * ag::apps::agent_memory_limit() / transition_bytes));
 }
 
 // A train case that wrongly passed validation should finish in moments (and
@@ -349,8 +359,23 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"experiment_replay_beyond_memory",
                  {"experiment", "main", "--algos", "dqn", "--seeds", "1", "--set", "dqn.replay_capacity=2000000000",
                   "--emit", "jobs", "--out", "{OUT}"},
-                 {"main/dqn_s1", "replay_capacity = 2000000000"}}),
+                 {"main/dqn_s1", "replay_capacity = 2000000000"}},
+        // Each agent fits (0.6 of the limit), two at once do not.
+        BadInput{"experiment_jobs_beyond_memory",
+                 {"experiment", "main", "--algos", "sac", "--seeds", "1,2", "--set", sac_replay_for(0.6), "--jobs", "2",
+                  "--out", "{OUT}"},
+                 {"--jobs 2", "the 2 largest agents together", "run fewer at a time"}}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
+
+// The same study emitted instead of run here: how many run at once is then
+// the caller's, so only each agent is checked, and each fits.
+TEST(Cli, JobsMemoryCheckAppliesOnlyToRunsStartedHere) {
+  const Scratch s(current_test_name());
+  const CliResult r = s.run({"experiment", "main", "--algos", "sac", "--seeds", "1,2", "--set", sac_replay_for(0.6),
+                             "--jobs", "2", "--emit", "jobs", "--out", "out"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(s.work() / "out" / "jobs.txt"));
+}
 
 // A bad value that reaches the tool only after parsing (a JSON spec) is
 // refused the same way: the run spec names the field.

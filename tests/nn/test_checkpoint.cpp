@@ -4,6 +4,7 @@
 #include <aerograd/nn/file_io.hpp>
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -204,6 +205,42 @@ TEST(Checkpoint, SaveReplacesTheFileAtomicallyAndLeavesNoTemporary) {
   EXPECT_EQ(back.entries().size(), 1u);
   EXPECT_EQ(ag::nn::read_file_bytes(file), ag::nn::serialize_checkpoint(second));
   std::filesystem::remove_all(dir);
+}
+
+
+// A directory, a FIFO (opening one would wait for a writer) or a file larger
+// than the caller's bound is refused naming the file, before anything is read.
+TEST(Checkpoint, LoadRefusesDirectoriesFifosAndFilesBeyondTheBound) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("aerograd_checkpoint_bounds_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "a_directory");
+  const auto message = [](const fs::path& f, std::uintmax_t bound) {
+    try {
+      ag::nn::load_checkpoint(f, bound);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string as_dir = message(dir / "a_directory", 1 << 20);
+  EXPECT_NE(as_dir.find("a_directory: is a directory"), std::string::npos) << as_dir;
+  ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0600), 0);
+  const std::string as_fifo = message(dir / "fifo", 1 << 20);
+  EXPECT_NE(as_fifo.find("fifo: is not a regular file"), std::string::npos) << as_fifo;
+  const auto file = dir / "checkpoint.agck";
+  ag::nn::save_checkpoint(file, sample_state());
+  const std::uintmax_t size = fs::file_size(file);
+  EXPECT_EQ(ag::nn::load_checkpoint(file, size).entries().size(), sample_state().entries().size());
+  const std::string too_big = message(file, size - 1);
+  EXPECT_NE(too_big.find(std::to_string(size) + " bytes, more than the " + std::to_string(size - 1)),
+            std::string::npos)
+      << too_big;
+  // read_file_head: the first bytes only, the same refusals.
+  EXPECT_EQ(ag::nn::read_file_head(file, 8), std::string("AGCKPT\0\0", 8));
+  EXPECT_EQ(ag::nn::read_file_head(file, size + 100).size(), size);
+  EXPECT_THROW(ag::nn::read_file_head(dir / "a_directory", 8), std::runtime_error);
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace {
@@ -259,6 +260,53 @@ TEST(Safetensors, SaveRefusesDuplicateAndReservedNames) {
   EXPECT_FALSE(fs::exists(file));
   EXPECT_THROW(ag::nn::save_safetensors<float>(fs::path("no_such_dir_for_safetensors") / "f.safetensors", {&a}),
                std::runtime_error);
+}
+
+
+// The bound a run passes: the file save_safetensors writes for these
+// parameters fits under max_safetensors_bytes; a larger file is refused
+// before it is read, and a header longer than the format's 100 MB limit is
+// refused from its length field alone.
+TEST(Safetensors, LoadRefusesFilesBeyondTheBoundAndHugeHeaders) {
+  const fs::path file = temp_file("bound");
+  Parameter<float> w("w", counting<float>(3, 4, 0.5f)), target("w", Mat<float>::Zero(3, 4));
+  ag::nn::save_safetensors<float>(file, {&w});
+  const std::uintmax_t bound = ag::nn::max_safetensors_bytes<float>({&target});
+  EXPECT_EQ(bound, 8 + ag::nn::kMaxSafetensorsHeaderBytes + 12 * sizeof(float));
+  ag::nn::load_safetensors<float>(file, {&target}, bound);
+  EXPECT_EQ(target.value, w.value);
+
+  target.value.setZero();
+  const std::uintmax_t size = fs::file_size(file);
+  const std::string msg = error_of([&] { ag::nn::load_safetensors<float>(file, {&target}, size - 1); });
+  EXPECT_NE(msg.find(std::to_string(size) + " bytes, more than the " + std::to_string(size - 1)), std::string::npos)
+      << msg;
+  EXPECT_TRUE(target.value.isZero()) << "a refused load changed the parameter";
+
+  const std::uint64_t huge = ag::nn::kMaxSafetensorsHeaderBytes + 1;
+  std::string bytes(reinterpret_cast<const char*>(&huge), 8);
+  bytes += "{}";
+  const std::string header_msg =
+      error_of([&] { ag::nn::load_safetensors_from_bytes<float>(bytes, "huge.safetensors", {&target}); });
+  EXPECT_NE(header_msg.find("header length 100000001 is more than the 100000000"), std::string::npos) << header_msg;
+  write_bytes(file, bytes);
+  const std::string meta_msg = error_of([&] { ag::nn::read_safetensors_metadata(file); });
+  EXPECT_NE(meta_msg.find("header length 100000001"), std::string::npos) << meta_msg;
+  fs::remove(file);
+}
+
+TEST(Safetensors, MetadataOfADirectoryOrAFifoIsRefusedNotWaitedFor) {
+  const fs::path dir = temp_file("dir");
+  fs::create_directories(dir);
+  EXPECT_NE(error_of([&] { ag::nn::read_safetensors_metadata(dir); }).find("is a directory"), std::string::npos);
+  const fs::path fifo = dir / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_NE(error_of([&] { ag::nn::read_safetensors_metadata(fifo); }).find("is not a regular file"),
+            std::string::npos);
+  Parameter<float> target("w", Mat<float>::Zero(1, 1));
+  EXPECT_NE(error_of([&] { ag::nn::load_safetensors<float>(fifo, {&target}); }).find("is not a regular file"),
+            std::string::npos);
+  fs::remove_all(dir);
 }
 
 }  // namespace

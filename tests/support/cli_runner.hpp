@@ -101,14 +101,18 @@ inline std::string current_test_name() {
 }
 
 // Every entry under `root`, by path relative to it: a file maps to its bytes,
-// a folder to "<dir>" (so that an empty folder created by the tool shows too).
+// a folder to "<dir>" (so that an empty folder created by the tool shows too),
+// anything else (a FIFO) to "<not a regular file>".
 using TreeSnapshot = std::map<std::string, std::string>;
 
 inline TreeSnapshot snapshot_tree(const std::filesystem::path& root) {
   TreeSnapshot snap;
   for (const auto& e : std::filesystem::recursive_directory_iterator(root)) {
     const std::string rel = std::filesystem::relative(e.path(), root).string();
-    snap[rel] = e.is_directory() ? std::string("<dir>") : read_file(e.path());
+    // A FIFO is not read: that would wait for a writer.
+    snap[rel] = e.is_directory()       ? std::string("<dir>")
+                : e.is_regular_file() ? read_file(e.path())
+                                      : std::string("<not a regular file>");
   }
   return snap;
 }

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The sanitizer stage of CI, `bash scripts/setup.sh sanitize` (docs/sanitizers.md):
 # builds the whole project with clang, AddressSanitizer and
-# UndefinedBehaviorSanitizer in its own build directory, runs every test but
-# the slow learning ones there, then runs each libFuzzer target of fuzz/ for
-# a bounded time. Any sanitizer report, leak, crash or test failure fails it.
+# UndefinedBehaviorSanitizer in its own build directory, on the eigen GEMM
+# backend (the test command's build runs libxsmm's), runs every test but the
+# slow learning ones there, then runs each libFuzzer target of fuzz/ for a
+# bounded time. Any sanitizer report, leak, crash or test failure fails it.
 # Environment: AEROGRAD_SAN_BUILD_DIR (default: build-san), AEROGRAD_JOBS
 # (default: nproc), AEROGRAD_FUZZ_SECONDS (the fuzzing budget, shared out
 # evenly over the targets, at least 10 s each; default 240: 40 s for each of
@@ -21,10 +22,13 @@ command -v clang++ >/dev/null || { echo "sanitize-and-fuzz: clang++ not found (b
 # the library's, Eigen's and nlohmann-json's asserts stay on. No benchmarks:
 # nothing here would measure them. No Python module: an ASan-instrumented
 # extension needs the sanitizer runtime preloaded into the interpreter, and the
-# C++ it wraps is tested here directly.
+# C++ it wraps is tested here directly. -DAEROGRAD_GEMM=eigen: the test
+# command runs the suite on libxsmm's kernels, so this stage runs it on the
+# other backend (autograd/gemm.hpp), and CI has run every test on both; the
+# sanitizers see into Eigen's products, not into libxsmm's generated code.
 echo "== configuring and building the sanitizer build in $build"
 started=$SECONDS
-cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DAEROGRAD_SANITIZE=ON -DAEROGRAD_BUILD_BENCH=OFF -DAEROGRAD_PYTHON=OFF \
+cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DAEROGRAD_SANITIZE=ON -DAEROGRAD_GEMM=eigen -DAEROGRAD_BUILD_BENCH=OFF -DAEROGRAD_PYTHON=OFF \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only" \
   -DAEROGRAD_FUZZ_SECONDS="$fuzz_seconds" >/dev/null
 cmake --build "$build" -j "$jobs"

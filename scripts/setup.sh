@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The two set-up commands of the README, in one script:
 #   bash scripts/setup.sh run       install what is missing, build, run the small default job
-#   bash scripts/setup.sh test      install what is missing, build, run the whole test suite, then
-#                                   the autograd, nn and rl-loss tests on the other GEMM backend (eigen)
+#   bash scripts/setup.sh test      install what is missing, build, run the whole test suite
+#                                   (on libxsmm's GEMM kernels)
 # and the second stage of CI (.ci/run runs test, then this):
-#   bash scripts/setup.sh sanitize  install what is missing, then the sanitizer build's tests and
-#                                   the fuzzers (scripts/sanitize-and-fuzz.sh, docs/sanitizers.md)
-# Environment: AEROGRAD_BUILD_DIR (default: build), AEROGRAD_EIGEN_BUILD_DIR (default:
-# build-eigen), AEROGRAD_JOBS (default: nproc).
+#   bash scripts/setup.sh sanitize  install what is missing, then the whole suite again in the
+#                                   sanitizer build, on the other GEMM backend (eigen), and the
+#                                   fuzzers (scripts/sanitize-and-fuzz.sh, docs/sanitizers.md)
+# Environment: AEROGRAD_BUILD_DIR (default: build), AEROGRAD_JOBS (default: nproc).
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -80,23 +80,4 @@ else
   cmake --build "$build" -j "$jobs"
   echo "== running the test suite"
   ctest --test-dir "$build" --output-on-failure -j "$jobs"
-  # The other GEMM backend (autograd/gemm.hpp): the tape's and the networks'
-  # tests (every gradcheck, the allocation counts), the losses' gradchecks of
-  # rl/, and a bitwise-determinism
-  # test of training, not the whole suite a second time, which would not fit
-  # the time the command may take.
-  eigen_build=${AEROGRAD_EIGEN_BUILD_DIR:-$root/build-eigen}
-  echo "== the eigen GEMM backend in $eigen_build: autograd and nn tests"
-  cmake -S "$root" -B "$eigen_build" -DCMAKE_BUILD_TYPE=Release -DAEROGRAD_GEMM=eigen -DAEROGRAD_BUILD_BENCH=OFF >/dev/null
-  targets=()
-  for src in "$root"/tests/autograd/test_*.cpp "$root"/tests/nn/test_*.cpp; do targets+=("$(basename "$src" .cpp)"); done
-  # The learning library's tests that gradcheck its losses (SAC, TD3, PPO, DQN).
-  rl_gradchecks=(test_sac_losses test_td3_losses test_ppo test_dqn)
-  targets+=("${rl_gradchecks[@]}")
-  cmake --build "$eigen_build" -j "$jobs" --target "${targets[@]}"
-  for folder in autograd nn; do
-    ctest --test-dir "$eigen_build/tests/$folder" --output-on-failure --no-tests=error -j "$jobs" -LE slow
-  done
-  ctest --test-dir "$eigen_build/tests/nn" --output-on-failure --no-tests=error -R '^LearnRegression\.SameSeedSameFinalWeightsBitwise$'
-  for t in "${rl_gradchecks[@]}"; do "$eigen_build/tests/rl/$t" --gtest_brief=1; done
 fi

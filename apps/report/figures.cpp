@@ -417,6 +417,10 @@ DrawnFigures write_figures(const fs::path& dir, const std::vector<Figure>& figs,
     else
       out.not_drawn.push_back(f.name);
   }
+  // gnuplot said nothing: no empty log left beside the figures.
+  std::error_code ec;
+  if (fs::exists(dir / "gnuplot.log", ec) && fs::file_size(dir / "gnuplot.log", ec) == 0 && !ec)
+    fs::remove(dir / "gnuplot.log", ec);
   return out;
 }
 

@@ -503,6 +503,8 @@ TEST(Report, FiguresAreValidPngsWhenGnuplotIsPresent) {
     EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << name;
     EXPECT_TRUE(fs::exists(figs / (std::string(name) + ".gp"))) << name;
   }
+  // gnuplot's log is kept only when gnuplot said something.
+  if (fs::exists(figs / "gnuplot.log")) EXPECT_GT(fs::file_size(figs / "gnuplot.log"), 0u) << "an empty gnuplot.log";
   // The obstacle circles carry the layout's radius.
   EXPECT_NE(slurp(figs / "trajectory_success_obstacles.dat").find("1 1 0.6"), std::string::npos);
   EXPECT_NE(slurp(tmp.path() / "report" / "report.md").find("![trajectories](figures/trajectories.png)"),

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 #include <set>
@@ -226,13 +227,17 @@ std::vector<MemoryPart> memory_parts(const rl::PpoConfig& c) {
            "one update's activations", rows * widths * kActivationFactor * kFloat}};
 }
 
-void check_memory(const char* algo, const std::vector<MemoryPart>& parts) {
+double total_bytes(const std::vector<MemoryPart>& parts) {
   double total = 0;
+  for (const auto& p : parts) total += p.bytes;
+  return total;
+}
+
+void check_memory(const char* algo, const std::vector<MemoryPart>& parts) {
+  const double total = total_bytes(parts);
   const MemoryPart* largest = &parts.front();
-  for (const auto& p : parts) {
-    total += p.bytes;
+  for (const auto& p : parts)
     if (p.bytes > largest->bytes) largest = &p;
-  }
   const double limit = agent_memory_limit();
   if (!(total <= limit))
     throw std::invalid_argument(std::string(algo) + " configuration: " + largest->field + ": " + largest->what +
@@ -331,6 +336,19 @@ std::pair<std::string, std::string> split_study_override(const std::string& item
   return {algo, item.substr(dot + 1)};
 }
 
+namespace {
+
+// The memory parts of a learner's configuration (`algo` checked).
+std::vector<MemoryPart> memory_parts_for(const std::string& algo, const nlohmann::json& config) {
+  check_algorithm(algo);
+  if (algo == "sac") return memory_parts(parse_config<rl::SacConfig>(config, "sac"));
+  if (algo == "td3") return memory_parts(parse_config<rl::Td3Config>(config, "td3"));
+  if (algo == "ppo") return memory_parts(parse_config<rl::PpoConfig>(config, "ppo"));
+  return memory_parts(parse_config<rl::DqnConfig>(config, "dqn"));
+}
+
+}  // namespace
+
 double memory_limit_from_cgroup_text(std::string_view text) {
   while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.remove_suffix(1);
   if (text.empty() || text.size() > 20 || text.find_first_not_of("0123456789") != std::string_view::npos)
@@ -380,23 +398,23 @@ double agent_memory_limit() {
 }
 
 double agent_memory_bytes(const std::string& algo, const nlohmann::json& config) {
-  check_algorithm(algo);
-  std::vector<MemoryPart> parts;
-  if (algo == "sac") parts = memory_parts(parse_config<rl::SacConfig>(config, "sac"));
-  if (algo == "td3") parts = memory_parts(parse_config<rl::Td3Config>(config, "td3"));
-  if (algo == "ppo") parts = memory_parts(parse_config<rl::PpoConfig>(config, "ppo"));
-  if (algo == "dqn") parts = memory_parts(parse_config<rl::DqnConfig>(config, "dqn"));
-  double total = 0;
-  for (const auto& p : parts) total += p.bytes;
-  return total;
+  return total_bytes(memory_parts_for(algo, config));
+}
+
+void check_memory_at_once(std::vector<std::pair<double, std::string>> agents, int jobs) {
+  std::sort(agents.begin(), agents.end(), std::greater<>());
+  const std::size_t at_once = std::min<std::size_t>(agents.size(), static_cast<std::size_t>(std::max(jobs, 0)));
+  double together = 0;
+  for (std::size_t i = 0; i < at_once; ++i) together += agents[i].first;
+  const double limit = agent_memory_limit();
+  if (!(together <= limit))
+    throw std::invalid_argument("--jobs " + std::to_string(jobs) + ": about " + gib(together) + " for the " +
+                                std::to_string(at_once) + " largest agents together, at most " + gib(limit) +
+                                " is allowed (the largest is run " + agents.front().second + "); run fewer at a time");
 }
 
 void check_agent_memory(const std::string& algo, const nlohmann::json& config) {
-  check_algorithm(algo);
-  if (algo == "sac") check_memory("sac", memory_parts(parse_config<rl::SacConfig>(config, "sac")));
-  if (algo == "td3") check_memory("td3", memory_parts(parse_config<rl::Td3Config>(config, "td3")));
-  if (algo == "ppo") check_memory("ppo", memory_parts(parse_config<rl::PpoConfig>(config, "ppo")));
-  if (algo == "dqn") check_memory("dqn", memory_parts(parse_config<rl::DqnConfig>(config, "dqn")));
+  check_memory(algo.c_str(), memory_parts_for(algo, config));
 }
 
 void validate_algo_config(const std::string& algo, const nlohmann::json& config) {

@@ -58,6 +58,10 @@ double memory_limit_from_cgroup_text(std::string_view text);
 // The estimate check_agent_memory compares with the limit, in bytes; `algo`
 // one of algorithm_names() (std::invalid_argument otherwise).
 double agent_memory_bytes(const std::string& algo, const nlohmann::json& config);
+// `jobs` agents run at once (experiment --jobs): the `jobs` largest of
+// `agents` (bytes from agent_memory_bytes, run id) must fit together in
+// agent_memory_limit(); std::invalid_argument naming --jobs and the largest run.
+void check_memory_at_once(std::vector<std::pair<double, std::string>> agents, int jobs);
 
 // Parses and validates the configuration without building anything.
 void validate_algo_config(const std::string& algo, const nlohmann::json& config);

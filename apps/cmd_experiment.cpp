@@ -13,7 +13,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <functional>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -79,6 +78,7 @@ void run_experiment(ExperimentOptions& o) {
   if (empty_item)
     throw std::invalid_argument("--preset '" + o.presets + "': an empty preset in the list (allowed: paper, tuned)");
   const std::vector<PlannedRun> runs = plan_experiment(o.name, o.study);  // validates everything first
+  std::vector<std::pair<double, std::string>> agents;  // each training run's agent: bytes, run id
   for (const auto& r : runs) {
     r.spec.validate();
     // Before jobs.txt is written: a run that could not allocate its agent fails here, not in its job.
@@ -88,28 +88,12 @@ void run_experiment(ExperimentOptions& o) {
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument("run " + r.id + ": " + e.what());
       }
+      agents.emplace_back(agent_memory_bytes(r.spec.algo, r.spec.algo_config), r.id);
     }
   }
-  // Run here with --jobs N, N agents live at once: the N largest must fit
-  // together. (With --emit, where and how many run at once is the caller's.)
-  if (o.emit.empty() && o.jobs > 1) {
-    std::vector<std::pair<double, std::string>> sizes;
-    for (const auto& r : runs)
-      if (r.spec.trains()) sizes.emplace_back(agent_memory_bytes(r.spec.algo, r.spec.algo_config), r.id);
-    std::sort(sizes.begin(), sizes.end(), std::greater<>());
-    const std::size_t at_once = std::min<std::size_t>(sizes.size(), static_cast<std::size_t>(o.jobs));
-    double together = 0;
-    for (std::size_t i = 0; i < at_once; ++i) together += sizes[i].first;
-    const double limit = agent_memory_limit();
-    if (!(together <= limit)) {
-      char text[200];
-      std::snprintf(text, sizeof text, "about %.2f GiB for the %zu largest agents together, at most %.2f GiB",
-                    together / (1ull << 30), at_once, limit / (1ull << 30));
-      throw std::invalid_argument("--jobs " + std::to_string(o.jobs) + ": " + text +
-                                  " is allowed (the largest is run " + sizes.front().second +
-                                  "); run fewer at a time");
-    }
-  }
+  // Run here with --jobs N, N agents live at once. (With --emit, where and
+  // how many run at once is the caller's.)
+  if (o.emit.empty() && o.jobs > 1) check_memory_at_once(std::move(agents), o.jobs);
 
   // The root goes into jobs.txt (one command a line) and experiment.sbatch:
   // a newline in it would split a job's line, or start a line of the script.

@@ -43,11 +43,11 @@ std::string shape_string(std::int64_t rows, std::int64_t cols) {
   throw std::runtime_error("load_safetensors(" + source + "): tensor '" + tensor + "': " + what);
 }
 
-std::string read_file(const char* who, const std::filesystem::path& file,
-                      std::uintmax_t max_bytes = std::numeric_limits<std::uintmax_t>::max(),
-                      bool head_only = false) {
+// Runs `read` (a read of the file), its error prefixed with `who`.
+template <class Read>
+std::string read_as(const char* who, Read read) {
   try {
-    return head_only ? read_file_head(file, max_bytes) : read_file_bytes(file, max_bytes);
+    return read();
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string(who) + ": " + e.what());
   }
@@ -133,7 +133,8 @@ void save_safetensors(const std::filesystem::path& file, const std::vector<Param
 template <class T>
 void load_safetensors(const std::filesystem::path& file, const std::vector<Parameter<T>*>& params,
                       std::uintmax_t max_bytes) {
-  load_safetensors_from_bytes(read_file("load_safetensors", file, max_bytes), file.string(), params);
+  const std::string bytes = read_as("load_safetensors", [&] { return read_file_bytes(file, max_bytes); });
+  load_safetensors_from_bytes(bytes, file.string(), params);
 }
 
 template <class T>
@@ -216,13 +217,13 @@ void load_safetensors_from_bytes(std::string_view bytes, const std::string& file
 
 std::map<std::string, std::string> read_safetensors_metadata(const std::filesystem::path& file) {
   // The 8-byte length, then that many bytes of header: never the tensors.
-  const std::string length = read_file("read_safetensors_metadata", file, 8, /*head_only=*/true);
+  const char* who = "read_safetensors_metadata";
+  const std::string length = read_as(who, [&] { return read_file_head(file, 8); });
   std::uint64_t n = 0;
   if (length.size() == 8) std::memcpy(&n, length.data(), 8);
   // A length beyond the limit is refused by the parse, from these 8 bytes alone.
   const std::uint64_t head = n > kMaxSafetensorsHeaderBytes ? 8 : 8 + n;
-  return safetensors_metadata_from_bytes(read_file("read_safetensors_metadata", file, head, /*head_only=*/true),
-                                         file.string());
+  return safetensors_metadata_from_bytes(read_as(who, [&] { return read_file_head(file, head); }), file.string());
 }
 
 std::map<std::string, std::string> safetensors_metadata_from_bytes(std::string_view bytes, const std::string& file) {

@@ -53,9 +53,23 @@ void ReplayBuffer::sample(Eigen::Index batch, Rng& rng, Batch& out) const {
   out.truncated.resize(batch, 1);
   out.action_index.resize(static_cast<std::size_t>(batch));
   out.slot.resize(static_cast<std::size_t>(batch));
+  // Every slot is drawn first (the same draws in the same order), and its
+  // rows requested from memory as it is drawn: a large buffer lives in L3 or
+  // DRAM, and copying slot by slot would wait for one set of misses after
+  // another.
   for (Eigen::Index r = 0; r < batch; ++r) {
     const auto slot = static_cast<Eigen::Index>(rng.uniform_int(static_cast<std::uint64_t>(size_)));
     out.slot[static_cast<std::size_t>(r)] = static_cast<int>(slot);
+#if defined(__GNUC__)
+    __builtin_prefetch(obs_.row(slot).data());
+    __builtin_prefetch(next_obs_.row(slot).data());
+    __builtin_prefetch(action_.row(slot).data());
+    __builtin_prefetch(reward_.data() + slot);
+    __builtin_prefetch(terminated_.data() + slot);
+#endif
+  }
+  for (Eigen::Index r = 0; r < batch; ++r) {
+    const Eigen::Index slot = out.slot[static_cast<std::size_t>(r)];
     out.obs.row(r) = obs_.row(slot);
     out.action.row(r) = action_.row(slot);
     out.next_obs.row(r) = next_obs_.row(slot);

@@ -44,6 +44,24 @@ void require_same_shapes(const char* who, const std::vector<Parameter<T>*>& targ
                                   std::to_string(source[i]->rows()) + "x" + std::to_string(source[i]->cols()));
 }
 
+// The sum of a gradient's squares, in double: a float sum over ~10^5
+// elements drifts. Eight interleaved partial sums, added in a fixed order at
+// the end: one running sum is a chain of dependent adds (3-4 cycles an
+// element), eight let the adds overlap and vectorise, and the order is still
+// the same on every call.
+template <class T>
+double sum_of_squares(const Mat<T>& m) {
+  const T* x = m.data();
+  const Eigen::Index n = m.size();
+  double part[8] = {};
+  Eigen::Index i = 0;
+  for (; i + 8 <= n; i += 8)
+    for (int k = 0; k < 8; ++k) part[k] += static_cast<double>(x[i + k]) * static_cast<double>(x[i + k]);
+  double sum = ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5]) + (part[6] + part[7]));
+  for (; i < n; ++i) sum += static_cast<double>(x[i]) * static_cast<double>(x[i]);
+  return sum;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- Adam
@@ -164,9 +182,8 @@ T clip_grad_norm(const std::vector<Parameter<T>*>& params, T max_norm) {
   if (!(max_norm > 0) || !std::isfinite(max_norm))
     throw std::invalid_argument("clip_grad_norm: max_norm = " + std::to_string(max_norm) +
                                 "; must be > 0 and finite");
-  // Sum of squares in double: a float sum over ~10^5 elements drifts.
   double sq = 0;
-  for (const Parameter<T>* p : params) sq += p->grad.template cast<double>().squaredNorm();
+  for (const Parameter<T>* p : params) sq += sum_of_squares(p->grad);
   const double norm = std::sqrt(sq);
   if (std::isfinite(norm) && norm > static_cast<double>(max_norm)) {
     const T scale = static_cast<T>(static_cast<double>(max_norm) / norm);

@@ -236,6 +236,24 @@ TEST(ClipGradNorm, BelowTheLimitNothingChanges) {
   EXPECT_EQ(a.grad(0, 1), 1.0);
 }
 
+// The sum of squares runs in blocks of eight with the rest one by one: every
+// element must count once, whatever the size. Element i holds i + 1, so the
+// squares sum to n(n + 1)(2n + 1)/6, exact in double at these sizes, and a
+// skipped or doubled element (say the last of a block, or of the tail) is off by at least 1.
+TEST(ClipGradNorm, CountsEveryElementOnceWhateverTheSize) {
+  for (const long n : {1L, 7L, 8L, 9L, 15L, 16L, 17L, 1000L, 16387L}) {
+    Parameter<float> p("p", Mat<float>::Zero(1, n)), q("q", Mat<float>::Zero(n, 1));
+    for (long i = 0; i < n; ++i) {
+      p.grad(0, i) = static_cast<float>(i + 1);
+      q.grad(i, 0) = static_cast<float>(-(i + 1));
+    }
+    const double sum = static_cast<double>(n) * static_cast<double>(n + 1) * static_cast<double>(2 * n + 1) / 6.0;
+    const float norm = ag::nn::clip_grad_norm<float>({&p, &q}, std::numeric_limits<float>::max());
+    EXPECT_EQ(norm, static_cast<float>(std::sqrt(2 * sum))) << "n = " << n;
+    EXPECT_EQ(p.grad(0, n - 1), static_cast<float>(n)) << "nothing scaled below the limit";
+  }
+}
+
 TEST(TargetUpdates, PolyakAndHard) {
   // target = 0.25*source + 0.75*target: 0.25*3 + 0.75*1 = 1.5; 0.25*(-4) + 0.75*2 = 0.5.
   Parameter<double> target = row("t", {1, 2}), source = row("s", {3, -4});

@@ -10,12 +10,22 @@
 // per product, xsmm_over_eigen, and auto_xsmm = 1 where the backend's own
 // choice is libxsmm. a^T b on libxsmm includes the transposed copy of a;
 // transpose_ns is that copy alone. In an eigen build both sides are Eigen.
+//
+// BM_CoreClock and BM_FmaPeak measure the core itself, so that a product's
+// time can be read against what this CPU can do at all: the clock from a
+// chain of dependent integer adds (one per cycle), and the peak rate of
+// float multiply-adds from ten independent chains of 8-lane FMAs (AVX2 + FMA
+// builds; elsewhere it is skipped).
 #include <aerograd/autograd/gemm.hpp>
 #include <aerograd/random/rng.hpp>
 
 #include <benchmark/benchmark.h>
 
 #include <ctime>
+
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
 
 namespace {
 
@@ -93,6 +103,52 @@ void shapes(benchmark::internal::Benchmark* b) {
 
 }  // namespace
 
+// Cycles per second: 4 dependent adds per iteration, one cycle each on any
+// x86-64 core since the Pentium Pro; the loop's own counter runs beside them.
+void BM_CoreClock(benchmark::State& state) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  constexpr long kIterations = 1'000'000;
+  double seconds = 0;
+  for (auto _ : state) {
+    long x = 0;
+    const double t0 = thread_seconds();
+    for (long i = 0; i < kIterations; ++i)
+      __asm__ volatile("add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0" : "+r"(x));
+    seconds += thread_seconds() - t0;
+    benchmark::DoNotOptimize(x);
+  }
+  state.counters["ghz"] = 4.0 * kIterations * static_cast<double>(state.iterations()) / seconds / 1e9;
+#else
+  state.SkipWithError("x86-64 with GCC or Clang only");
+#endif
+}
+
+// Float multiply-adds per second at the core's peak: ten independent chains,
+// enough to cover the FMA latency on both FMA pipes of current cores.
+void BM_FmaPeak(benchmark::State& state) {
+#if defined(__AVX2__) && defined(__FMA__)
+  constexpr long kIterations = 100'000;
+  constexpr int kChains = 10;
+  double seconds = 0;
+  for (auto _ : state) {
+    __m256 acc[kChains];
+    for (int c = 0; c < kChains; ++c) acc[c] = _mm256_set1_ps(static_cast<float>(c));
+    const __m256 a = _mm256_set1_ps(0.999f), b = _mm256_set1_ps(0.001f);
+    const double t0 = thread_seconds();
+    for (long i = 0; i < kIterations; ++i)
+      for (int c = 0; c < kChains; ++c) acc[c] = _mm256_fmadd_ps(acc[c], a, b);
+    seconds += thread_seconds() - t0;
+    for (int c = 0; c < kChains; ++c) benchmark::DoNotOptimize(acc[c]);
+  }
+  state.counters["gmac_per_s"] =
+      8.0 * kChains * kIterations * static_cast<double>(state.iterations()) / seconds / 1e9;
+#else
+  state.SkipWithError("needs an AVX2 + FMA build");
+#endif
+}
+
+BENCHMARK(BM_CoreClock)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FmaPeak)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Gemm)->Apply(shapes)->ArgNames({"op", "m", "n", "k", "write"})->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

@@ -4,7 +4,10 @@
 //   floor measured in the same loop: the matrix products the tape performs
 //   for that update, replayed back to back with plain Eigen into
 //   preallocated outputs. Counters: floor_us and tape_over_floor, both from
-//   the thread's CPU time (the reported time of BM_SacUpdate is that too).
+//   the thread's CPU time (the reported time of BM_SacUpdate is that too);
+//   and in the same loop the whole update written by hand (HandUpdate:
+//   products, elementwise passes, Adam, Polyak, no tape): hand_us and
+//   tape_over_hand, the tape's own overhead.
 // - BM_SacPhases: the update's phases (critic and actor forward, backward,
 //   Adam; Polyak, noise) timed one after the other, beside the floor's
 //   products of each phase: where the update's time goes.
@@ -14,10 +17,14 @@
 // The context lists the true parameter counts of every network.
 #include <benchmark/benchmark.h>
 
+#include <aerograd/nn/optim.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <support/rl_bench.hpp>
 
+#include <cmath>
+#include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace {
@@ -106,6 +113,153 @@ struct Floor {
   }
 };
 
+// The whole SAC update written by hand, with no tape: the anchors' kind of
+// floor (bench/README.md), against which tape_over_hand is the tape's own
+// overhead. The same 45 products through the same kernels as Floor, plus
+// what any implementation has to do besides: gather the batch from a buffer
+// of 5,000 transitions, draw the two noise matrices, the bias adds and ReLU
+// masks, the squashed Gaussian and its log-density, the two losses' gradients
+// by their closed forms, Adam (the library's, the exact formula) and Polyak.
+// Gradients are assigned, never accumulated, and nothing is recorded.
+struct HandUpdate {
+  static constexpr int kStore = 5000;
+  struct Net {  // w1 b1 w2 b2 w3 b3 as Parameters, so nn::Adam and polyak_update take them
+    std::vector<ag::Parameter<float>> p;
+    MatF h1, h2, out, d2, d1, din;
+    Net(ag::Rng& rng, int in, int out_dim) {
+      const int sizes[] = {in, kH, kH, out_dim};
+      for (int l = 0; l < 3; ++l) {
+        p.emplace_back("w", rand_mat(rng, sizes[l], sizes[l + 1]));
+        p.emplace_back("b", MatF::Zero(1, sizes[l + 1]));
+      }
+    }
+    std::vector<ag::Parameter<float>*> params() {
+      std::vector<ag::Parameter<float>*> ps;
+      for (auto& q : p) ps.push_back(&q);
+      return ps;
+    }
+    void forward(const MatF& x) {
+      gemm::affine(x, p[0].value, p[1].value, h1);
+      h1 = h1.cwiseMax(0.0f);
+      gemm::affine(h1, p[2].value, p[3].value, h2);
+      h2 = h2.cwiseMax(0.0f);
+      gemm::affine(h2, p[4].value, p[5].value, out);
+    }
+    // g = dL/d(out); with_weights: the weight and bias gradients (else only
+    // the input gradient, as through the frozen critics).
+    void backward(const MatF& x, const MatF& g, bool with_weights, bool with_input) {
+      if (with_weights) {
+        gemm::tn(h2, g, p[4].grad);
+        p[5].grad = g.colwise().sum();
+      }
+      gemm::nt(g, p[4].value, d2);
+      d2 = (h2.array() > 0.0f).select(d2, 0.0f);
+      if (with_weights) {
+        gemm::tn(h1, d2, p[2].grad);
+        p[3].grad = d2.colwise().sum();
+      }
+      gemm::nt(d2, p[2].value, d1);
+      d1 = (h1.array() > 0.0f).select(d1, 0.0f);
+      if (with_weights) {
+        gemm::tn(x, d1, p[0].grad);
+        p[1].grad = d1.colwise().sum();
+      }
+      if (with_input) gemm::nt(d1, p[0].value, din);
+    }
+  };
+
+  ag::Rng rng{7};
+  Net actor{rng, kObs, 2 * kAct}, q1{rng, kObs + kAct, 1}, q2{rng, kObs + kAct, 1};
+  Net q1t = q1, q2t = q2;
+  std::vector<ag::Parameter<float>*> critic_params, target_params;
+  ag::nn::Adam<float> actor_opt{actor.params(), ag::nn::AdamConfig{3e-4, 0.9, 0.999, 1e-8, 0}};
+  std::unique_ptr<ag::nn::Adam<float>> critic_opt;
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> store_obs, store_next, store_act;
+  MatF store_reward, store_term;
+  MatF x, x2, a, r, d, noise, mean, log_std, sigma, u, act, log_pi, sa, y, gq, g6, da;
+  const float gamma = 0.99f, alpha = 0.2f, tau = 0.005f;
+
+  HandUpdate() {
+    for (Net* n : {&q1, &q2})
+      for (auto* q : n->params()) critic_params.push_back(q);
+    for (Net* n : {&q1t, &q2t})
+      for (auto* q : n->params()) target_params.push_back(q);
+    critic_opt = std::make_unique<ag::nn::Adam<float>>(critic_params, ag::nn::AdamConfig{3e-4, 0.9, 0.999, 1e-8, 0});
+    store_obs = rand_mat(rng, kStore, kObs);
+    store_next = rand_mat(rng, kStore, kObs);
+    store_act = rand_mat(rng, kStore, kAct);
+    store_reward = rand_mat(rng, kStore, 1);
+    store_term = MatF::Zero(kStore, 1);
+    x.resize(kB, kObs), x2.resize(kB, kObs), a.resize(kB, kAct), r.resize(kB, 1), d.resize(kB, 1);
+    noise.resize(kB, kAct), sa.resize(kB, kObs + kAct), gq.resize(kB, 1), g6.resize(kB, 2 * kAct);
+  }
+
+  // The squashed Gaussian on the actor's output: act = tanh(mean + sigma * noise) and its log-density.
+  void policy_sample() {
+    for (Eigen::Index i = 0; i < noise.size(); ++i) noise(i) = static_cast<float>(rng.normal());
+    mean = actor.out.leftCols(kAct);
+    log_std = actor.out.rightCols(kAct).cwiseMax(-4.0f).cwiseMin(2.0f);
+    sigma = log_std.array().exp().matrix();
+    u = (mean.array() + sigma.array() * noise.array()).matrix();
+    act = u.array().tanh().matrix();
+    const float half_log_2pi = 0.5f * std::log(2.0f * 3.14159265f), log2 = std::log(2.0f);
+    log_pi = (-0.5f * noise.array().square() - log_std.array() - half_log_2pi -
+              2.0f * (log2 - u.array() - ((-2.0f * u.array()).max(0.0f) + (-2.0f * u.array().abs()).exp().log1p())))
+                 .matrix()
+                 .rowwise()
+                 .sum();
+  }
+
+  void run() {
+    // critic step
+    for (int i = 0; i < kB; ++i) {
+      const auto k = static_cast<Eigen::Index>(rng.uniform_int(kStore));
+      x.row(i) = store_obs.row(k);
+      x2.row(i) = store_next.row(k);
+      a.row(i) = store_act.row(k);
+      r(i, 0) = store_reward(k, 0);
+      d(i, 0) = store_term(k, 0);
+    }
+    actor.forward(x2);
+    policy_sample();
+    sa << x2, act;
+    q1t.forward(sa);
+    q2t.forward(sa);
+    y = (r.array() + gamma * (1.0f - d.array()) * (q1t.out.cwiseMin(q2t.out).array() - alpha * log_pi.array())).matrix();
+    sa << x, a;
+    for (Net* q : {&q1, &q2}) {
+      q->forward(sa);
+      gq = (2.0f / kB) * (q->out - y);
+      q->backward(sa, gq, /*with_weights=*/true, /*with_input=*/false);
+    }
+    critic_opt->step();
+    // actor step
+    actor.forward(x);
+    policy_sample();
+    sa << x, act;
+    q1.forward(sa);
+    q2.forward(sa);
+    da.setZero(kB, kAct);
+    for (Net* q : {&q1, &q2}) {
+      // d mean(alpha log_pi - min(q1, q2)) / dq: -1/B on the smaller critic's rows
+      const Net& other = q == &q1 ? q2 : q1;
+      gq = (q->out.array() <= other.out.array()).select(-1.0f / kB, MatF::Zero(kB, 1));
+      q->backward(sa, gq, /*with_weights=*/false, /*with_input=*/true);
+      da += q->din.rightCols(kAct);
+    }
+    // Through tanh, the reparameterisation and log_pi (Gaussian term and the tanh correction) to (mean, log sigma).
+    const auto du = (da.array() * (1.0f - act.array().square()) + (alpha / kB) * 2.0f * act.array()).eval();
+    g6.leftCols(kAct) = du.matrix();
+    const auto clamp_mask = (actor.out.rightCols(kAct).array() > -4.0f && actor.out.rightCols(kAct).array() < 2.0f);
+    g6.rightCols(kAct) = clamp_mask.select(du * sigma.array() * noise.array() - alpha / kB, 0.0f).matrix();
+    actor.backward(x, g6, /*with_weights=*/true, /*with_input=*/false);
+    actor_opt.step();
+    ag::nn::polyak_update(target_params, critic_params, tau);
+    benchmark::DoNotOptimize(actor.p[0].value.data());
+    benchmark::ClobberMemory();
+  }
+};
+
 void add_context() {
   benchmark::AddCustomContext("aerograd_native", AEROGRAD_NATIVE_BUILD ? "yes" : "no");
   ag::rl::SacAgent agent(ag::rl::SacConfig::paper(), 0);
@@ -121,13 +275,36 @@ void BM_SacUpdate(benchmark::State& state) {
   ag::bench::fill_buffer(agent.buffer(), 5000);
   ag::Rng rng(3);
   Floor floor(rng);
+  HandUpdate hand;
   for (int k = 0; k < 20; ++k) {
     agent.update();
     floor.run();
+    hand.run();
   }
-  ag::bench::tape_vs_floor(
-      state, [&] { agent.update(); }, [&] { floor.run(); }, /*manual_time=*/true);
+  // The three alternate in one loop, each in thread CPU time, so that the
+  // machine's drift during the run lands in all of them alike.
+  double tape_s = 0, floor_s = 0, hand_s = 0;
+  for (auto _ : state) {
+    const double t0 = ag::bench::thread_seconds();
+    agent.update();
+    const double t1 = ag::bench::thread_seconds();
+    floor.run();
+    const double t2 = ag::bench::thread_seconds();
+    hand.run();
+    const double t3 = ag::bench::thread_seconds();
+    tape_s += t1 - t0;
+    floor_s += t2 - t1;
+    hand_s += t3 - t2;
+    state.SetIterationTime(t1 - t0);
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["tape_us"] = 1e6 * tape_s / n;
+  state.counters["floor_us"] = 1e6 * floor_s / n;  // the 45 products alone
+  state.counters["hand_us"] = 1e6 * hand_s / n;    // the whole update by hand
+  state.counters["tape_over_floor"] = tape_s / floor_s;
+  state.counters["tape_over_hand"] = tape_s / hand_s;
   state.counters["floor_products"] = Floor::kProducts;
+  state.counters["xsmm"] = std::string_view(gemm::backend()) == "xsmm";
 }
 
 void BM_SacFloorProducts(benchmark::State& state) {

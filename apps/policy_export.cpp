@@ -234,6 +234,14 @@ CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, c
     c += " * compiler from fusing the two). */\n";
     c += "#define " + P + "_MADD(a, b, c) ((float)((double)(float)((a) * (b)) + (double)(c)))\n";
   }
+  c += "\n/* The loops over a group's outputs (r) are what the compiler turns into vector operations.\n";
+  c += " * GCC at -O3 unrolls them completely first and then keeps the accumulators as scalars, 8 times\n";
+  c += " * slower; 'GCC unroll 1' keeps each a loop, so -O2 and -O3 vectorise them alike. */\n";
+  c += "#if defined(__GNUC__) && !defined(__clang__)\n";
+  c += "#define " + P + "_VECTOR_LOOP _Pragma(\"GCC unroll 1\")\n";
+  c += "#else\n";
+  c += "#define " + P + "_VECTOR_LOOP\n";
+  c += "#endif\n";
   c += "\nconst float " + prefix + "_obs_scale[" + P + "_OBS_DIM] = {\n";
   append_array(c, net.obs_scale.data(), static_cast<long>(net.obs_scale.size()), 8, "  ");
   c += "};\n";
@@ -278,19 +286,19 @@ CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, c
       const std::string G = std::to_string(width);
       c += in_ + "const float *w = " + W + " + (" + first + ") * " + IN + ";\n";
       for (long l2 = 0; l2 < lanes; ++l2) c += in_ + "float v" + std::to_string(l2) + "[" + G + "];\n";
-      c += in_ + "for (r = 0; r < " + G + "; ++r) {\n";
+      c += in_ + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) {\n";
       for (long l2 = 0; l2 < lanes; ++l2) c += in_ + "  v" + std::to_string(l2) + "[r] = 0.0f;\n";
       c += in_ + "}\n";
       if (full > 0) {
         c += in_ + "for (j = 0; j < " + std::to_string(full) + "; j += " + std::to_string(lanes) + ") {\n";
         for (long l2 = 0; l2 < lanes; ++l2) {
           const std::string Lx = std::to_string(l2);
-          c += in_ + "  for (r = 0; r < " + G + "; ++r) v" + Lx + "[r] = " + P + "_MADD(w[(j + " + Lx + ") * " + G +
+          c += in_ + "  " + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) v" + Lx + "[r] = " + P + "_MADD(w[(j + " + Lx + ") * " + G +
                " + r], x[j + " + Lx + "], v" + Lx + "[r]);\n";
         }
         c += in_ + "}\n";
       }
-      c += in_ + "for (r = 0; r < " + G + "; ++r) {\n";
+      c += in_ + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) {\n";
       c += in_ + "  float s = " + lane_sum(lanes, "v", "[r]") + ";\n";
       if (full < in)
         c += in_ + "  for (j = " + std::to_string(full) + "; j < " + IN + "; ++j) s += w[j * " + G + " + r] * x[j];\n";

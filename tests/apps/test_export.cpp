@@ -43,13 +43,17 @@ struct Build {
 };
 
 // gcc for this machine; with -mfma too where the CPU has FMA (fmaf is then
-// one instruction, without it the multiply-adds run in double); and the
+// one instruction, without it the multiply-adds run in double), and so at
+// -O3, where the compiler's loop transformations differ; and the
 // cross build of docs/deploy.md for a Raspberry Pi 4 (Cortex-A72, AArch64),
 // run under qemu, where `bash scripts/setup.sh test` installs both.
 std::vector<Build> builds() {
   std::vector<Build> b = {{"gcc -O2", "gcc", kStrictFlags, ""}};
 #if defined(__x86_64__)
-  if (__builtin_cpu_supports("fma")) b.push_back({"gcc -O2 -mfma", "gcc", kStrictFlags + " -mfma", ""});
+  if (__builtin_cpu_supports("fma")) {
+    b.push_back({"gcc -O2 -mfma", "gcc", kStrictFlags + " -mfma", ""});
+    b.push_back({"gcc -O3 -mfma", "gcc", kStrictFlags + " -O3 -mfma", ""});  // the later -O3 wins
+  }
 #endif
   if (have("aarch64-linux-gnu-gcc") && have("qemu-aarch64"))
     b.push_back({"aarch64-linux-gnu-gcc -mcpu=cortex-a72 (qemu)", "aarch64-linux-gnu-gcc",
@@ -240,6 +244,40 @@ TEST(ExportLatencyBench, BuildsAndReportsATimePerDecision) {
   EXPECT_GT(ns, 0.0) << out;
   EXPECT_NE(out.find("2000 calls"), std::string::npos) << out;
   EXPECT_EQ(shell(shell_quote(exe.string()) + " 0 2>/dev/null"), 2);
+}
+
+// What a user's build does with the code: at -O2 and at -O3 the multiply-adds of
+// the 128-wide layers become vector instructions (vfmadd...ps), outnumbering
+// the scalar ones (vfmadd...ss) of the narrow output layer. Without the
+// VECTOR_LOOP pragma, GCC 12 at -O3 unrolled the group loops completely and
+// kept their sums as scalars: 8 vector and 136 scalar multiply-adds.
+TEST(ExportVectorises, AtO2AndAtO3) {
+#if !defined(__x86_64__)
+  GTEST_SKIP() << "counts x86-64 instructions";
+#else
+  const Scratch s(current_test_name());
+  ASSERT_EQ(train_into(s, "run", train_args("sac", "paper", {}, "300")).exit_code, 0);
+  ASSERT_EQ(s.run({"export", "--run", "run", "--out", "policy_c"}).exit_code, 0);
+  const fs::path dir = s.work() / "policy_c";
+  for (const std::string level : {"-O2", "-O3"}) {
+    const fs::path as = s.work() / ("policy" + level + ".s");
+    ASSERT_EQ(shell("gcc -std=c99 " + level + " -march=x86-64-v3 -S -I" + shell_quote(dir.string()) + " " +
+                    shell_quote((dir / "policy.c").string()) + " -o " + shell_quote(as.string())),
+              0);
+    std::istringstream lines(read_file(as));
+    long packed = 0, scalar = 0;
+    for (std::string line; std::getline(lines, line);) {
+      const auto at = line.find("vfmadd");
+      if (at == std::string::npos) continue;
+      const auto end = line.find_first_of(" \t", at);
+      const std::string op = line.substr(at, end - at);
+      if (op.size() > 2 && op.compare(op.size() - 2, 2, "ps") == 0) ++packed;
+      if (op.size() > 2 && op.compare(op.size() - 2, 2, "ss") == 0) ++scalar;
+    }
+    EXPECT_GT(packed, scalar) << level << ": " << packed << " vector and " << scalar << " scalar multiply-adds";
+    EXPECT_GT(packed, 0) << level;
+  }
+#endif
 }
 
 // Bad input: exit 2, a message naming the value, and nothing written.

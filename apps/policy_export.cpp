@@ -246,24 +246,28 @@ CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, c
   append_array(c, net.obs_scale.data(), static_cast<long>(net.obs_scale.size()), 8, "  ");
   c += "};\n";
   // Weights in groups of kGroup outputs: for each input j, the group's
-  // weights of j side by side, so that a group's sums advance as vectors.
+  // weights of j side by side, so that a group's sums advance as vectors
+  // (one vector per lane, across the group's outputs).
   for (std::size_t l = 0; l < net.layers.size(); ++l) {
     const PolicyLayer& layer = net.layers[l];
     const long in = layer.weight.rows(), out = layer.weight.cols();
     const std::string L = std::to_string(l);
     c += "\n/* layer " + L + ": " + std::to_string(in) + " -> " + std::to_string(out) + ", " +
          activation_comment(layer.activation) + ". The weight of input j for output o is at\n";
-    c += " * (o - o % " + std::to_string(kGroup) + ") * " + std::to_string(in) + " + j * g + o % " +
-         std::to_string(kGroup) + ", g the size of o's group of outputs (" + std::to_string(kGroup) +
-         ", the last one\n * the rest). */\n";
+    c += " * (o - o % " + std::to_string(kGroup) + ") * " + std::to_string(in) + " + j * " + std::to_string(kGroup) +
+         " + o % " + std::to_string(kGroup) + " in the groups of " + std::to_string(kGroup) +
+         " outputs, and at o * " + std::to_string(in) + " + j for the\n * outputs after the last such group. */\n";
     c += "static const float " + prefix + "_w" + L + "[" + std::to_string(in * out) + "] = {\n";
     std::vector<float> flat;
     flat.reserve(static_cast<std::size_t>(in * out));
-    for (long first = 0; first < out; first += kGroup) {
-      const long width = std::min<long>(kGroup, out - first);
+    const long full_groups = out / kGroup * kGroup;
+    for (long first = 0; first < full_groups; first += kGroup)
       for (long j = 0; j < in; ++j)
-        for (long r = 0; r < width; ++r) flat.push_back(layer.weight(j, first + r));
-    }
+        for (long r = 0; r < kGroup; ++r) flat.push_back(layer.weight(j, first + r));
+    // The outputs after the last full group (an output head of 3, say): each
+    // output's weights in input order, so that its lanes advance as one vector.
+    for (long o = full_groups; o < out; ++o)
+      for (long j = 0; j < in; ++j) flat.push_back(layer.weight(j, o));
     append_array(c, flat.data(), static_cast<long>(flat.size()), 8, "  ");
     c += "};\n";
     c += "static const float " + prefix + "_b" + L + "[" + std::to_string(out) + "] = {\n";
@@ -278,7 +282,7 @@ CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, c
     const std::string W = prefix + "_w" + L, B = prefix + "_b" + L;
     const long groups = out / kGroup, rest = out % kGroup;
     c += "\nstatic void " + prefix + "_layer" + L + "(const float x[" + IN + "], float y[" + OUT + "]) {\n";
-    c += std::string("  int j, r") + (groups > 0 ? ", o" : "") + ";\n";
+    c += std::string("  int j, r") + (groups > 0 ? ", o" : "") + (rest > 0 ? ", l" : "") + ";\n";
     // A group of `width` outputs from output `first` (a C expression). v<l>[r]
     // is lane l of output first + r: the sum over inputs l, l + lanes, ...
     // Output by output, the same operations as Eigen's kernel.
@@ -312,8 +316,33 @@ CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, c
       c += "  }\n";
     }
     if (rest > 0) {
+      // Fewer outputs than a group: a vector across the group's outputs
+      // would be mostly empty, so each output's lanes advance as one vector
+      // instead (v[r][l]: lane l of output first + r), its weights in input
+      // order. Output by output, the same operations as emit_group's.
+      const std::string first = std::to_string(groups * kGroup), R = std::to_string(rest),
+                        LN = std::to_string(lanes);
       c += "  {\n";
-      emit_group(rest, std::to_string(groups * kGroup), "    ");
+      c += "    const float *w = " + W + " + " + first + " * " + IN + ";\n";
+      c += "    float v[" + R + "][" + LN + "];\n";
+      c += "    for (r = 0; r < " + R + "; ++r) {\n";
+      c += "      " + P + "_VECTOR_LOOP for (l = 0; l < " + LN + "; ++l) v[r][l] = 0.0f;\n";
+      c += "    }\n";
+      if (full > 0) {
+        c += "    for (j = 0; j < " + std::to_string(full) + "; j += " + LN + ") {\n";
+        c += "      for (r = 0; r < " + R + "; ++r) {\n";
+        c += "        " + P + "_VECTOR_LOOP for (l = 0; l < " + LN + "; ++l) v[r][l] = " + P + "_MADD(w[r * " + IN +
+             " + j + l], x[j + l], v[r][l]);\n";
+        c += "      }\n";
+        c += "    }\n";
+      }
+      c += "    for (r = 0; r < " + R + "; ++r) {\n";
+      c += "      float s = " + lane_sum(lanes, "v[r][", "]") + ";\n";
+      if (full < in)
+        c += "      for (j = " + std::to_string(full) + "; j < " + IN + "; ++j) s += w[r * " + IN + " + j] * x[j];\n";
+      c += "      s += " + B + "[" + first + " + r];\n";
+      c += "      y[" + first + " + r] = " + activate(layer.activation, "s") + ";\n";
+      c += "    }\n";
       c += "  }\n";
     }
     if (full == 0 || full == in) c += "  (void)j;\n";

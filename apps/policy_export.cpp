@@ -283,43 +283,40 @@ CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, c
     const long groups = out / kGroup, rest = out % kGroup;
     c += "\nstatic void " + prefix + "_layer" + L + "(const float x[" + IN + "], float y[" + OUT + "]) {\n";
     c += std::string("  int j, r") + (groups > 0 ? ", o" : "") + (rest > 0 ? ", l" : "") + ";\n";
-    // A group of `width` outputs from output `first` (a C expression). v<l>[r]
-    // is lane l of output first + r: the sum over inputs l, l + lanes, ...
-    // Output by output, the same operations as Eigen's kernel.
-    auto emit_group = [&](long width, const std::string& first, const std::string& in_) {
-      const std::string G = std::to_string(width);
-      c += in_ + "const float *w = " + W + " + (" + first + ") * " + IN + ";\n";
-      for (long l2 = 0; l2 < lanes; ++l2) c += in_ + "float v" + std::to_string(l2) + "[" + G + "];\n";
-      c += in_ + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) {\n";
-      for (long l2 = 0; l2 < lanes; ++l2) c += in_ + "  v" + std::to_string(l2) + "[r] = 0.0f;\n";
-      c += in_ + "}\n";
+    if (groups > 0) {
+      // Groups of kGroup outputs from output o. v<l>[r] is lane l of output
+      // o + r: the sum over inputs l, l + lanes, ... Output by output, the
+      // same operations as Eigen's kernel.
+      const std::string G = std::to_string(kGroup);
+      c += "  for (o = 0; o < " + std::to_string(groups * kGroup) + "; o += " + G + ") {\n";
+      c += "    const float *w = " + W + " + (o) * " + IN + ";\n";
+      for (long l2 = 0; l2 < lanes; ++l2) c += "    float v" + std::to_string(l2) + "[" + G + "];\n";
+      c += "    " + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) {\n";
+      for (long l2 = 0; l2 < lanes; ++l2) c += "      v" + std::to_string(l2) + "[r] = 0.0f;\n";
+      c += "    }\n";
       if (full > 0) {
-        c += in_ + "for (j = 0; j < " + std::to_string(full) + "; j += " + std::to_string(lanes) + ") {\n";
+        c += "    for (j = 0; j < " + std::to_string(full) + "; j += " + std::to_string(lanes) + ") {\n";
         for (long l2 = 0; l2 < lanes; ++l2) {
           const std::string Lx = std::to_string(l2);
-          c += in_ + "  " + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) v" + Lx + "[r] = " + P + "_MADD(w[(j + " + Lx + ") * " + G +
-               " + r], x[j + " + Lx + "], v" + Lx + "[r]);\n";
+          c += "      " + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) v" + Lx + "[r] = " + P + "_MADD(w[(j + " +
+               Lx + ") * " + G + " + r], x[j + " + Lx + "], v" + Lx + "[r]);\n";
         }
-        c += in_ + "}\n";
+        c += "    }\n";
       }
-      c += in_ + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) {\n";
-      c += in_ + "  float s = " + lane_sum(lanes, "v", "[r]") + ";\n";
+      c += "    " + P + "_VECTOR_LOOP for (r = 0; r < " + G + "; ++r) {\n";
+      c += "      float s = " + lane_sum(lanes, "v", "[r]") + ";\n";
       if (full < in)
-        c += in_ + "  for (j = " + std::to_string(full) + "; j < " + IN + "; ++j) s += w[j * " + G + " + r] * x[j];\n";
-      c += in_ + "  s += " + B + "[" + first + " + r];\n";
-      c += in_ + "  y[" + first + " + r] = " + activate(layer.activation, "s") + ";\n";
-      c += in_ + "}\n";
-    };
-    if (groups > 0) {
-      c += "  for (o = 0; o < " + std::to_string(groups * kGroup) + "; o += " + std::to_string(kGroup) + ") {\n";
-      emit_group(kGroup, "o", "    ");
+        c += "      for (j = " + std::to_string(full) + "; j < " + IN + "; ++j) s += w[j * " + G + " + r] * x[j];\n";
+      c += "      s += " + B + "[o + r];\n";
+      c += "      y[o + r] = " + activate(layer.activation, "s") + ";\n";
+      c += "    }\n";
       c += "  }\n";
     }
     if (rest > 0) {
       // Fewer outputs than a group: a vector across the group's outputs
       // would be mostly empty, so each output's lanes advance as one vector
       // instead (v[r][l]: lane l of output first + r), its weights in input
-      // order. Output by output, the same operations as emit_group's.
+      // order. Output by output, the same operations as the groups'.
       const std::string first = std::to_string(groups * kGroup), R = std::to_string(rest),
                         LN = std::to_string(lanes);
       c += "  {\n";

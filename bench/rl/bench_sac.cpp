@@ -24,7 +24,6 @@
 #include <cmath>
 #include <memory>
 #include <string>
-#include <string_view>
 #include <vector>
 
 namespace {
@@ -281,30 +280,10 @@ void BM_SacUpdate(benchmark::State& state) {
     floor.run();
     hand.run();
   }
-  // The three alternate in one loop, each in thread CPU time, so that the
-  // machine's drift during the run lands in all of them alike.
-  double tape_s = 0, floor_s = 0, hand_s = 0;
-  for (auto _ : state) {
-    const double t0 = ag::bench::thread_seconds();
-    agent.update();
-    const double t1 = ag::bench::thread_seconds();
-    floor.run();
-    const double t2 = ag::bench::thread_seconds();
-    hand.run();
-    const double t3 = ag::bench::thread_seconds();
-    tape_s += t1 - t0;
-    floor_s += t2 - t1;
-    hand_s += t3 - t2;
-    state.SetIterationTime(t1 - t0);
-  }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["tape_us"] = 1e6 * tape_s / n;
-  state.counters["floor_us"] = 1e6 * floor_s / n;  // the 45 products alone
-  state.counters["hand_us"] = 1e6 * hand_s / n;    // the whole update by hand
-  state.counters["tape_over_floor"] = tape_s / floor_s;
-  state.counters["tape_over_hand"] = tape_s / hand_s;
+  // floor_us is the 45 products alone, hand_us the whole update by hand.
+  ag::bench::tape_vs_floor(
+      state, [&] { agent.update(); }, [&] { floor.run(); }, /*manual_time=*/true, [&] { hand.run(); });
   state.counters["floor_products"] = Floor::kProducts;
-  state.counters["xsmm"] = std::string_view(gemm::backend()) == "xsmm";
 }
 
 void BM_SacFloorProducts(benchmark::State& state) {

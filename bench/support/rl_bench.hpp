@@ -12,8 +12,10 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstddef>
 #include <ctime>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 namespace ag::bench {
@@ -28,10 +30,14 @@ inline double thread_seconds() {
 
 // Runs `tape` and `floor` alternately in one loop and reports both and their
 // ratio as counters (robust to the machine's drift during the run). With
-// `manual_time`, the benchmark's own time is the tape's.
-template <class Tape, class Floor>
-void tape_vs_floor(benchmark::State& state, Tape&& tape, Floor&& floor, bool manual_time = false) {
-  double tape_s = 0, floor_s = 0;
+// `manual_time`, the benchmark's own time is the tape's. A `hand` floor (the
+// whole update written by hand, where `floor` is its products alone) runs in
+// the same loop too: hand_us and tape_over_hand.
+template <class Tape, class Floor, class Hand = std::nullptr_t>
+void tape_vs_floor(benchmark::State& state, Tape&& tape, Floor&& floor, bool manual_time = false,
+                   Hand&& hand = nullptr) {
+  constexpr bool with_hand = !std::is_null_pointer_v<std::decay_t<Hand>>;
+  double tape_s = 0, floor_s = 0, hand_s = 0;
   for (auto _ : state) {
     const double t0 = thread_seconds();
     tape();
@@ -40,12 +46,20 @@ void tape_vs_floor(benchmark::State& state, Tape&& tape, Floor&& floor, bool man
     const double t2 = thread_seconds();
     tape_s += t1 - t0;
     floor_s += t2 - t1;
+    if constexpr (with_hand) {
+      hand();
+      hand_s += thread_seconds() - t2;
+    }
     if (manual_time) state.SetIterationTime(t1 - t0);
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["tape_us"] = 1e6 * tape_s / n;
   state.counters["floor_us"] = 1e6 * floor_s / n;
   state.counters["tape_over_floor"] = tape_s / floor_s;
+  if constexpr (with_hand) {
+    state.counters["hand_us"] = 1e6 * hand_s / n;
+    state.counters["tape_over_hand"] = tape_s / hand_s;
+  }
   state.counters["xsmm"] = std::string_view(gemm::backend()) == "xsmm";  // both sides' products
 }
 

@@ -300,7 +300,7 @@ struct Algorithm {
   std::function<nlohmann::json(bool paper)> preset;
   std::function<nlohmann::json(const nlohmann::json&)> resolved;  // parsed, validated, every key present
   std::function<std::vector<MemoryPart>(const nlohmann::json&)> memory;
-  std::function<std::unique_ptr<rl::Agent>(const nlohmann::json&, std::uint64_t seed)> make;
+  std::function<std::unique_ptr<rl::Agent>(const nlohmann::json&, std::uint64_t seed, const env::EnvConfig&)> make;
 };
 
 template <class Config, class AgentType>
@@ -310,8 +310,17 @@ Algorithm algorithm(const char* name, env::DroneGymEnv::Actions actions) {
           [](bool paper) { return config_json(paper ? Config::paper() : Config::tuned()); },
           [name](const nlohmann::json& j) { return config_json(parse_config<Config>(j, name)); },
           [name](const nlohmann::json& j) { return memory_parts(parse_config<Config>(j, name)); },
-          [name, actions](const nlohmann::json& j, std::uint64_t seed) -> std::unique_ptr<rl::Agent> {
-            return std::make_unique<AgentType>(parse_config<Config>(j, name), env::DroneGymEnv::observation_box(),
+          [name, actions](const nlohmann::json& j, std::uint64_t seed,
+                          const env::EnvConfig& env) -> std::unique_ptr<rl::Agent> {
+            Config config = parse_config<Config>(j, name);
+            // An obs_scale of the contract's 16 values leaves the tilted rays'
+            // readings as they are (factor 1, as the horizontal rays' in the
+            // tuned presets): the presets serve either sensor set.
+            if constexpr (requires { config.obs_scale; }) {
+              if (env.tilted_rays && config.obs_scale.size() == static_cast<std::size_t>(env::kObsDim))
+                config.obs_scale.resize(static_cast<std::size_t>(env::kTiltedObsDim), 1.0);
+            }
+            return std::make_unique<AgentType>(config, env::DroneGymEnv::observation_box(env),
                                                env::DroneGymEnv::action_space_of(actions), seed);
           }};
 }
@@ -522,9 +531,10 @@ nlohmann::json resolved_algo_config(const std::string& algo, const nlohmann::jso
   return find_algorithm(algo).resolved(config);
 }
 
-std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed) {
+std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed,
+                                      const env::EnvConfig& env) {
   check_agent_memory(algo, config);  // a refusal naming the field, not std::bad_alloc or the OOM killer
-  return find_algorithm(algo).make(config, seed);
+  return find_algorithm(algo).make(config, seed, env);
 }
 
 }  // namespace ag::apps

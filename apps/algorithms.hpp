@@ -78,7 +78,9 @@ nlohmann::json resolved_algo_config(const std::string& algo, const nlohmann::jso
 
 // Parses and validates the configuration (std::invalid_argument naming the
 // field on a bad value) and builds the agent for the drone's spaces
-// (env/drone_gym.hpp: the 16 observations, drone_actions(algo)).
-std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed);
+// (env/drone_gym.hpp: the observation of `env`, 16 values or 24 with
+// tilted_rays; drone_actions(algo)).
+std::unique_ptr<rl::Agent> make_agent(const std::string& algo, const nlohmann::json& config, std::uint64_t seed,
+                                      const env::EnvConfig& env = {});
 
 }  // namespace ag::apps

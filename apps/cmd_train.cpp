@@ -19,6 +19,7 @@ struct EnvOptions {
   int max_steps = 400;
   std::string dynamics = "point_mass";
   bool velocity_setpoint_only = false;
+  bool tilted_rays = false;
 };
 
 void add_env_options(CLI::App* cmd, EnvOptions& o) {
@@ -41,6 +42,9 @@ void add_env_options(CLI::App* cmd, EnvOptions& o) {
   cmd->add_flag("--velocity-setpoint-only", o.velocity_setpoint_only,
                 "With --dynamics quadrotor: the flight controller gets the velocity setpoint alone, without the "
                 "mapping's acceleration feed-forward");
+  cmd->add_flag("--tilted-rays", o.tilted_rays,
+                "Beyond the paper's sensors: 8 more rays at 45 degrees above and below the horizontal, their "
+                "readings appended to the observation (24 values; docs/safety.md)");
 }
 
 env::EnvConfig env_config(const EnvOptions& o) {
@@ -55,6 +59,7 @@ env::EnvConfig env_config(const EnvOptions& o) {
     throw std::invalid_argument("--velocity-setpoint-only: only with --dynamics quadrotor (the point mass has no "
                                 "flight controller)");
   c.velocity_setpoint_only = o.velocity_setpoint_only;
+  c.tilted_rays = o.tilted_rays;
   c.validate();
   return c;
 }
@@ -212,7 +217,11 @@ void register_eval(CLI::App& app) {
     spec.seed = source.seed;
     spec.steps = 0;
     spec.train_env = source.train_env;
+    if (o->env.tilted_rays && !source.train_env.tilted_rays)
+      throw std::invalid_argument("--tilted-rays: " + o->run + " was trained without the tilted rays (its policy "
+                                  "observes 16 values)");
     spec.eval_env = env_config(o->env);
+    spec.eval_env.tilted_rays = source.train_env.tilted_rays;  // the run's sensors, with or without the flag
     spec.eval_every = 0;
     spec.eval_episodes = o->episodes;
     spec.trajectories = std::min(o->trajectories, o->episodes);

@@ -56,6 +56,29 @@ double wall_read(const env::Vec3& p, int axis, double sign, const Readings& r) {
   return best;
 }
 
+// The smallest reading any tilted ray takes of what was hit at p: obstacle c
+// (wall_axis < 0), or the wall at coordinate wall_axis = wall_sign * 5; or
+// infinity.
+double tilted_read(const env::Vec3& p, const std::vector<env::Vec3>& obstacles, double radius, const env::Vec3* c,
+                   int wall_axis, double wall_sign) {
+  double all[env::kNumTiltedRays], walls[env::kNumTiltedRays], own[env::kNumTiltedRays];
+  env::tilted_ray_readings(p, obstacles, radius, all);
+  env::tilted_ray_readings(p, {}, radius, walls);
+  if (c) env::tilted_ray_readings(p, {*c}, radius, own);
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < env::kNumTiltedRays; ++k) {
+    if (c) {
+      if (own[k] < walls[k] && own[k] == all[k]) best = std::min(best, own[k]);
+      continue;
+    }
+    const double d = env::tilted_ray_direction(k)(wall_axis);
+    if (d * wall_sign <= 0) continue;
+    const double t = d > 0 ? (env::kArenaHalf - p(wall_axis)) / d : (-env::kArenaHalf - p(wall_axis)) / d;
+    if (t < env::kRayRange && t == walls[k] && all[k] == walls[k]) best = std::min(best, t);
+  }
+  return best;
+}
+
 }  // namespace
 
 std::string_view to_string(CrashKind kind) {
@@ -150,13 +173,21 @@ CrashAnalysis analyse_crash(const std::vector<env::Vec3>& path, const std::vecto
     if (std::isfinite(hit)) a.ever_read = true;
     if (!in_window) continue;
     for (double x : r.all) a.closest_ray_m = std::min(a.closest_ray_m, x);
+    // The speed the drone had at that observation: its step there.
+    const double speed = t > 0 ? (q - path[static_cast<std::size_t>(t - 1)]).norm() / env::kDt : 0.0;
+    const double braking = speed * speed / (2 * kBrakeDeceleration);
     if (std::isfinite(hit)) {
       ++a.reads;
       farthest = std::max(farthest, hit);
-      // The speed the drone had at that observation: its step there.
-      const double speed = t > 0 ? (q - path[static_cast<std::size_t>(t - 1)]).norm() / env::kDt : 0.0;
-      a.warning_margin_m = std::max(a.warning_margin_m, hit - speed * speed / (2 * kBrakeDeceleration));
+      a.warning_margin_m = std::max(a.warning_margin_m, hit - braking);
     }
+    const double tilted = tilted_read(
+        q, obstacles, radius, a.kind == CrashKind::obstacle ? &obstacles[static_cast<std::size_t>(a.obstacle)] : nullptr,
+        wall_axis, wall_sign);
+    // Each ray that reads it is a warning: the farthest one counts.
+    const double best = std::isfinite(hit) && std::isfinite(tilted) ? std::max(hit, tilted)
+                                                                     : (std::isfinite(hit) ? hit : tilted);
+    if (std::isfinite(best)) a.tilted_warning_margin_m = std::max(a.tilted_warning_margin_m, best - braking);
   }
   if (farthest >= 0) a.warning_m = farthest;
 

@@ -62,6 +62,13 @@ struct CrashAnalysis {
   int in_plane = 0;
   int window_size = 0;
   CrashCategory category = CrashCategory::seen_in_time;
+  // The same margin had the drone carried the tilted rays too
+  // (EnvConfig::tilted_rays, docs/safety.md): the largest (reading - braking
+  // distance) over the window's readings of what was hit by any of the 8
+  // horizontal and 8 tilted rays; -infinity when none read it. >= 0: it
+  // would have been read in time.
+  double tilted_warning_margin_m = -std::numeric_limits<double>::infinity();
+  bool tilted_in_time() const { return tilted_warning_margin_m >= 0; }
 };
 
 // `path`: the positions from the reset (index 0) to the step that crashed

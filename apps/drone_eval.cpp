@@ -33,14 +33,14 @@ std::vector<EvalEpisode> evaluate_policy(const env::EnvPolicy& policy, const env
   return out;
 }
 
-env::Vec3 drone_action(rl::Agent& agent, const env::Observation& obs) {
+env::Vec3 drone_action(rl::Agent& agent, const Eigen::Ref<const Eigen::VectorXd>& obs) {
   const auto actions = agent.action_space().is_discrete() ? env::DroneGymEnv::Actions::discrete
                                                           : env::DroneGymEnv::Actions::continuous;
   return env::DroneGymEnv::drone_action(agent.act_deterministic(obs), actions);
 }
 
 env::EnvPolicy deterministic_policy(rl::Agent& agent) {
-  return [&agent](const env::DroneEnv& e) { return drone_action(agent, e.observation()); };
+  return [&agent](const env::DroneEnv& e) { return drone_action(agent, e.policy_observation()); };
 }
 
 EvalSummary summarize(const std::vector<EvalEpisode>& episodes) {

@@ -39,7 +39,7 @@ std::vector<EvalEpisode> evaluate_policy(const env::EnvPolicy& policy, const env
 // The agent's deterministic action for a drone observation, as the drone's
 // u (act_deterministic through env/drone_gym.hpp: a discrete agent's index
 // as its u in {-1, 0, 1}^3).
-env::Vec3 drone_action(rl::Agent& agent, const env::Observation& obs);
+env::Vec3 drone_action(rl::Agent& agent, const Eigen::Ref<const Eigen::VectorXd>& obs);
 
 // The agent's deterministic policy on the drone: drone_action on the observation.
 env::EnvPolicy deterministic_policy(rl::Agent& agent);

@@ -17,8 +17,8 @@
 namespace ag::apps {
 namespace {
 
-std::vector<float> scale_factors(const std::vector<double>& factors) {
-  std::vector<float> f(static_cast<std::size_t>(env::kObsDim), 1.0f);
+std::vector<float> scale_factors(const std::vector<double>& factors, int obs_dim) {
+  std::vector<float> f(static_cast<std::size_t>(obs_dim), 1.0f);
   // ObsScale multiplies by the factor cast to float: the same numbers here.
   for (std::size_t j = 0; j < factors.size() && j < f.size(); ++j) f[j] = static_cast<float>(factors[j]);
   return f;
@@ -121,8 +121,9 @@ PolicyNetwork policy_network(rl::Agent& agent) {
 #else
   net.fused = false;
 #endif
+  const int obs_dim = static_cast<int>(agent.observation_space().shape().at(0));
   if (auto* sac = dynamic_cast<rl::SacAgent*>(&agent)) {
-    net.obs_scale = scale_factors(sac->config().obs_scale);
+    net.obs_scale = scale_factors(sac->config().obs_scale, obs_dim);
     net.layers = layers_of(sac->actor());
     // The actor's output is [mean, log sigma]: the deterministic action is
     // tanh of the mean, so only the mean's columns are kept.
@@ -131,15 +132,15 @@ PolicyNetwork policy_network(rl::Agent& agent) {
     last.bias = Mat<float>(last.bias.leftCols(env::kActDim));
     net.head = PolicyHead::tanh;
   } else if (auto* td3 = dynamic_cast<rl::Td3Agent*>(&agent)) {
-    net.obs_scale = scale_factors(td3->config().obs_scale);
+    net.obs_scale = scale_factors(td3->config().obs_scale, obs_dim);
     net.layers = layers_of(td3->actor());
     net.head = PolicyHead::identity;
   } else if (auto* ppo = dynamic_cast<rl::PpoAgent*>(&agent)) {
-    net.obs_scale = scale_factors({});
+    net.obs_scale = scale_factors({}, obs_dim);
     net.layers = layers_of(ppo->actor());
     net.head = PolicyHead::clip;
   } else if (auto* dqn = dynamic_cast<rl::DqnAgent*>(&agent)) {
-    net.obs_scale = scale_factors(dqn->config().obs_scale);
+    net.obs_scale = scale_factors(dqn->config().obs_scale, obs_dim);
     net.layers = layers_of(dqn->q_network());
     net.head = PolicyHead::argmax;
     net.argmax_first = dqn->config().dueling ? 1 : 0;
@@ -159,35 +160,52 @@ bool valid_c_prefix(const std::string& prefix) {
 namespace {
 
 // The shield of env/shield.cpp in C99, operation for operation, in double.
-std::string c_shield(const std::string& prefix, const std::string& P) {
+std::string c_shield(const std::string& prefix, const std::string& P, bool tilted) {
   const std::string S = prefix + "_shield";
+  // With the tilted rays (a policy of 24 observations) their 8 directions
+  // too, their free distances from obs[16..23] (env/shield.cpp does the same).
+  const std::string N = tilted ? "18" : "10";
   std::string c;
   c += "\n/* The map-free shield of docs/safety.md (env/shield.cpp in the library): for each sensed\n";
-  c += " * direction e (the 8 rays; up, down) with free distance d, the speed towards it after the step\n";
+  c += std::string(" * direction e (the 8 rays; up, down") + (tilted ? "; the 8 tilted rays" : "") +
+       ") with free distance d, the speed towards it after the step\n";
   c += " * must let the drone stop 0.1 m short at 2 m/s^2: e . u <= b = (s_max(d) / 0.95 - e . v) / 0.1,\n";
   c += " * s_max(d) = sqrt(0.1^2 + 4 (d - 0.1)) - 0.1. Outside: cyclic projection onto the violated\n";
   c += " * half-spaces and the box, or full braking, whichever violates least, never worse than u. */\n";
-  c += "static const double " + S + "_dir[10][3] = {\n";
+  c += "static const double " + S + "_dir[" + N + "][3] = {\n";
   c += "  {1, 0, 0}, {0.70710678118654752440, 0.70710678118654752440, 0}, {0, 1, 0},\n";
   c += "  {-0.70710678118654752440, 0.70710678118654752440, 0}, {-1, 0, 0},\n";
   c += "  {-0.70710678118654752440, -0.70710678118654752440, 0}, {0, -1, 0},\n";
-  c += "  {0.70710678118654752440, -0.70710678118654752440, 0}, {0, 0, 1}, {0, 0, -1}};\n";
+  c += "  {0.70710678118654752440, -0.70710678118654752440, 0}, {0, 0, 1}, {0, 0, -1}";
+  if (tilted) {
+    const char* sd = "0.70710678118654752440";
+    for (int k = 0; k < env::kNumTiltedRays; ++k) {
+      const env::Vec3& d = env::tilted_ray_direction(k);
+      auto comp = [&](double x) { return x == 0 ? std::string("0") : (x < 0 ? "-" : "") + std::string(sd); };
+      c += std::string(",") + (k % 2 == 0 ? "\n " : "") + " {" + comp(d.x()) + ", " + comp(d.y()) + ", " + comp(d.z()) + "}";
+    }
+  }
+  c += "};\n";
   c += "\nstatic double " + S + "_clip(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }\n";
   c += "\nstatic double " + S + "_dot(int k, const double u[3]) {\n";
   c += "  return " + S + "_dir[k][0] * u[0] + " + S + "_dir[k][1] * u[1] + " + S + "_dir[k][2] * u[2];\n}\n";
-  c += "\nstatic double " + S + "_violation(const double bound[10], const double u[3]) {\n";
+  c += "\nstatic double " + S + "_violation(const double bound[" + N + "], const double u[3]) {\n";
   c += "  double c[3], worst = -HUGE_VAL;\n  int k;\n";
   c += "  for (k = 0; k < 3; ++k) c[k] = " + S + "_clip(u[k]);\n";
-  c += "  for (k = 0; k < 10; ++k) {\n";
+  c += "  for (k = 0; k < " + N + "; ++k) {\n";
   c += "    const double d = " + S + "_dot(k, c) - bound[k];\n";
   c += "    if (d > worst) worst = d;\n  }\n  return worst;\n}\n";
   c += "\nint " + S + "(const float obs[" + P + "_OBS_DIM], float altitude, float action[" + P + "_ACTION_DIM]) {\n";
   c += "  const double a = 2.0, dt = 0.05, margin = 0.1, inside = 1e-12;\n";
-  c += "  double v[3], u[3], w[3], brake[3], bound[10], given, projected, braking;\n";
+  c += "  double v[3], u[3], w[3], brake[3], bound[" + N + "], given, projected, braking;\n";
   c += "  const double *best;\n  int i, k, sweep;\n";
   c += "  for (i = 0; i < 3; ++i) {\n    v[i] = (double)obs[3 + i] * 3.0;\n    u[i] = action[i];\n  }\n";
-  c += "  for (k = 0; k < 10; ++k) {\n";
-  c += "    const double free_m = k < 8 ? (double)obs[8 + k] * 3.0 : (k == 8 ? 5.0 - altitude : altitude + 5.0);\n";
+  c += "  for (k = 0; k < " + N + "; ++k) {\n";
+  if (tilted)
+    c += "    const double free_m = k < 8 ? (double)obs[8 + k] * 3.0 : (k == 8 ? 5.0 - altitude : (k == 9 ? altitude + "
+         "5.0 : (double)obs[6 + k] * 3.0));\n";
+  else
+    c += "    const double free_m = k < 8 ? (double)obs[8 + k] * 3.0 : (k == 8 ? 5.0 - altitude : altitude + 5.0);\n";
   c += "    const double room = free_m - margin;\n";
   c += "    const double s_max = room > 0 ? sqrt(a * dt * a * dt + 2 * a * room) - a * dt : 0.0;\n";
   c += "    bound[k] = (s_max / (1.0 - 0.05) - " + S + "_dot(k, v)) / (2.0 * dt);\n  }\n";
@@ -195,7 +213,7 @@ std::string c_shield(const std::string& prefix, const std::string& P) {
   c += "  if (!(given > 0)) return 0; /* inside the envelope (or not a number): as it is */\n";
   c += "  for (i = 0; i < 3; ++i) w[i] = " + S + "_clip(u[i]);\n";
   c += "  for (sweep = 0; sweep < 20 && " + S + "_violation(bound, w) > inside; ++sweep) {\n";
-  c += "    for (k = 0; k < 10; ++k) {\n";
+  c += "    for (k = 0; k < " + N + "; ++k) {\n";
   c += "      const double over = " + S + "_dot(k, w) - bound[k];\n";
   c += "      if (over > 0)\n        for (i = 0; i < 3; ++i) w[i] -= over * " + S + "_dir[k][i];\n    }\n";
   c += "    for (i = 0; i < 3; ++i) w[i] = " + S + "_clip(w[i]);\n  }\n";
@@ -250,7 +268,7 @@ CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, c
   h += " * scale of the run's preset (" + prefix + "_obs_scale) is applied inside. */\n";
   h += "#ifndef " + P + "_H\n#define " + P + "_H\n\n";
   h += "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n";
-  h += "#define " + P + "_OBS_DIM " + std::to_string(env::kObsDim) + "\n";
+  h += "#define " + P + "_OBS_DIM " + std::to_string(net.obs_scale.size()) + "\n";
   h += "#define " + P + "_ACTION_DIM " + std::to_string(env::kActDim) + "\n";
   h += "#define " + P + "_OUTPUT_DIM " + std::to_string(out_dim) + " /* values " + prefix + "_network writes */\n";
   h += "#define " + P + "_DISCRETE " + std::string(discrete ? "1" : "0") + "\n";
@@ -469,7 +487,7 @@ CSource generate_c_policy(const PolicyNetwork& net, const std::string& prefix, c
     else c += "action[i] = out[i];\n";
     c += "}\n";
   }
-  if (shield) c += c_shield(prefix, P);
+  if (shield) c += c_shield(prefix, P, net.obs_scale.size() == static_cast<std::size_t>(env::kTiltedObsDim));
   c += "\nvoid " + prefix + "_velocity_setpoint(const float action[" + P +
        "_ACTION_DIM], float velocity_setpoint[3], float acceleration_feedforward[3]) {\n";
   c += "  float v[3], speed2 = 0.0f;\n";

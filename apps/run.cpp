@@ -158,11 +158,11 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
     const RunSpec source = read_complete_run(src);  // its COMPLETE marker vouches for config.json
     if (!source.trains())
       throw std::invalid_argument(src.string() + ": run of '" + source.algo + "' has no weights");
-    agent = make_agent(source.algo, source.algo_config, source.seed);
+    agent = make_agent(source.algo, source.algo_config, source.seed, source.train_env);
     nn::load_safetensors(src / "weights.safetensors", agent->parameters(),
                          nn::max_safetensors_bytes(agent->parameters()));
   } else if (spec.trains()) {
-    agent = make_agent(spec.algo, spec.algo_config, spec.seed);
+    agent = make_agent(spec.algo, spec.algo_config, spec.seed, spec.train_env);
     train_env = std::make_unique<env::DroneGymEnv>(spec.train_env, spec.seed, drone_actions(spec.algo));
     if (spec.shield) train_env->enable_shield();
     if (options.resume && !options.force && fs::exists(checkpoint)) {
@@ -284,7 +284,7 @@ bool execute_run(const RunSpec& spec, const fs::path& dir, const RunOptions& opt
   }
   if (spec.shield)  // the filter sees what the drone senses: its observation and its altitude
     policy = [inner = policy](const env::DroneEnv& e) {
-      return env::shield_action(e.observation(), e.position().z(), inner(e));
+      return env::shield_action(e, inner(e));
     };
   const auto episodes = evaluate_policy(policy, spec.eval_env, spec.eval_seed(), spec.eval_episodes, spec.trajectories);
   write_evaluation(dir, "eval", spec, spec.eval_env, episodes);

@@ -55,6 +55,8 @@ void visit_drone(rl::StateVisitor& v, const std::string& name, env::DroneEnv& e)
   v.value(name + ".drag", s.drag);
   v.value(name + ".mass_scale", s.mass_scale);
   v.dense(name + ".observation", s.observation);
+  // Only with the tilted rays: a checkpoint of the paper's sensors holds what it always held.
+  if (e.config().tilted_rays) v.dense(name + ".tilted_observation", s.tilted_observation);
   v.raw(name + ".layout_rng", nn::DType::U64, s.layout_rng.data(), 1, 4);
   v.raw(name + ".step_rng", nn::DType::U64, s.step_rng.data(), 1, 4);
   // Only a quadrotor's: a point mass's checkpoint holds what it always held.

@@ -75,13 +75,14 @@ json env_config_to_json(const env::EnvConfig& c) {
   // existed keeps its config.json and its identity (config_hash).
   if (c.dynamics != env::Dynamics::point_mass) j["dynamics"] = std::string(env::to_string(c.dynamics));
   if (c.velocity_setpoint_only) j["velocity_setpoint_only"] = true;
+  if (c.tilted_rays) j["tilted_rays"] = true;
   return j;
 }
 
 env::EnvConfig env_config_from_json(const json& j) {
   refuse_unknown(j, "env", {"n_obstacles", "obstacle_radius", "reward_mode", "sensor_noise", "wind_sigma",
                             "max_steps", "domain_randomisation", "obstacle_speed", "dynamics",
-                            "velocity_setpoint_only"});
+                            "velocity_setpoint_only", "tilted_rays"});
   env::EnvConfig c;
   c.n_obstacles = field(j, "env", "n_obstacles", c.n_obstacles);
   c.obstacle_radius = field(j, "env", "obstacle_radius", c.obstacle_radius);
@@ -101,6 +102,7 @@ env::EnvConfig env_config_from_json(const json& j) {
     throw std::invalid_argument(std::string("env.dynamics: ") + e.what());
   }
   c.velocity_setpoint_only = field(j, "env", "velocity_setpoint_only", c.velocity_setpoint_only);
+  c.tilted_rays = field(j, "env", "tilted_rays", c.tilted_rays);
   c.validate();
   return c;
 }
@@ -137,6 +139,11 @@ void RunSpec::validate() const {
                                 ": must be in [0, eval_episodes] and at most " + std::to_string(kMaxTrajectories));
   train_env.validate();
   eval_env.validate();
+  // The tilted rays are a sensor of the drone, not a condition it meets:
+  // a policy is evaluated with the observation it was trained on.
+  if (eval_env.tilted_rays != train_env.tilted_rays)
+    throw std::invalid_argument(std::string("eval_env.tilted_rays = ") + (eval_env.tilted_rays ? "true" : "false") +
+                                ": must equal train_env.tilted_rays (the policy's observation size)");
   if (!weights_from.empty() && !weights_run.empty())
     throw std::invalid_argument("weights_from = " + weights_from + " and weights_run = " + weights_run +
                                 ": give one (a directory, or a run id of the same study)");
@@ -152,6 +159,8 @@ void RunSpec::validate() const {
     if (name.empty() || name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
       throw std::invalid_argument("extra_evals name '" + name + "': use lower-case letters, digits and _");
     c.validate();
+    if (c.tilted_rays != train_env.tilted_rays)
+      throw std::invalid_argument("extra_evals." + name + ".tilted_rays: must equal train_env.tilted_rays");
   }
 }
 

@@ -23,7 +23,7 @@ TrainedRun load_trained_run(const std::filesystem::path& run_dir) {
                                 " holds no weights; use that run directory");
   if (!fs::exists(run_dir / "weights.safetensors"))
     throw std::invalid_argument(run_dir.string() + ": no weights.safetensors there");
-  run.agent = make_agent(run.spec.algo, run.spec.algo_config, run.spec.seed);
+  run.agent = make_agent(run.spec.algo, run.spec.algo_config, run.spec.seed, run.spec.train_env);
   // The file holds this agent's parameters and a header, nothing larger.
   nn::load_safetensors(run_dir / "weights.safetensors", run.agent->parameters(),
                        nn::max_safetensors_bytes(run.agent->parameters()));

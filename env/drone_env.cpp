@@ -14,6 +14,9 @@ constexpr double kDiag = 0.70710678118654752440;  // cos 45 deg
 // exact zero components (cos 90 deg in floating point is 6e-17, not 0).
 constexpr double kRayDir[kNumRays][2] = {{1, 0},  {kDiag, kDiag},   {0, 1},  {-kDiag, kDiag},
                                          {-1, 0}, {-kDiag, -kDiag}, {0, -1}, {kDiag, -kDiag}};
+const Vec3 kTiltedDir[kNumTiltedRays] = {{kDiag, 0, kDiag},   {0, kDiag, kDiag},   {-kDiag, 0, kDiag},
+                                         {0, -kDiag, kDiag},  {kDiag, 0, -kDiag},  {0, kDiag, -kDiag},
+                                         {-kDiag, 0, -kDiag}, {0, -kDiag, -kDiag}};
 constexpr double kGoalNorm = 8.66025403784438646764;  // 5 sqrt 3
 constexpr int kMaxObstacleRedraws = 100000;
 
@@ -122,6 +125,12 @@ DroneEnv::DroneEnv(EnvConfig config, std::uint64_t seed)
       step_rng_(ag::Rng::derive(seed, 1)),
       radius_(config.obstacle_radius) {
   config_.validate();
+  policy_obs_ = Eigen::VectorXd::Zero(config_.observation_size());
+}
+
+void DroneEnv::assemble_policy_observation() {
+  policy_obs_.head<kObsDim>() = obs_;
+  if (config_.tilted_rays) policy_obs_.tail<kNumTiltedRays>() = tilted_obs_;
 }
 
 void DroneEnv::sample_layout() {
@@ -185,6 +194,7 @@ DroneEnv::State DroneEnv::state() const {
   s.drag = drag_;
   s.mass_scale = mass_scale_;
   s.observation = obs_;
+  s.tilted_observation = tilted_obs_;
   s.layout_rng = layout_rng_.state();
   s.step_rng = step_rng_.state();
   s.quadrotor = quad_.state();
@@ -206,7 +216,8 @@ void DroneEnv::set_state(const State& s) {
       refuse("obstacle velocities", "must be none or one per obstacle (" + std::to_string(l->obstacles.size()) + ")");
     if (!l->start.allFinite() || !l->goal.allFinite()) refuse("start/goal", "is not finite");
   }
-  if (!s.position.allFinite() || !s.velocity.allFinite() || !s.observation.allFinite())
+  if (!s.position.allFinite() || !s.velocity.allFinite() || !s.observation.allFinite() ||
+      !s.tilted_observation.allFinite())
     refuse("position/velocity/observation", "is not finite");
   if (!(s.battery >= 0 && s.battery <= kBatteryFull))
     refuse("battery = " + std::to_string(s.battery), "is outside [0, 100]");
@@ -242,6 +253,8 @@ void DroneEnv::set_state(const State& s) {
   drag_ = s.drag;
   mass_scale_ = s.mass_scale;
   obs_ = s.observation;
+  tilted_obs_ = s.tilted_observation;
+  assemble_policy_observation();
   quad_.restore(s.quadrotor, s.quadrotor_controller, s.quadrotor_setpoint, quadrotor_plant());
   layout_rng_.set_state(s.layout_rng);
   step_rng_.set_state(s.step_rng);
@@ -358,6 +371,45 @@ void ray_readings(const Vec3& pos, const std::vector<Vec3>& obstacles, double ra
   }
 }
 
+const Vec3& tilted_ray_direction(int k) {
+  if (k < 0 || k >= kNumTiltedRays)
+    throw std::invalid_argument("tilted_ray_direction: k = " + std::to_string(k) + ": must be in [0, 8)");
+  return kTiltedDir[k];
+}
+
+void tilted_ray_readings(const Vec3& pos, const std::vector<Vec3>& obstacles, double radius,
+                         double out[kNumTiltedRays]) {
+  // Walls: each tilted ray heads towards one side wall and the floor or the
+  // ceiling; the nearer of the two (0 once past it).
+  for (int k = 0; k < kNumTiltedRays; ++k) {
+    const Vec3& d = kTiltedDir[k];
+    double t = kRayRange;
+    for (int axis = 0; axis < 3; ++axis) {
+      if (d(axis) > 0) t = std::min(t, (kArenaHalf - pos(axis)) / d(axis));
+      if (d(axis) < 0) t = std::min(t, (-kArenaHalf - pos(axis)) / d(axis));
+    }
+    out[k] = std::max(t, 0.0);
+  }
+  const double r2 = radius * radius;
+  const double reach = kRayRange + radius;
+  for (const Vec3& c : obstacles) {
+    const Vec3 o = pos - c;
+    const double cc = o.squaredNorm() - r2;
+    if (cc <= 0.0) {  // inside the sphere: every ray is blocked at once
+      for (int k = 0; k < kNumTiltedRays; ++k) out[k] = 0.0;
+      return;
+    }
+    if (o.squaredNorm() >= reach * reach) continue;
+    for (int k = 0; k < kNumTiltedRays; ++k) {
+      const double b = o.dot(kTiltedDir[k]);
+      if (b >= 0.0) continue;  // the sphere is behind or beside the ray
+      const double disc = b * b - cc;
+      if (disc < 0.0) continue;
+      out[k] = std::min(out[k], -b - std::sqrt(disc));
+    }
+  }
+}
+
 void DroneEnv::compute_rays(double* out) const { ray_readings(pos_, layout_.obstacles, radius_, out); }
 
 void DroneEnv::compute_observation() {
@@ -375,6 +427,16 @@ void DroneEnv::compute_observation() {
   // A scalar loop: GCC 12 reports a false -Wmaybe-uninitialized inside the
   // AVX-512 intrinsics Eigen's cwiseMax/cwiseMin use for this vector.
   for (int i = 0; i < kObsDim; ++i) obs_(i) = std::clamp(obs_(i), -1.0, 1.0);
+  if (config_.tilted_rays) {
+    double tilted[kNumTiltedRays];
+    tilted_ray_readings(pos_, layout_.obstacles, radius_, tilted);
+    for (int k = 0; k < kNumTiltedRays; ++k) {
+      double reading = tilted[k] / kRayRange;
+      if (config_.sensor_noise > 0.0) reading += config_.sensor_noise * step_rng_.normal();
+      tilted_obs_(k) = std::clamp(reading, -1.0, 1.0);
+    }
+  }
+  assemble_policy_observation();
 }
 
 StepResult DroneEnv::step(std::span<const double> action) {

@@ -27,8 +27,13 @@ inline constexpr int kObsDim = 16;
 inline constexpr int kActDim = 3;
 inline constexpr int kNumDiscreteActions = 27;
 inline constexpr int kNumRays = 8;
+// With EnvConfig::tilted_rays: 8 more rays out of the horizontal plane, and
+// the policy's observation grows by their 8 readings (docs/safety.md).
+inline constexpr int kNumTiltedRays = 8;
+inline constexpr int kTiltedObsDim = kObsDim + kNumTiltedRays;
 
 using Observation = Eigen::Matrix<double, kObsDim, 1>;
+using TiltedReadings = Eigen::Matrix<double, kNumTiltedRays, 1>;
 
 // The fixed constants of docs/env-contract.md, named so that tests and the baseline use the
 // same values as the environment.
@@ -96,6 +101,16 @@ struct EnvConfig {
   // alone, without the acceleration feed-forward of docs/quadrotor.md's
   // mapping (the paper's "velocity setpoints" taken literally).
   bool velocity_setpoint_only = false;
+  // Beyond the paper's sensors: 8 more rays, at 45° above and 45° below the
+  // horizontal towards +x, +y, -x, -y (tilted_ray_readings), for the
+  // obstacles a steep approach meets before the horizontal rays see them
+  // (docs/safety.md, "A sensor for the blind spot"). The contract's 16
+  // observation values are unchanged; the policy observation appends the 8
+  // readings / 3 m (policy_observation()).
+  bool tilted_rays = false;
+
+  // The size of the policy observation: 16, or 24 with tilted_rays.
+  int observation_size() const { return tilted_rays ? kTiltedObsDim : kObsDim; }
 
   // Throws std::invalid_argument naming the field, e.g.
   // "EnvConfig.sensor_noise = -0.1: must be >= 0".
@@ -153,6 +168,17 @@ double battery_drain(const Vec3& accel);
 // all 0 inside a sphere (docs/environment.md).
 void ray_readings(const Vec3& pos, const std::vector<Vec3>& obstacles, double radius, double out[kNumRays]);
 
+// The unit directions of the tilted rays: k = 0..3 at +45° elevation towards
+// +x, +y, -x, -y, k = 4..7 the same at -45°.
+const Vec3& tilted_ray_direction(int k);
+
+// The 8 tilted readings in metres: for ray k, the distance along
+// tilted_ray_direction(k) from pos to the first surface of the spheres or
+// of any of the arena's six walls (floor and ceiling included), capped at
+// 3 m; all 0 inside a sphere, as ray_readings.
+void tilted_ray_readings(const Vec3& pos, const std::vector<Vec3>& obstacles, double radius,
+                         double out[kNumTiltedRays]);
+
 class DroneEnv {
  public:
   // Validates the config. The environment starts without an episode:
@@ -190,8 +216,12 @@ class DroneEnv {
   const Layout& initial_layout() const { return initial_layout_; }
   const EnvConfig& config() const { return config_; }
   std::uint64_t seed() const { return seed_; }
-  // The last observation returned (with its noise).
+  // The last observation returned (with its noise): the contract's 16 values.
   const Observation& observation() const { return obs_; }
+  // What the policy observes: observation(), followed with tilted_rays by
+  // the 8 tilted readings / 3 m (with their own noise, drawn after the 16
+  // values'); observation_size() values.
+  const Eigen::VectorXd& policy_observation() const { return policy_obs_; }
 
   // The episode's effective physics (differ from nominal only with domain
   // randomisation).
@@ -213,6 +243,7 @@ class DroneEnv {
     bool over = true;
     double obstacle_radius = 0, drag = kDrag, mass_scale = 1.0;
     Observation observation = Observation::Zero();
+    TiltedReadings tilted_observation = TiltedReadings::Zero();  // tilted_rays only: the normalised readings
     ag::Rng::State layout_rng{}, step_rng{};
     // dynamics = quadrotor only (a point mass's are left at their defaults).
     QuadrotorState quadrotor;
@@ -240,6 +271,7 @@ class DroneEnv {
   QuadrotorPlant quadrotor_plant() const;
   void compute_observation();
   void compute_rays(double* out) const;
+  void assemble_policy_observation();
 
   EnvConfig config_;
   std::uint64_t seed_;
@@ -256,6 +288,8 @@ class DroneEnv {
   double drag_ = kDrag;
   double mass_scale_ = 1.0;
   Observation obs_ = Observation::Zero();
+  TiltedReadings tilted_obs_ = TiltedReadings::Zero();
+  Eigen::VectorXd policy_obs_;  // obs_, then tilted_obs_ with tilted_rays
   Quadrotor quad_;
 };
 

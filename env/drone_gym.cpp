@@ -6,12 +6,16 @@
 namespace ag::env {
 
 DroneGymEnv::DroneGymEnv(EnvConfig config, std::uint64_t seed, Actions actions)
-    : env_(config, seed), actions_(actions), observation_space_(observation_box()),
+    : env_(config, seed), actions_(actions), observation_space_(observation_box(config)),
       action_space_(action_space_of(actions)) {
   set_info(StepInfo{});
 }
 
 gym::Box DroneGymEnv::observation_box() { return gym::Box::vector(kObsDim, -1.0, 1.0); }
+
+gym::Box DroneGymEnv::observation_box(const EnvConfig& config) {
+  return gym::Box::vector(config.observation_size(), -1.0, 1.0);
+}
 
 gym::Space DroneGymEnv::action_space_of(Actions actions) {
   if (actions == Actions::discrete) return gym::Discrete(kNumDiscreteActions);
@@ -37,7 +41,7 @@ void DroneGymEnv::set_info(const StepInfo& i) {
 gym::Observation DroneGymEnv::reset(std::optional<std::uint64_t> seed) {
   const ResetResult r = env_.reset(seed);
   set_info(r.info);
-  return r.obs;
+  return env_.policy_observation();
 }
 
 Vec3 DroneGymEnv::drone_action(const gym::Action& action, Actions actions) {
@@ -50,7 +54,7 @@ Vec3 DroneGymEnv::drone_action(const gym::Action& action, Actions actions) {
 
 gym::Step DroneGymEnv::step(const gym::Action& action) {
   Vec3 u = drone_action(action, actions_);
-  if (shield_) u = shield_action(env_.observation(), env_.position().z(), u, *shield_);
+  if (shield_) u = shield_action(env_, u, *shield_);
   const StepResult r = env_.step(u);
   // In place: the names stay, the values change, nothing is allocated.
   const StepInfo& i = r.info;
@@ -60,7 +64,7 @@ gym::Step DroneGymEnv::step(const gym::Action& action) {
                            i.terms.terminal, i.cost};
   for (std::size_t k = 0; k < info_.size(); ++k) info_[k].value = values[k];
   gym::Step s;
-  s.obs = r.obs;
+  s.obs = env_.policy_observation();
   s.reward = r.reward;
   s.terminated = r.terminated;
   s.truncated = r.truncated;

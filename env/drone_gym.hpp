@@ -1,7 +1,8 @@
 #pragma once
 // DroneEnv behind the environment interface of the learning library
 // (gym/env.hpp), changing none of its numbers: the observation is the 16
-// values of docs/env-contract.md (each in [-1, 1]), the action either the
+// values of docs/env-contract.md (each in [-1, 1]; with EnvConfig::tilted_rays
+// followed by the 8 tilted readings, DroneEnv::policy_observation), the action either the
 // continuous u in [-1, 1]^3 (SAC, TD3, PPO) or one of the 27 discrete
 // actions (DQN: discrete_action), terminated and truncated as DroneEnv
 // reports them (a time limit is a truncation). info() names the StepInfo of
@@ -27,6 +28,7 @@ class DroneGymEnv final : public gym::Env {
 
   // The spaces, for sizing an agent without an environment at hand.
   static gym::Box observation_box();                // Box(16,) [-1, 1]
+  static gym::Box observation_box(const EnvConfig& config);  // Box(config.observation_size(),) [-1, 1]
   static gym::Space action_space_of(Actions actions);  // Box(3,) [-1, 1] or Discrete(27)
 
   const gym::Box& observation_space() const override { return observation_space_; }

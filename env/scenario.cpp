@@ -84,7 +84,7 @@ Scenario scenario_from_json(const json& doc, const std::string& source) {
     if (!c.is_object()) bad(source, "config", "must be an object");
     refuse_unknown(c,
                    {"n_obstacles", "obstacle_radius", "reward_mode", "sensor_noise", "wind_sigma", "max_steps",
-                    "domain_randomisation", "obstacle_speed", "dynamics", "velocity_setpoint_only", "seed"},
+                    "domain_randomisation", "obstacle_speed", "dynamics", "velocity_setpoint_only", "tilted_rays", "seed"},
                    source, "config.");
     EnvConfig& cfg = sc.config;
     if (c.contains("n_obstacles")) cfg.n_obstacles = read_int(c["n_obstacles"], source, "config.n_obstacles");
@@ -110,6 +110,10 @@ Scenario scenario_from_json(const json& doc, const std::string& source) {
     if (c.contains("velocity_setpoint_only")) {
       if (!c["velocity_setpoint_only"].is_boolean()) bad(source, "config.velocity_setpoint_only", "must be true or false");
       cfg.velocity_setpoint_only = c["velocity_setpoint_only"].get<bool>();
+    }
+    if (c.contains("tilted_rays")) {
+      if (!c["tilted_rays"].is_boolean()) bad(source, "config.tilted_rays", "must be true or false");
+      cfg.tilted_rays = c["tilted_rays"].get<bool>();
     }
     if (c.contains("dynamics")) {
       if (!c["dynamics"].is_string()) bad(source, "config.dynamics", "must be a string");
@@ -161,6 +165,7 @@ json scenario_to_json(const Scenario& sc) {
   // saves as it always did.
   if (cfg.dynamics != Dynamics::point_mass) doc["config"]["dynamics"] = std::string(to_string(cfg.dynamics));
   if (cfg.velocity_setpoint_only) doc["config"]["velocity_setpoint_only"] = true;
+  if (cfg.tilted_rays) doc["config"]["tilted_rays"] = true;
   return doc;
 }
 

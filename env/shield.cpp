@@ -42,33 +42,45 @@ void ShieldConfig::validate() const {
 double ShieldEnvelope::violation(const Vec3& u) const {
   const Vec3 c = clip(u);
   double worst = -std::numeric_limits<double>::infinity();
-  for (int k = 0; k < kShieldDirections; ++k) worst = std::max(worst, direction[k].dot(c) - bound[k]);
+  for (int k = 0; k < count; ++k) worst = std::max(worst, direction[k].dot(c) - bound[k]);
   return worst;
 }
 
-ShieldEnvelope shield_envelope(const Observation& obs, double altitude, const ShieldConfig& config) {
+ShieldEnvelope shield_envelope(const Observation& obs, double altitude, const ShieldConfig& config,
+                               const TiltedReadings* tilted) {
   config.validate();
   ShieldEnvelope env;
+  env.count = tilted ? kMaxShieldDirections : kShieldDirections;
   env.velocity = obs.segment<3>(3) * kMaxSpeed;
   const double a = config.deceleration;
-  for (int k = 0; k < kShieldDirections; ++k) {
+  for (int k = 0; k < env.count; ++k) {
     double free = 0;
     if (k < kNumRays)
       free = obs(8 + k) * kRayRange;
-    else
+    else if (k < kShieldDirections)
       free = k == kNumRays ? kArenaHalf - altitude : altitude + kArenaHalf;
+    else
+      free = (*tilted)(k - kShieldDirections) * kRayRange;
+    const Vec3& e = k < kShieldDirections ? kDirections[k] : tilted_ray_direction(k - kShieldDirections);
     const double room = free - config.margin;
     const double s_max = room > 0 ? std::sqrt(a * kDt * a * kDt + 2 * a * room) - a * kDt : 0.0;
-    env.direction[k] = kDirections[k];
+    env.direction[k] = e;
     // e · v' = (1 - zeta)(e · v + a_scale dt e · u) <= s_max.
-    env.bound[k] = (s_max / (1.0 - kDrag) - kDirections[k].dot(env.velocity)) / (kAccelScale * kDt);
+    env.bound[k] = (s_max / (1.0 - kDrag) - e.dot(env.velocity)) / (kAccelScale * kDt);
   }
   return env;
 }
 
-Vec3 shield_action(const Observation& obs, double altitude, const Vec3& u, const ShieldConfig& config) {
+Vec3 shield_action(const DroneEnv& env, const Vec3& u, const ShieldConfig& config) {
+  if (!env.config().tilted_rays) return shield_action(env.observation(), env.position().z(), u, config);
+  const TiltedReadings tilted = env.policy_observation().tail<kNumTiltedRays>();
+  return shield_action(env.observation(), env.position().z(), u, config, &tilted);
+}
+
+Vec3 shield_action(const Observation& obs, double altitude, const Vec3& u, const ShieldConfig& config,
+                   const TiltedReadings* tilted) {
   if (!u.allFinite()) return u;
-  const ShieldEnvelope env = shield_envelope(obs, altitude, config);
+  const ShieldEnvelope env = shield_envelope(obs, altitude, config, tilted);
   const double given = env.violation(u);
   if (given <= 0) return u;
 
@@ -77,7 +89,7 @@ Vec3 shield_action(const Observation& obs, double altitude, const Vec3& u, const
   // all of them (to rounding: kInside).
   Vec3 w = clip(u);
   for (int sweep = 0; sweep < config.sweeps && env.violation(w) > kInside; ++sweep) {
-    for (int k = 0; k < kShieldDirections; ++k) {
+    for (int k = 0; k < env.count; ++k) {
       const double over = env.direction[k].dot(w) - env.bound[k];
       if (over > 0) w -= over * env.direction[k];
     }

@@ -32,23 +32,34 @@ struct ShieldConfig {
   void validate() const;
 };
 
-// The number of sensed directions: 8 rays, up, down.
+// The number of sensed directions: 8 rays, up, down; with the tilted rays
+// (EnvConfig::tilted_rays) their 8 directions too.
 inline constexpr int kShieldDirections = kNumRays + 2;
+inline constexpr int kMaxShieldDirections = kShieldDirections + kNumTiltedRays;
 
 // The envelope's half-spaces e_k · u <= b_k for the sensed state: rays from
-// obs (indices 8-15, times 3 m), velocity from obs (3-5, times 3 m/s).
+// obs (indices 8-15, times 3 m), velocity from obs (3-5, times 3 m/s), and
+// the tilted readings (times 3 m) when given.
 struct ShieldEnvelope {
-  Vec3 direction[kShieldDirections];
-  double bound[kShieldDirections];
+  int count = kShieldDirections;  // the half-spaces in use
+  Vec3 direction[kMaxShieldDirections];
+  double bound[kMaxShieldDirections];
   Vec3 velocity = Vec3::Zero();
   // max_k (e_k · clip(u) - b_k): <= 0 when u keeps the drone in the envelope.
   double violation(const Vec3& u) const;
 };
-ShieldEnvelope shield_envelope(const Observation& obs, double altitude, const ShieldConfig& config = {});
+ShieldEnvelope shield_envelope(const Observation& obs, double altitude, const ShieldConfig& config = {},
+                               const TiltedReadings* tilted = nullptr);
 
 // The shielded action: u unchanged (bit for bit) when it violates no
 // half-space, else the correction above. A non-finite u is returned as it is
-// (the environment refuses it).
-Vec3 shield_action(const Observation& obs, double altitude, const Vec3& u, const ShieldConfig& config = {});
+// (the environment refuses it). `tilted`: the normalised tilted readings, or
+// none for the paper's sensors.
+Vec3 shield_action(const Observation& obs, double altitude, const Vec3& u, const ShieldConfig& config = {},
+                   const TiltedReadings* tilted = nullptr);
+
+// The same from what `env` senses: its observation, its altitude and, with
+// tilted_rays, its tilted readings.
+Vec3 shield_action(const DroneEnv& env, const Vec3& u, const ShieldConfig& config = {});
 
 }  // namespace ag::env

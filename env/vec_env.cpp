@@ -10,6 +10,11 @@ namespace ag::env {
 VecEnv::VecEnv(int n, EnvConfig config, std::uint64_t seed) {
   if (n < 1) throw std::invalid_argument("VecEnv: n = " + std::to_string(n) + ": must be >= 1");
   config.validate();
+  // Its batches have the contract's 16 columns; the tilted rays' wider
+  // observation is DroneEnv's and DroneGymEnv's alone.
+  if (config.tilted_rays)
+    throw std::invalid_argument("VecEnv: EnvConfig.tilted_rays = true: not supported (batches hold the 16 contract "
+                                "values); use DroneEnv or DroneGymEnv");
   envs_.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) envs_.emplace_back(config, seed + static_cast<std::uint64_t>(i));
   reset();

@@ -3,7 +3,8 @@
 // approach in the rays' plane is read in time, a climb into an obstacle
 // straight above is never read (out of the plane), a fast approach between
 // two rays is read too late, the floor is never read, a side wall ahead is;
-// and a path that ends nowhere is refused.
+// a 45° climb is read too late by the horizontal rays and in time by the
+// tilted ones; and a path that ends nowhere is refused.
 #include "crash_taxonomy.hpp"
 
 #include <gtest/gtest.h>
@@ -59,6 +60,26 @@ TEST(CrashTaxonomy, AClimbIntoAnObstacleStraightAboveIsNeverRead) {
   EXPECT_FALSE(a.ever_read);
   EXPECT_TRUE(std::isinf(a.warning_m));
   EXPECT_EQ(a.category, CrashCategory::out_of_plane);
+}
+
+TEST(CrashTaxonomy, A45DegreeClimbIsReadTooLateButInTimeWithTheTiltedRays) {
+  // Along (1, 0, 1) at sqrt 2 m/s into a sphere centred at (2, 0, 2):
+  // x = z = 0.01 + 0.05 t, inside it from t = 32 (sqrt 2 (2 - x) < 0.6).
+  // The horizontal plane cuts the sphere only for z > 1.4 (t >= 28); there
+  // ray 0 reads (2 - x) - sqrt(0.36 - (2 - x)^2), the most at t = 28:
+  // 0.59 - sqrt(0.0119) = 0.48091 m, under the braking distance 2 / 4 =
+  // 0.5 m. The +45° ray towards +x points at the centre and reads
+  // sqrt 2 (2 - x) - 0.6, the most at the window's first observation t = 12
+  // (x = 0.61): 1.365757 m, a margin of 0.865757 m.
+  const auto path = line({0.01, 0, 0.01}, {0.05, 0, 0.05}, 32);
+  const CrashAnalysis a = analyse_crash(path, {{2, 0, 2}}, 0.6);
+  EXPECT_EQ(a.kind, CrashKind::obstacle);
+  EXPECT_NEAR(a.velocity_elevation_deg, 45.0, 1e-9);
+  EXPECT_EQ(a.in_plane, 4);
+  EXPECT_NEAR(a.warning_margin_m, 0.59 - std::sqrt(0.36 - 0.59 * 0.59) - 0.5, 1e-9);
+  EXPECT_EQ(a.category, CrashCategory::seen_too_late);
+  EXPECT_NEAR(a.tilted_warning_margin_m, std::sqrt(2.0) * 1.39 - 0.6 - 0.5, 1e-9);
+  EXPECT_TRUE(a.tilted_in_time());
 }
 
 TEST(CrashTaxonomy, AFastApproachBetweenTwoRaysIsReadTooLate) {

@@ -223,11 +223,12 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ExportMatchesLibrary,
 // velocities over their whole range), altitudes and commands (half of them full thrust at the nearest reading and the nearer of
 // floor and ceiling, so that many lie outside the braking envelope), compiled as strict
 // C99, it returns the library's shielded action (env::shield_action) within
-// 1e-6, and says when it changed the command exactly when the library did.
-TEST(ExportShield, IsTheLibrarysShield) {
-  const Scratch s(current_test_name());
+// 1e-6, and says when it changed the command exactly when the library did;
+// for a run trained with the tilted rays too, whose 8 readings it also uses.
+void expect_exported_shield_is_the_librarys(const Scratch& s, bool tilted) {
   std::vector<std::string> train = train_args("ppo", "tuned", {"n_steps=512"});
   train.insert(train.begin() + 1, {"--out", "run"});
+  if (tilted) train.push_back("--tilted-rays");
   ASSERT_EQ(s.run(train).exit_code, 0);
   const CliResult exported = s.run({"export", "--run", "run", "--shield", "--out", "policy_c"});
   ASSERT_EQ(exported.exit_code, 0) << exported.err;
@@ -235,8 +236,8 @@ TEST(ExportShield, IsTheLibrarysShield) {
   {
     std::ofstream harness(s.work() / "shield_harness.c");
     harness << "#include <stdio.h>\n#include \"policy.h\"\n"
-               "int main(void) {\n  float obs[16], z, u[3];\n  int i;\n"
-               "  for (;;) {\n    for (i = 0; i < 16; ++i) if (scanf(\"%a\", &obs[i]) != 1) return 0;\n"
+               "int main(void) {\n  float obs[POLICY_OBS_DIM], z, u[3];\n  int i;\n"
+               "  for (;;) {\n    for (i = 0; i < POLICY_OBS_DIM; ++i) if (scanf(\"%a\", &obs[i]) != 1) return 0;\n"
                "    if (scanf(\"%a %a %a %a\", &z, &u[0], &u[1], &u[2]) != 4) return 1;\n"
                "    i = policy_shield(obs, z, u);\n"
                "    printf(\"%d %a %a %a\\n\", i, (double)u[0], (double)u[1], (double)u[2]);\n  }\n}\n";
@@ -251,14 +252,22 @@ TEST(ExportShield, IsTheLibrarysShield) {
     o.segment<3>(3) = v;
     for (int r = 0; r < ag::env::kNumRays; ++r) o(8 + r) = rng.uniform(0.0, 1.0);
   }
+  std::vector<ag::env::TiltedReadings> tilted_readings(obs.size());
+  for (auto& t : tilted_readings)
+    for (int r = 0; r < ag::env::kNumTiltedRays; ++r) t(r) = rng.uniform(0.0, 1.0);
   std::vector<double> altitude;
   std::vector<ag::env::Vec3> command;
   {
     std::ofstream in(s.work() / "cases.txt");
     char buf[40];
-    for (const auto& o : obs) {
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      const auto& o = obs[i];
       for (int j = 0; j < ag::env::kObsDim; ++j) {
         std::snprintf(buf, sizeof buf, "%a ", static_cast<double>(static_cast<float>(o(j))));
+        in << buf;
+      }
+      for (int j = 0; tilted && j < ag::env::kNumTiltedRays; ++j) {
+        std::snprintf(buf, sizeof buf, "%a ", static_cast<double>(static_cast<float>(tilted_readings[i](j))));
         in << buf;
       }
       altitude.push_back(static_cast<float>(rng.uniform(-5.0, 5.0)));
@@ -299,7 +308,8 @@ TEST(ExportShield, IsTheLibrarysShield) {
     std::string x, y, z;
     fields >> flag >> x >> y >> z;
     const ag::env::Observation o = obs[k].cast<float>().cast<double>();
-    const ag::env::Vec3 lib = ag::env::shield_action(o, altitude[k], command[k]);
+    const ag::env::TiltedReadings t = tilted_readings[k].cast<float>().cast<double>();
+    const ag::env::Vec3 lib = ag::env::shield_action(o, altitude[k], command[k], {}, tilted ? &t : nullptr);
     EXPECT_EQ(flag, lib == command[k] ? 0 : 1) << "case " << k;
     changed += flag;
     const double c[3] = {std::strtod(x.c_str(), nullptr), std::strtod(y.c_str(), nullptr),
@@ -309,6 +319,12 @@ TEST(ExportShield, IsTheLibrarysShield) {
   EXPECT_EQ(k, obs.size());
   EXPECT_GT(changed, 0);  // some cases lie outside the envelope
   std::printf("the exported shield changed %d of %zu commands, as the library's did\n", changed, k);
+}
+
+TEST(ExportShield, IsTheLibrarysShield) { expect_exported_shield_is_the_librarys(Scratch(current_test_name()), false); }
+
+TEST(ExportShield, WithTheTiltedRaysIsTheLibrarysShield) {
+  expect_exported_shield_is_the_librarys(Scratch(current_test_name()), true);
 }
 
 // A short run of `algo` trained into work/<out>.

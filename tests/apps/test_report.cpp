@@ -1433,10 +1433,12 @@ TEST(CommittedResults, TheHeldOutCrashesCsvIsTheAnalysisOfTheCommittedPaths) {
   for (std::size_t i = 0; i < csv.size(); ++i) {
     const auto& r = t.rows[i];
     const std::string start = r.method_key + "," + r.run_id + "," + std::to_string(r.episode) + ",";
-    const std::string end = "," + std::string(ag::apps::to_string(r.crash.category));
+    const std::string category = "," + std::string(ag::apps::to_string(r.crash.category)) + ",";
+    const std::string end = std::string(",") + (r.crash.tilted_in_time() ? "1" : "0");
     EXPECT_EQ(csv[i].rfind(start, 0), 0u) << csv[i];
+    EXPECT_NE(csv[i].find(category), std::string::npos) << csv[i] << " is not " << category;
     EXPECT_TRUE(csv[i].size() >= end.size() && csv[i].compare(csv[i].size() - end.size(), end.size(), end) == 0)
-        << csv[i] << " is not " << end;
+        << csv[i] << " does not end " << end;
   }
   // The evaluations are the held-out runs' own, episode for episode.
   const fs::path heldout = fs::path(AEROGRAD_SOURCE_DIR) / "results" / "tuned-heldout" / "main";

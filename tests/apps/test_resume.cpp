@@ -159,7 +159,9 @@ struct ResumeCase {
   std::string algo;
   long steps, checkpoint_every;
   std::string preset = "paper";
-  std::string name() const { return algo + (preset == "paper" ? "" : "_" + preset); }
+  std::vector<std::string> env_args = {};  // e.g. the tilted rays
+  std::string suffix = "";
+  std::string name() const { return algo + (preset == "paper" ? "" : "_" + preset) + suffix; }
 };
 
 std::ostream& operator<<(std::ostream& os, const ResumeCase& c) { return os << c.name(); }
@@ -179,6 +181,7 @@ std::vector<std::string> train_args(const ResumeCase& c, const fs::path& out, lo
                                    "--curve-episodes", "2", "--eval-episodes", "3", "--checkpoint-every",
                                    std::to_string(checkpoint_every), "--quiet", "--out", out.string()};
   for (const auto& a : size_overrides("")) args.push_back(a);
+  for (const auto& a : c.env_args) args.push_back(a);
   return args;
 }
 
@@ -234,7 +237,10 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
                                            ResumeCase{"dqn", 12000, 2000}, ResumeCase{"td3", 8000, 1000},
                                            // held actions: checkpoints fall inside a hold
                                            ResumeCase{"sac", 9000, 1001, "tuned"},
-                                           ResumeCase{"td3", 9000, 1001, "tuned"}),
+                                           ResumeCase{"td3", 9000, 1001, "tuned"},
+                                           // the tilted readings, noisy, are part of the environment's state
+                                           ResumeCase{"sac", 6000, 1001, "tuned", {"--tilted-rays", "--noise", "0.05"},
+                                                      "_tilted"}),
                          [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.name(); });
 
 // ---------------------------------------------------------------- signals

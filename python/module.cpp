@@ -138,7 +138,8 @@ py::array_t<double, py::array::c_style | py::array::forcecast> to_real_array(py:
 // The environment's keyword arguments, checked with their Python names.
 env::EnvConfig make_config(const std::string& who, py::handle obstacles, py::handle reward_mode, py::handle noise,
                            py::handle wind, py::handle max_steps, py::handle obstacle_radius,
-                           py::handle obstacle_speed, py::handle domain_randomisation) {
+                           py::handle obstacle_speed, py::handle domain_randomisation,
+                           py::handle tilted_rays = py::bool_(false)) {
   env::EnvConfig c;
   c.n_obstacles = static_cast<int>(to_int(obstacles, who, "obstacles", 0, 64));
   if (!py::isinstance<py::str>(reward_mode))
@@ -159,6 +160,7 @@ env::EnvConfig make_config(const std::string& who, py::handle obstacles, py::han
   c.obstacle_speed = to_number(obstacle_speed, who, "obstacle_speed");
   if (c.obstacle_speed < 0) bad(who, "obstacle_speed", show(obstacle_speed), "must be >= 0");
   c.domain_randomisation = to_bool(domain_randomisation, who, "domain_randomisation");
+  c.tilted_rays = to_bool(tilted_rays, who, "tilted_rays");
   c.validate();
   return c;
 }
@@ -168,8 +170,10 @@ env::EnvConfig config_from_kwargs(const std::string& who, const py::dict& d) {
     if (!d.contains(key)) bad(who, "config", show(d), std::string("lacks '") + key + "'");
     return d[key];
   };
+  // tilted_rays is optional: a config of the paper's sensors leaves it out.
+  const py::object tilted = d.contains("tilted_rays") ? py::object(d["tilted_rays"]) : py::object(py::bool_(false));
   return make_config(who, get("obstacles"), get("reward_mode"), get("noise"), get("wind"), get("max_steps"),
-                     get("obstacle_radius"), get("obstacle_speed"), get("domain_randomisation"));
+                     get("obstacle_radius"), get("obstacle_speed"), get("domain_randomisation"), tilted);
 }
 
 // The DroneEnv keyword arguments that rebuild this config.
@@ -183,6 +187,7 @@ py::dict config_kwargs(const env::EnvConfig& c) {
   d["obstacle_radius"] = c.obstacle_radius;
   d["obstacle_speed"] = c.obstacle_speed;
   d["domain_randomisation"] = c.domain_randomisation;
+  if (c.tilted_rays) d["tilted_rays"] = true;  // only when on: the paper's sensors' dicts stay as they were
   return d;
 }
 
@@ -192,9 +197,10 @@ py::array_t<double> vec_array(const env::Vec3& v) {
   return a;
 }
 
-py::array_t<double> obs_array(const env::Observation& o) {
-  py::array_t<double> a(env::kObsDim);
-  for (int i = 0; i < env::kObsDim; ++i) a.mutable_at(i) = o(i);
+// What the policy observes: the contract's 16 values, or 24 with the tilted rays.
+py::array_t<double> obs_array(const Eigen::VectorXd& o) {
+  py::array_t<double> a(o.size());
+  for (Eigen::Index i = 0; i < o.size(); ++i) a.mutable_at(i) = o(i);
   return a;
 }
 
@@ -305,9 +311,9 @@ class PyDroneEnv {
  public:
   PyDroneEnv(py::handle seed, py::handle obstacles, py::handle reward_mode, py::handle noise, py::handle wind,
              py::handle max_steps, py::handle obstacle_radius, py::handle obstacle_speed,
-             py::handle domain_randomisation)
+             py::handle domain_randomisation, py::handle tilted_rays)
       : env_(make_config("DroneEnv", obstacles, reward_mode, noise, wind, max_steps, obstacle_radius, obstacle_speed,
-                         domain_randomisation),
+                         domain_randomisation, tilted_rays),
              to_seed(seed, "DroneEnv", "seed")) {}
   PyDroneEnv(const env::EnvConfig& config, std::uint64_t seed) : env_(config, seed) {}
 
@@ -315,14 +321,14 @@ class PyDroneEnv {
     std::optional<std::uint64_t> s;
     if (!seed.is_none()) s = to_seed(seed, "DroneEnv.reset", "seed");
     const env::ResetResult r = env_.reset(s);
-    return py::make_tuple(obs_array(r.obs), info_dict(r.info, false));
+    return py::make_tuple(obs_array(env_.policy_observation()), info_dict(r.info, false));
   }
 
   py::tuple reset_to(py::handle layout) {
     if (!py::isinstance<env::Layout>(layout))
       bad("DroneEnv.reset_to", "layout", show(layout), "must be an aerograd.Layout");
     const env::ResetResult r = env_.reset_to(live<env::Layout>(layout, "Layout"));
-    return py::make_tuple(obs_array(r.obs), info_dict(r.info, false));
+    return py::make_tuple(obs_array(env_.policy_observation()), info_dict(r.info, false));
   }
 
   py::tuple step(py::handle action) {
@@ -330,7 +336,8 @@ class PyDroneEnv {
     const auto a = to_real_array(action, "DroneEnv.step", "action", what);
     if (a.ndim() != 1 || a.shape(0) != env::kActDim) bad("DroneEnv.step", "action", show(action), what);
     const env::StepResult r = env_.step(env::Vec3(a.at(0), a.at(1), a.at(2)));
-    return py::make_tuple(obs_array(r.obs), r.reward, r.terminated, r.truncated, info_dict(r.info, r.truncated));
+    return py::make_tuple(obs_array(env_.policy_observation()), r.reward, r.terminated, r.truncated,
+                          info_dict(r.info, r.truncated));
   }
 
   // Everything the environment is between two steps, as plain Python values
@@ -341,17 +348,24 @@ class PyDroneEnv {
     std::vector<double> obs(s.observation.data(), s.observation.data() + env::kObsDim);
     std::vector<std::uint64_t> rngs(s.layout_rng.begin(), s.layout_rng.end());
     rngs.insert(rngs.end(), s.step_rng.begin(), s.step_rng.end());
-    return py::make_tuple(config_kwargs(env_.config()), env_.seed(), layout_state(s.layout),
-                          layout_state(s.initial_layout), v3(s.position), v3(s.velocity), s.battery, s.steps, s.over,
-                          s.obstacle_radius, s.drag, s.mass_scale, obs, rngs);
+    py::tuple t = py::make_tuple(config_kwargs(env_.config()), env_.seed(), layout_state(s.layout),
+                                 layout_state(s.initial_layout), v3(s.position), v3(s.velocity), s.battery, s.steps,
+                                 s.over, s.obstacle_radius, s.drag, s.mass_scale, obs, rngs);
+    if (!env_.config().tilted_rays) return t;
+    // With the tilted rays a 15th value: their normalised readings.
+    std::vector<double> tilted(s.tilted_observation.data(), s.tilted_observation.data() + env::kNumTiltedRays);
+    return py::tuple(t + py::make_tuple(tilted));
   }
 
   static PyDroneEnv from_state(py::handle state) {
     const std::string who = "DroneEnv.__setstate__";
-    if (!py::isinstance<py::tuple>(state) || py::len(state) != 14) bad(who, "state", show(state), "must be 14 values");
+    if (!py::isinstance<py::tuple>(state) || (py::len(state) != 14 && py::len(state) != 15))
+      bad(who, "state", show(state), "must be 14 values (15 with the tilted rays)");
     const py::tuple t = py::reinterpret_borrow<py::tuple>(state);
     if (!py::isinstance<py::dict>(t[0])) bad(who, "config", show(t[0]), "must be a dict");
     PyDroneEnv e(config_from_kwargs(who, py::reinterpret_borrow<py::dict>(t[0])), to_seed(t[1], who, "seed"));
+    if ((py::len(t) == 15) != e.env_.config().tilted_rays)
+      bad(who, "state", show(state), "must be 15 values with tilted_rays, 14 without");
     env::DroneEnv::State s;
     s.layout = layout_from_state(t[2]);
     s.initial_layout = layout_from_state(t[3]);
@@ -370,6 +384,12 @@ class PyDroneEnv {
     const py::sequence words = py::reinterpret_borrow<py::sequence>(t[13]);
     for (int k = 0; k < 4; ++k) s.layout_rng[static_cast<std::size_t>(k)] = to_seed(words[k], who, "rngs");
     for (int k = 0; k < 4; ++k) s.step_rng[static_cast<std::size_t>(k)] = to_seed(words[4 + k], who, "rngs");
+    if (py::len(t) == 15) {
+      const auto tilted = to_real_array(t[14], who, "tilted readings", "must be 8 numbers");
+      if (tilted.ndim() != 1 || tilted.shape(0) != env::kNumTiltedRays)
+        bad(who, "tilted readings", show(t[14]), "must be 8 numbers");
+      for (int j = 0; j < env::kNumTiltedRays; ++j) s.tilted_observation(j) = tilted.at(j);
+    }
     e.env_.set_state(s);
     return e;
   }
@@ -404,7 +424,7 @@ class PyVecEnv {
            py::handle domain_randomisation, py::handle autoreset_mode, py::handle copy)
       : n_(static_cast<int>(to_int(n, "VecEnv", "n", 1, kMaxCopies))) {
     const env::EnvConfig config = make_config("VecEnv", obstacles, reward_mode, noise, wind, max_steps,
-                                              obstacle_radius, obstacle_speed, domain_randomisation);
+                                              obstacle_radius, obstacle_speed, domain_randomisation);  // no tilted rays
     const std::uint64_t s = to_seed(seed, "VecEnv", "seed");
     mode_ = parse_mode(autoreset_mode);
     copy_ = to_bool(copy, "VecEnv", "copy");
@@ -772,12 +792,13 @@ class PyPolicy {
   explicit PyPolicy(py::handle run_dir) : run_dir_(to_path(run_dir)), run_(apps::load_trained_run(run_dir_)) {
     const apps::PolicyNetwork net = apps::policy_network(*run_.agent);
     obs_scale_ = net.obs_scale;
+    obs_dim_ = static_cast<int>(net.obs_scale.size());  // 16, or 24 for a run with the tilted rays
     dqn_ = dynamic_cast<rl::DqnAgent*>(run_.agent.get());
   }
 
   py::object act(py::handle obs) {
     bool single = false;
-    const auto a = rows(obs, "Policy.act", single);
+    const auto a = rows(obs, "Policy.act", single, obs_dim_);
     const py::ssize_t k = single ? 1 : a.shape(0);
     py::array_t<double> out(std::vector<py::ssize_t>{k, env::kActDim});
     const double* in = a.data();
@@ -785,9 +806,9 @@ class PyPolicy {
     {
       py::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
-      env::Observation o;
+      Eigen::VectorXd o(obs_dim_);
       for (py::ssize_t r = 0; r < k; ++r) {
-        for (int j = 0; j < env::kObsDim; ++j) o(j) = in[r * env::kObsDim + j];
+        for (int j = 0; j < obs_dim_; ++j) o(j) = in[r * obs_dim_ + j];
         const env::Vec3 action = apps::drone_action(*run_.agent, o);
         for (int j = 0; j < env::kActDim; ++j) u[r * env::kActDim + j] = action(j);
       }
@@ -801,7 +822,7 @@ class PyPolicy {
       throw std::invalid_argument("Policy.act_index: the run is " + run_.spec.algo +
                                   ": only a DQN policy has action indices (use act)");
     bool single = false;
-    const auto a = rows(obs, "Policy.act_index", single);
+    const auto a = rows(obs, "Policy.act_index", single, obs_dim_);
     const py::ssize_t k = single ? 1 : a.shape(0);
     py::array_t<std::int64_t> out(k);
     const double* in = a.data();
@@ -809,9 +830,9 @@ class PyPolicy {
     {
       py::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
-      env::Observation o;
+      Eigen::VectorXd o(obs_dim_);
       for (py::ssize_t r = 0; r < k; ++r) {
-        for (int j = 0; j < env::kObsDim; ++j) o(j) = in[r * env::kObsDim + j];
+        for (int j = 0; j < obs_dim_; ++j) o(j) = in[r * obs_dim_ + j];
         idx[r] = dqn_->greedy_action(o);
       }
     }
@@ -823,8 +844,8 @@ class PyPolicy {
   const std::string& run_dir() const { return run_dir_; }
   bool discrete() const { return dqn_ != nullptr; }
   py::array_t<double> obs_scale() const {
-    py::array_t<double> a(env::kObsDim);
-    for (int j = 0; j < env::kObsDim; ++j) a.mutable_at(j) = obs_scale_[static_cast<std::size_t>(j)];
+    py::array_t<double> a(obs_dim_);
+    for (int j = 0; j < obs_dim_; ++j) a.mutable_at(j) = obs_scale_[static_cast<std::size_t>(j)];
     return a;
   }
 
@@ -839,20 +860,22 @@ class PyPolicy {
     return s;
   }
 
-  // (16,) or (k, 16) finite numbers (`single`: the first), read as rows of 16.
+  // (d,) or (k, d) finite numbers (`single`: the first), read as rows of d,
+  // the policy's observation size (16, or 24 with the tilted rays).
   static py::array_t<double, py::array::c_style | py::array::forcecast> rows(py::handle obs, const std::string& who,
-                                                                             bool& single) {
-    const std::string what = "must have shape (16,) or (n, 16)";
+                                                                             bool& single, int d_obs) {
+    const std::string n = std::to_string(d_obs);
+    const std::string what = "must have shape (" + n + ",) or (n, " + n + ")";
     const auto a = to_real_array(obs, who, "obs", what);
-    if (!((a.ndim() == 1 && a.shape(0) == env::kObsDim) || (a.ndim() == 2 && a.shape(1) == env::kObsDim)))
+    if (!((a.ndim() == 1 && a.shape(0) == d_obs) || (a.ndim() == 2 && a.shape(1) == d_obs)))
       bad(who, "obs", "an array of " + shape_of(a), what);
     single = a.ndim() == 1;
     const double* d = a.data();
     for (py::ssize_t i = 0; i < a.size(); ++i)
       if (!std::isfinite(d[i])) {
         const std::string where = single ? "obs[" + std::to_string(i) + "]"
-                                         : "obs[" + std::to_string(i / env::kObsDim) + ", " +
-                                               std::to_string(i % env::kObsDim) + "]";
+                                         : "obs[" + std::to_string(i / d_obs) + ", " +
+                                               std::to_string(i % d_obs) + "]";
         bad(who, where, std::to_string(d[i]), "must be finite");
       }
     return a;
@@ -861,6 +884,7 @@ class PyPolicy {
   std::string run_dir_;
   apps::TrainedRun run_;
   std::vector<float> obs_scale_;
+  int obs_dim_ = env::kObsDim;
   rl::DqnAgent* dqn_ = nullptr;
   std::mutex mutex_;
 };
@@ -955,10 +979,10 @@ PYBIND11_MODULE(_core, m) {
   const char* en = "DroneEnv";
   py::class_<E>(m, "DroneEnv")
       .def(py::init<py::handle, py::handle, py::handle, py::handle, py::handle, py::handle, py::handle, py::handle,
-                    py::handle>(),
+                    py::handle, py::handle>(),
            py::arg("seed"), py::arg("obstacles"), py::arg("reward_mode"), py::arg("noise"), py::arg("wind"),
            py::arg("max_steps"), py::arg("obstacle_radius"), py::arg("obstacle_speed"),
-           py::arg("domain_randomisation"))
+           py::arg("domain_randomisation"), py::arg("tilted_rays") = false)
       .def("reset", [en](py::handle e, py::handle seed) { return live<E>(e, en).reset(seed); }, py::arg("seed") = py::none())
       .def("reset_to", [en](py::handle e, py::handle layout) { return live<E>(e, en).reset_to(layout); }, py::arg("layout"))
       .def("step", [en](py::handle e, py::handle action) { return live<E>(e, en).step(action); }, py::arg("action"))

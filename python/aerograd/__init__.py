@@ -231,9 +231,9 @@ _VecBase = _gym_vector.VectorEnv if _gym_vector is not None and hasattr(_gym_vec
 _Box = _gym.spaces.Box if _gym is not None else Box
 
 
-def _observation_space():
+def _observation_space(size=None):
     # Every component is clipped to [-1, 1] (docs/env-contract.md), noise or not.
-    return _Box(low=-1.0, high=1.0, shape=(OBS_DIM,), dtype=_np.float64)
+    return _Box(low=-1.0, high=1.0, shape=(OBS_DIM if size is None else size,), dtype=_np.float64)
 
 
 def _action_space():
@@ -246,9 +246,11 @@ class DroneEnv(_EnvBase):
 
     DroneEnv(seed=0, obstacles=8, reward_mode="full", noise=0.0, wind=0.0,
              max_steps=400, obstacle_radius=0.6, obstacle_speed=0.0,
-             domain_randomisation=False)
+             domain_randomisation=False, tilted_rays=False)
 
-    Observations are 16 float64 values in [-1, 1], actions u in [-1, 1]^3
+    Observations are 16 float64 values in [-1, 1] (24 with tilted_rays=True:
+    the readings of 8 more rays at +-45 degrees elevation appended, beyond the
+    paper's sensors; docs/safety.md), actions u in [-1, 1]^3
     (clipped). info holds "termination" (None while the episode runs, else
     "success", "crash", "out_of_bounds", "depleted" or "truncated"), the four
     flags, "battery_used", "goal_distance", "battery_drain", "step" and
@@ -262,16 +264,19 @@ class DroneEnv(_EnvBase):
     metadata = {"render_modes": []}
 
     def __init__(self, seed=0, obstacles=8, reward_mode="full", noise=0.0, wind=0.0, max_steps=400,
-                 obstacle_radius=0.6, obstacle_speed=0.0, domain_randomisation=False, render_mode=None):
+                 obstacle_radius=0.6, obstacle_speed=0.0, domain_randomisation=False, render_mode=None,
+                 tilted_rays=False):
         if render_mode is not None:
             raise ValueError(f"DroneEnv: render_mode = {render_mode!r}: no render modes (allowed: None)")
         self._kwargs = dict(obstacles=obstacles, reward_mode=reward_mode, noise=noise, wind=wind,
                             max_steps=max_steps, obstacle_radius=obstacle_radius, obstacle_speed=obstacle_speed,
                             domain_randomisation=domain_randomisation)
+        if tilted_rays is not False:  # only when given: the paper's sensors' kwargs stay as they were
+            self._kwargs["tilted_rays"] = tilted_rays
         self._core_env = _core.DroneEnv(seed=seed, **self._kwargs)
         self._closed = False
         self.render_mode = None
-        self.observation_space = _observation_space()
+        self.observation_space = _observation_space(24 if self._core_env.config.get("tilted_rays") else None)
         self.action_space = _action_space()
 
     @property
@@ -388,7 +393,10 @@ class VecEnv(_VecBase):
 
     def __init__(self, n, seed=0, obstacles=8, reward_mode="full", noise=0.0, wind=0.0, max_steps=400,
                  obstacle_radius=0.6, obstacle_speed=0.0, domain_randomisation=False,
-                 autoreset_mode=AutoresetMode.NEXT_STEP, copy=True):
+                 autoreset_mode=AutoresetMode.NEXT_STEP, copy=True, tilted_rays=False):
+        if tilted_rays is not False:
+            raise ValueError(f"VecEnv: tilted_rays = {tilted_rays!r}: not supported (its batches hold the 16 "
+                             "contract values; allowed: False); use DroneEnv(tilted_rays=True)")
         # The core checks every argument in order (n first) with its name.
         core_mode = autoreset_mode.value if isinstance(autoreset_mode, _enum.Enum) else autoreset_mode
         self._core_vec = _core.VecEnv(n=n, seed=seed, obstacles=obstacles, reward_mode=reward_mode, noise=noise,

@@ -68,7 +68,8 @@ CALLS = {
 }
 CONSTRUCTORS = [
     lambda a, b: aerograd.DroneEnv(**{str(rng.choice(["seed", "obstacles", "reward_mode", "noise", "wind",
-        "max_steps", "obstacle_radius", "obstacle_speed", "domain_randomisation", "render_mode"])): a}),
+        "max_steps", "obstacle_radius", "obstacle_speed", "domain_randomisation", "render_mode",
+        "tilted_rays"])): a}),
     lambda a, b: aerograd.VecEnv(a if not isinstance(a, int) or a < 5000 else 2, **{str(rng.choice(["seed",
         "obstacles", "noise", "max_steps", "autoreset_mode", "copy"])): b}),
     lambda a, b: aerograd.Layout(obstacles=a, start=b, goal=[3, 0, 0]),

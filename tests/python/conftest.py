@@ -41,6 +41,18 @@ RUNS = {
 }
 
 
+def play_episode(env, policy):
+    """One episode of `policy` from env.reset(): (return, length, last info, truncated)."""
+    obs, _ = env.reset()
+    total, length = 0.0, 0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+        total += reward
+        length += 1
+        if terminated or truncated:
+            return total, length, info, truncated
+
+
 class Runs:
     """Trained runs by name, each trained the first time it is asked for."""
 

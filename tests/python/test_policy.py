@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import aerograd
-from conftest import POLICY_REFERENCE, run_tool
+from conftest import POLICY_REFERENCE, play_episode, run_tool
 
 
 def observations(count, seed=5):
@@ -71,14 +71,7 @@ def test_episodes_are_those_of_aerograd_eval(runs, name, tmp_path):
     assert result["eval_seed"] == policy.eval_seed
     env = aerograd.DroneEnv(seed=result["eval_seed"], **env_kwargs(result["eval_env"]))
     for episode in result["episodes"]:
-        obs, _ = env.reset()
-        total, length = 0.0, 0
-        while True:
-            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
-            total += reward
-            length += 1
-            if terminated or truncated:
-                break
+        total, length, info, truncated = play_episode(env, policy)
         assert length == episode["length"]
         assert total == episode["return"]  # bit for bit
         assert info["success"] == episode["success"] and info["crash"] == episode["crash"]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import aerograd
-from conftest import run_tool
+from conftest import play_episode, run_tool
 
 
 def test_the_first_16_are_the_papers_and_the_space_has_24():
@@ -71,12 +71,5 @@ def test_a_policy_trained_with_them_acts_as_aerograd_eval(tmp_path):
         policy.act(np.zeros(16))
     env = aerograd.DroneEnv(seed=result["eval_seed"], noise=0.05, tilted_rays=True)
     for episode in result["episodes"]:
-        obs, _ = env.reset()
-        total, length = 0.0, 0
-        while True:
-            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
-            total += reward
-            length += 1
-            if terminated or truncated:
-                break
+        total, length, _, _ = play_episode(env, policy)
         assert length == episode["length"] and total == episode["return"]  # bit for bit

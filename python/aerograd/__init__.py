@@ -113,23 +113,19 @@ class Box:
         return f"Box({self.low.min()}, {self.high.max()}, {self.shape}, {self.dtype})"
 
 
-class _Env:
-    """What gymnasium.Env gives an environment, for when gymnasium is absent:
-    np_random seeded by reset(seed=...) as Env.reset does, unwrapped, spec,
-    metadata, close and the context manager."""
+class _Seeded:
+    """What gymnasium's Env and VectorEnv share, for when gymnasium is absent:
+    np_random seeded by reset(seed=...) as they do, unwrapped, spec and the
+    context manager."""
 
-    metadata = {"render_modes": []}
-    render_mode = None
     spec = None
+    render_mode = None
     _np_random = None
     _np_random_seed = None
 
     def reset(self, *, seed=None, options=None):
         if seed is not None:
             self._np_random, self._np_random_seed = _np_random(seed)
-
-    def close(self):
-        pass
 
     @property
     def unwrapped(self):
@@ -158,25 +154,26 @@ class _Env:
         self.close()
         return False
 
+
+class _Env(_Seeded):
+    """What gymnasium.Env gives an environment, for when gymnasium is absent:
+    _Seeded's, metadata and close."""
+
+    metadata = {"render_modes": []}
+
+    def close(self):
+        pass
+
     def __str__(self):
         return f"<{type(self).__name__} instance>" if self.spec is None else f"<{type(self).__name__}<{self.spec.id}>>"
 
 
-class _VectorEnv:
+class _VectorEnv(_Seeded):
     """What gymnasium.vector.VectorEnv gives a vector environment, for when
-    gymnasium is absent (np_random seeded by reset(seed=int), unwrapped, spec,
-    metadata, closed and close())."""
+    gymnasium is absent: _Seeded's, metadata, closed and close()."""
 
     metadata = {}
-    spec = None
-    render_mode = None
     closed = False
-    _np_random = None
-    _np_random_seed = None
-
-    def reset(self, *, seed=None, options=None):
-        if seed is not None:
-            self._np_random, self._np_random_seed = _np_random(seed)
 
     def close(self, **kwargs):
         if self.closed:
@@ -186,33 +183,6 @@ class _VectorEnv:
 
     def close_extras(self, **kwargs):
         pass
-
-    @property
-    def unwrapped(self):
-        return self
-
-    @property
-    def np_random(self):
-        if self._np_random is None:
-            self._np_random, self._np_random_seed = _np_random()
-        return self._np_random
-
-    @np_random.setter
-    def np_random(self, value):
-        self._np_random, self._np_random_seed = value, -1
-
-    @property
-    def np_random_seed(self):
-        if self._np_random_seed is None:
-            self._np_random, self._np_random_seed = _np_random()
-        return self._np_random_seed
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *args):
-        self.close()
-        return False
 
 
 class _AutoresetMode(_enum.Enum):

@@ -70,10 +70,12 @@ void refuse_renamed(const std::string& key, const std::string& where) {
 
 // ---- a configuration's JSON, generated from its field table (rl/config_fields.hpp)
 
-// Writes every field: numbers, flags and lists as JSON values, a choice as its name.
+// Writes every field: numbers, flags and lists as JSON values, a choice as its
+// name; a section (rl/config_fields.hpp) only when its flag is on, unless
+// `every_section` (the key list with every default, for the type checks).
 class JsonWriter {
  public:
-  explicit JsonWriter(nlohmann::json& j) : j_(j) {}
+  explicit JsonWriter(nlohmann::json& j, bool every_section = false) : j_(j), every_section_(every_section) {}
   template <class T>
   void field(const char* name, const T& value) {
     j_[name] = value;
@@ -93,9 +95,16 @@ class JsonWriter {
   }
   template <class T>
   void check(bool, const std::string&, const T&, const std::string&) {}
+  template <class Body>
+  void section(const char* name, bool on, Body&& body) {
+    if (!on && !every_section_) return;
+    j_[name] = on;
+    body();
+  }
 
  private:
   nlohmann::json& j_;
+  bool every_section_;
 };
 
 // Reads the fields `j` holds into a configuration; a missing key keeps the
@@ -134,6 +143,11 @@ class JsonReader {
   }
   template <class T>
   void check(bool, const std::string&, const T&, const std::string&) {}
+  template <class Body>
+  void section(const char* name, bool& on, Body&& body) {
+    read(name, on);
+    body();
+  }
 
  private:
   template <class T>
@@ -150,9 +164,9 @@ class JsonReader {
 };
 
 template <class Config>
-nlohmann::json config_json(const Config& c) {
+nlohmann::json config_json(const Config& c, bool every_section = false) {
   nlohmann::json j = nlohmann::json::object();
-  JsonWriter w(j);
+  JsonWriter w(j, every_section);
   Config::fields(c, w);
   return j;
 }
@@ -163,7 +177,7 @@ Config parse_config(const nlohmann::json& j, const char* algo) {
     throw std::invalid_argument(std::string(algo) + " configuration: expected an object of hyperparameters, got " +
                                 j.dump());
   for (const auto& [key, value] : j.items()) refuse_renamed(key, std::string(algo) + " configuration: ");
-  check_integer_fields(j, config_json(Config{}), algo);
+  check_integer_fields(j, config_json(Config{}, /*every_section=*/true), algo);
   // Unknown keys would be silently ignored: refuse them.
   const std::vector<std::string> keys = rl::field_names<Config>();
   for (const auto& [key, value] : j.items())
@@ -297,17 +311,36 @@ void check_memory(const char* algo, const std::vector<MemoryPart>& parts) {
 struct Algorithm {
   std::string name;
   env::DroneGymEnv::Actions actions;
-  std::function<nlohmann::json(bool paper)> preset;
+  std::vector<std::string> presets;  // those of preset_names() it has
+  std::function<nlohmann::json(const std::string& preset)> preset;  // one of `presets`
   std::function<nlohmann::json(const nlohmann::json&)> resolved;  // parsed, validated, every key present
   std::function<std::vector<MemoryPart>(const nlohmann::json&)> memory;
   std::function<std::unique_ptr<rl::Agent>(const nlohmann::json&, std::uint64_t seed)> make;
 };
 
+// Every algorithm has paper and tuned; the ones whose Config has a
+// Lagrangian variant (SAC, PPO) also tuned-lag.
+template <class Config>
+std::vector<std::string> presets_of() {
+  if constexpr (requires { Config::tuned_lag(); })
+    return {"paper", "tuned", "tuned-lag"};
+  else
+    return {"paper", "tuned"};
+}
+
+template <class Config>
+Config preset_of(const std::string& preset) {
+  if constexpr (requires { Config::tuned_lag(); })
+    if (preset == "tuned-lag") return Config::tuned_lag();
+  return preset == "paper" ? Config::paper() : Config::tuned();
+}
+
 template <class Config, class AgentType>
 Algorithm algorithm(const char* name, env::DroneGymEnv::Actions actions) {
   return {name,
           actions,
-          [](bool paper) { return config_json(paper ? Config::paper() : Config::tuned()); },
+          presets_of<Config>(),
+          [](const std::string& preset) { return config_json(preset_of<Config>(preset)); },
           [name](const nlohmann::json& j) { return config_json(parse_config<Config>(j, name)); },
           [name](const nlohmann::json& j) { return memory_parts(parse_config<Config>(j, name)); },
           [name, actions](const nlohmann::json& j, std::uint64_t seed) -> std::unique_ptr<rl::Agent> {
@@ -346,9 +379,11 @@ const std::vector<std::string>& algorithm_names() {
 }
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"paper", "tuned"};
+  static const std::vector<std::string> names = {"paper", "tuned", "tuned-lag"};
   return names;
 }
+
+const std::vector<std::string>& algorithm_presets(const std::string& algo) { return find_algorithm(algo).presets; }
 
 void check_algorithm(const std::string& algo) {
   const auto& n = algorithm_names();
@@ -365,7 +400,10 @@ void check_preset(const std::string& preset) {
 nlohmann::json preset_config(const std::string& algo, const std::string& preset) {
   const Algorithm& a = find_algorithm(algo);
   check_preset(preset);
-  return a.preset(preset == "paper");
+  if (std::find(a.presets.begin(), a.presets.end(), preset) == a.presets.end())
+    throw std::invalid_argument("preset '" + preset + "' does not exist for " + algo + " (allowed: " +
+                                joined(a.presets) + ")");
+  return a.preset(preset);
 }
 
 env::DroneGymEnv::Actions drone_actions(const std::string& algo) { return find_algorithm(algo).actions; }

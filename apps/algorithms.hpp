@@ -20,7 +20,9 @@
 namespace ag::apps {
 
 const std::vector<std::string>& algorithm_names();  // sac, td3, ppo, dqn
-const std::vector<std::string>& preset_names();     // paper, tuned
+const std::vector<std::string>& preset_names();     // paper, tuned, tuned-lag
+// The presets an algorithm has: paper and tuned, and tuned-lag for sac and ppo.
+const std::vector<std::string>& algorithm_presets(const std::string& algo);
 
 // Throws std::invalid_argument naming the value and the allowed ones.
 void check_algorithm(const std::string& algo);

@@ -130,9 +130,9 @@ void register_train(CLI::App& app) {
   cmd->add_option("--algo", o->algo, "Algorithm")
       ->required()
       ->check(CLI::IsMember({"sac", "td3", "ppo", "dqn", "astar", "random"}));
-  cmd->add_option("--preset", o->preset, "Hyperparameter preset")
+  cmd->add_option("--preset", o->preset, "Hyperparameter preset (tuned-lag: sac and ppo only)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"paper", "tuned"}));
+      ->check(CLI::IsMember({"paper", "tuned", "tuned-lag"}));
   cmd->add_option("--seed", o->seed, "Seed of the environment and the agent")
       ->capture_default_str()
       ->transform(whole_number(0, UINT64_MAX));

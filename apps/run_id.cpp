@@ -57,6 +57,7 @@ std::string check(const RunId& r) {
   if (!r.preset.empty()) {
     if (!learned(r.algo)) return r.algo + " has no preset";
     if (!contains(preset_names(), r.preset)) return "unknown preset '" + r.preset + "'";
+    if (!contains(algorithm_presets(r.algo), r.preset)) return r.algo + " has no preset '" + r.preset + "'";
   }
   switch (r.group) {
     case RunGroup::main:

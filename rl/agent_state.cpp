@@ -120,6 +120,7 @@ void ReplayBuffer::visit_state(StateVisitor& v, const std::string& name) {
   v.raw(name + ".reward", DType::F32, reward_.data(), size, 1);
   v.raw(name + ".terminated", DType::F32, terminated_.data(), size, 1);
   v.raw(name + ".truncated", DType::F32, truncated_.data(), size, 1);
+  if (with_cost()) v.raw(name + ".cost", DType::F32, cost_.data(), size, 1);
   std::vector<std::int64_t> index(action_index_.begin(), action_index_.begin() + size);
   v.raw(name + ".action_index", DType::I64, index.data(), size, 1);
   std::copy(index.begin(), index.end(), action_index_.begin());
@@ -130,10 +131,11 @@ void ReplayBuffer::visit_state(StateVisitor& v, const std::string& name) {
 // ---------------------------------------------------------------- the decision assembly
 
 void DecisionAssembly::visit_state(StateVisitor& v, const std::string& name, int actions) {
-  auto decision = [&v, actions](const std::string& prefix, Decision& p) {
+  auto decision = [&v, actions, this](const std::string& prefix, Decision& p) {
     v.dense(prefix + ".obs", p.obs);
     v.dense(prefix + ".action", p.action);
     v.value(prefix + ".reward", p.reward);
+    if (with_cost_) v.value(prefix + ".cost", p.cost);
     v.value(prefix + ".discount", p.discount);
     v.value(prefix + ".action_index", p.action_index);
     if (v.restoring() && (p.action_index < -1 || p.action_index >= std::max(actions, 0)))
@@ -196,6 +198,18 @@ void PpoAgent::visit_state(StateVisitor& v) {
   v.value("episode.have_value", have_value_);
   v.value("episode.value", current_value_);
   v.value("episodes", episodes_);
+  // PPO-Lag: the cost critic's parameters are among parameters(); its
+  // optimiser, the rollout's costs and the multiplier here.
+  if (cost_adam_) {
+    v.adam("cost.adam", *cost_adam_);
+    v.vector("rollout.cost", cost_);
+    v.vector("rollout.cost_value", cost_value_);
+    v.vector("rollout.cost_next_value", cost_next_value_);
+    v.vector("rollout.cost_advantage", cost_advantage_);
+    v.vector("rollout.cost_return", cost_return_);
+    v.value("episode.cost_value", current_cost_value_);
+  }
+  if (lagrange_) lagrange_->visit_state(v, "lagrange");
 }
 
 void SacAgent::visit_state(StateVisitor& v) {
@@ -214,6 +228,10 @@ void SacAgent::visit_state(StateVisitor& v) {
   // in progress, the ring of finished decisions and each slot's discount.
   assembly_.visit_state(v, "assembly", 0);
   v.vector("assembly.slot_discount", slot_discount_);
+  // SAC-Lag: the cost critic's parameters are among parameters(); its
+  // optimiser's step count and the multiplier here.
+  if (qc_opt_) v.adam("qc.adam", *qc_opt_);
+  if (lagrange_) lagrange_->visit_state(v, "lagrange");
 }
 
 void Td3Agent::visit_state(StateVisitor& v) {

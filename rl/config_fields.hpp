@@ -9,7 +9,15 @@
 //     v.field("hidden", c.hidden, hidden_layers());            // a list
 //     v.field("init", c.init, init_names());                   // a choice among names
 //     v.check(c.lo < c.hi, "lo", c.lo, "must be below hi");    // a rule between fields
+//     v.section("lagrangian", c.lagrangian, [&] {              // an option off by default whose
+//       v.field("cost_limit", c.cost_limit, at_least(0));      // keys a config.json holds only when
+//     });                                                      // it is on
 //   }
+//
+// A section keeps the JSON of every config without the option what it was
+// before the option existed (the frozen presets, committed runs' config.json):
+// its flag and its fields are written only when the flag is on, read when
+// present, listed and validated always.
 //
 // and everything per field comes from that list: validate() (FieldValidator
 // below: the first broken rule throws std::invalid_argument
@@ -94,6 +102,10 @@ class FieldValidator {
   void check(bool ok, const std::string& field, const T& value, const std::string& allowed) {
     if (!ok) fail(field, value_text(value), allowed);
   }
+  template <class Body>
+  void section(const char*, bool, Body&& body) {
+    body();
+  }
 
  private:
   std::string config_;
@@ -108,6 +120,11 @@ class FieldNames {
   }
   template <class T>
   void check(bool, const std::string&, const T&, const std::string&) {}
+  template <class Body>
+  void section(const char* name, bool, Body&& body) {
+    names.emplace_back(name);
+    body();
+  }
   std::vector<std::string> names;
 };
 

@@ -7,8 +7,9 @@
 namespace ag::rl {
 
 DecisionAssembly::DecisionAssembly(int action_repeat, int n_step, double gamma, double reward_scale, int obs_dim,
-                                   int act_dim)
-    : action_repeat_(action_repeat), n_step_(n_step), gamma_(gamma), reward_scale_(reward_scale) {
+                                   int act_dim, bool with_cost)
+    : action_repeat_(action_repeat), n_step_(n_step), gamma_(gamma), reward_scale_(reward_scale),
+      with_cost_(with_cost) {
   decision_.obs = Eigen::VectorXd::Zero(obs_dim);
   decision_.action = Eigen::VectorXd::Zero(act_dim);
   pending_.assign(static_cast<std::size_t>(n_step_), decision_);
@@ -25,6 +26,7 @@ void DecisionAssembly::begin(const Eigen::Ref<const Eigen::VectorXd>& obs,
   decision_.action_index = -1;
   decision_.reward = 0;
   decision_.discount = 1;
+  decision_.cost = 0;
   hold_left_ = action_repeat_;
 }
 
@@ -34,11 +36,14 @@ void DecisionAssembly::begin(const Eigen::Ref<const Eigen::VectorXd>& obs, int a
   decision_.action_index = action_index;
   decision_.reward = 0;
   decision_.discount = 1;
+  decision_.cost = 0;
   hold_left_ = action_repeat_;
 }
 
-bool DecisionAssembly::record(const gym::Step& r, ReplayBuffer& buffer, std::vector<float>& slot_discount) {
+bool DecisionAssembly::record(const gym::Step& r, ReplayBuffer& buffer, std::vector<float>& slot_discount,
+                              double cost) {
   decision_.reward += decision_.discount * (reward_scale_ * r.reward);
+  if (with_cost_) decision_.cost += decision_.discount * cost;
   decision_.discount *= gamma_;
   --hold_left_;
   if (r.terminated || r.truncated) hold_left_ = 0;
@@ -52,18 +57,19 @@ bool DecisionAssembly::record(const gym::Step& r, ReplayBuffer& buffer, std::vec
 // shorter, their bootstrap discount smaller; a terminal end stops
 // bootstrapping for all of them, a truncation does not).
 namespace {
-void add_decision(const DecisionAssembly::Decision& d, double reward, const gym::Step& r, ReplayBuffer& buffer) {
+void add_decision(const DecisionAssembly::Decision& d, double reward, double cost, const gym::Step& r,
+                  ReplayBuffer& buffer) {
   if (d.action_index >= 0)
-    buffer.add(d.obs, d.action_index, reward, r.obs, r.terminated, r.truncated);
+    buffer.add(d.obs, d.action_index, reward, r.obs, r.terminated, r.truncated, cost);
   else
-    buffer.add(d.obs, d.action, reward, r.obs, r.terminated, r.truncated);
+    buffer.add(d.obs, d.action, reward, r.obs, r.terminated, r.truncated, cost);
 }
 }  // namespace
 
 void DecisionAssembly::store(const Decision& decision, const gym::Step& r, ReplayBuffer& buffer,
                              std::vector<float>& slot_discount) {
   if (!variable_discount()) {
-    add_decision(decision, decision.reward, r, buffer);
+    add_decision(decision, decision.reward, decision.cost, r, buffer);
     return;
   }
   const int n = n_step_;
@@ -73,15 +79,16 @@ void DecisionAssembly::store(const Decision& decision, const gym::Step& r, Repla
   if (pending_count_ < n && !episode_end) return;
   const int emit = episode_end ? pending_count_ : 1;
   for (int e = 0; e < emit; ++e) {
-    double sum = 0, discount = 1;
+    double sum = 0, cost = 0, discount = 1;
     for (int j = 0; j < pending_count_; ++j) {
       const Decision& p = pending_[static_cast<std::size_t>((pending_start_ + j) % n)];
       sum += discount * p.reward;
+      if (with_cost_) cost += discount * p.cost;
       discount *= p.discount;
     }
     const Decision& first = pending_[static_cast<std::size_t>(pending_start_)];
     slot_discount[static_cast<std::size_t>(buffer.next_slot())] = static_cast<float>(discount);
-    add_decision(first, sum, r, buffer);
+    add_decision(first, sum, cost, r, buffer);
     pending_start_ = (pending_start_ + 1) % n;
     --pending_count_;
   }

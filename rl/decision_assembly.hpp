@@ -33,12 +33,16 @@ class DecisionAssembly {
     double reward = 0;
     double discount = 1;
     int action_index = -1;
+    double cost = 0;  // the discounted sum of its costs (with_cost)
   };
 
   // The arguments are the agent's validated config fields (action_repeat >= 1,
   // n_step >= 1); reward_scale multiplies each reward before it is summed.
   // obs_dim and act_dim are the buffer's (act_dim 1 for a discrete agent).
-  DecisionAssembly(int action_repeat, int n_step, double gamma, double reward_scale, int obs_dim, int act_dim);
+  // with_cost: each step's cost is summed like its reward (discounted, never
+  // scaled) and stored in the buffer's cost column.
+  DecisionAssembly(int action_repeat, int n_step, double gamma, double reward_scale, int obs_dim, int act_dim,
+                   bool with_cost = false);
 
   // Whether transitions need their own bootstrap discount (n_step > 1 or
   // action_repeat > 1); otherwise each one bootstraps with gamma.
@@ -63,7 +67,8 @@ class DecisionAssembly {
   // once with n_step = 1, else into the ring, from which the buffer receives
   // the oldest decision's n-step transition once n are pending, and every
   // pending one at an episode's end. Returns whether the decision ended.
-  bool record(const gym::Step& step, ReplayBuffer& buffer, std::vector<float>& slot_discount);
+  // `cost` is the step's cost, summed only with_cost.
+  bool record(const gym::Step& step, ReplayBuffer& buffer, std::vector<float>& slot_discount, double cost = 0);
 
   // Saves or restores the hold in progress and the ring under `name`
   // ("name.hold_left", "name.decision.*", "name.pending_start", ...),
@@ -77,6 +82,7 @@ class DecisionAssembly {
 
   int action_repeat_, n_step_;
   double gamma_, reward_scale_;
+  bool with_cost_;
   std::vector<Decision> pending_;  // the ring of the last n_step finished decisions, allocated once
   int pending_start_ = 0, pending_count_ = 0;
   Decision decision_{};

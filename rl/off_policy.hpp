@@ -20,6 +20,7 @@
 #include <aerograd/rl/agent.hpp>
 #include <aerograd/rl/box_action.hpp>
 #include <aerograd/rl/decision_assembly.hpp>
+#include <aerograd/rl/lagrange.hpp>
 #include <aerograd/rl/replay_buffer.hpp>
 
 #include <algorithm>
@@ -69,6 +70,10 @@ struct OffPolicyState {
   long& steps_done;
   long& episodes_done;
   EpisodeProgress& episode;
+  // A Lagrangian agent's multiplier (rl/lagrange.hpp): each step's
+  // info["cost"] then goes into the buffer's cost column and the multiplier's
+  // tallies. Null: the cost is never read.
+  LagrangeMultiplier* lagrange = nullptr;
 };
 
 // Runs `steps` more environment steps of training. `act(obs)` is the agent's
@@ -95,12 +100,14 @@ void train_off_policy(const char* who, OffPolicyState s, const OffPolicySchedule
       }
     }
     const gym::Step r = env.step(s.actions.to_env(s.assembly.action()));
-    const bool decided = s.assembly.record(r, s.buffer, s.slot_discount);
+    const double cost = s.lagrange ? step_cost(env, who) : 0.0;
+    const bool decided = s.assembly.record(r, s.buffer, s.slot_discount, cost);
     s.episode.return_ += r.reward;
     ++s.episode.length;
     s.episode.obs = r.obs;
     ++s.steps_done;
     end_episode_if_over(s.episode, r, s.episodes_done, s.steps_done, env, callbacks);
+    if (s.lagrange) s.lagrange->record_step(cost, r.terminated || r.truncated);
     if (decided && s.buffer.size() >= std::max<long>(schedule.warmup, 1))
       for (int u = 0; u < schedule.updates_per_step; ++u) update();
   }

@@ -130,6 +130,36 @@ template PpoLoss<double> ppo_categorical_loss(Tape<double>&, nn::MLP<double>&, n
                                               const PpoBatch<double>&, std::span<const int>,
                                               const PpoLossOptions<double>&);
 
+// ---------------------------------------------------------------- PPO-Lag
+
+// (A_r - lambda (A_c - mean A_c)) / (1 + lambda).
+template <class T>
+Mat<T> lagrangian_advantage(const Mat<T>& reward_advantage, const Mat<T>& cost_advantage, T lambda) {
+  if (reward_advantage.rows() != cost_advantage.rows() || reward_advantage.cols() != 1 || cost_advantage.cols() != 1)
+    throw std::invalid_argument("lagrangian_advantage: advantages " + std::to_string(reward_advantage.rows()) + "x" +
+                                std::to_string(reward_advantage.cols()) + " and " +
+                                std::to_string(cost_advantage.rows()) + "x" + std::to_string(cost_advantage.cols()) +
+                                ": both must be (n, 1)");
+  if (!(lambda >= T(0)))
+    throw std::invalid_argument("lagrangian_advantage: lambda = " + std::to_string(lambda) + ": must be >= 0");
+  const T centre = cost_advantage.size() > 0 ? cost_advantage.mean() : T(0);
+  return ((reward_advantage.array() - lambda * (cost_advantage.array() - centre)) / (T(1) + lambda)).matrix();
+}
+
+template <class T>
+Var<T> ppo_cost_value_loss(Tape<T>& tape, nn::MLP<T>& cost_critic, const Mat<T>& obs, const Mat<T>& cost_returns) {
+  if (cost_returns.rows() != obs.rows() || cost_returns.cols() != 1)
+    throw std::invalid_argument("ppo_cost_value_loss: " + std::to_string(obs.rows()) +
+                                " observations need cost returns (n, 1), got " +
+                                std::to_string(cost_returns.rows()) + "x" + std::to_string(cost_returns.cols()));
+  return mse_loss(cost_critic.forward(tape, tape.constant(obs)), tape.constant(cost_returns));
+}
+
+template Mat<float> lagrangian_advantage(const Mat<float>&, const Mat<float>&, float);
+template Mat<double> lagrangian_advantage(const Mat<double>&, const Mat<double>&, double);
+template Var<float> ppo_cost_value_loss(Tape<float>&, nn::MLP<float>&, const Mat<float>&, const Mat<float>&);
+template Var<double> ppo_cost_value_loss(Tape<double>&, nn::MLP<double>&, const Mat<double>&, const Mat<double>&);
+
 // ---------------------------------------------------------------- the agent
 
 namespace {
@@ -205,13 +235,31 @@ PpoAgent::PpoAgent(PpoConfig config, const gym::Box& observation_space, const gy
   loss_options_.clip_range = static_cast<float>(config_.clip_range);
   loss_options_.value_coef = static_cast<float>(config_.value_coef);
   loss_options_.entropy_coef = static_cast<float>(config_.entropy_coef);
+  if (config_.lagrangian) {
+    cost_critic_.emplace(net_sizes(config_, obs_dim_, 1), nn::Activation::relu, nn::Activation::none, "cost_critic",
+                         init_rng_, config_.init);
+    cost_adam_ = std::make_unique<nn::Adam<float>>(cost_critic_->parameters(),
+                                                   nn::AdamConfig{config_.lr, 0.9, 0.999, 1e-8, 0});
+    lagrange_.emplace(config_);
+    for (auto* v : {&cost_, &cost_value_, &cost_next_value_, &cost_advantage_, &cost_return_})
+      v->assign(reward_.size(), 0.0f);
+    mb_cost_adv_.resize(config_.minibatch_size, 1);
+    mb_cost_ret_.resize(config_.minibatch_size, 1);
+  }
 }
 
 std::vector<Parameter<float>*> PpoAgent::parameters() {
   std::vector<Parameter<float>*> all = actor_.parameters();
   if (!discrete_) all.push_back(&log_std_);
   for (Parameter<float>* p : critic_.parameters()) all.push_back(p);
+  if (cost_critic_)
+    for (Parameter<float>* p : cost_critic_->parameters()) all.push_back(p);
   return all;
+}
+
+Diagnostics PpoAgent::diagnostics(const TaskProbe&) {
+  if (!lagrange_) return {};
+  return {{"lagrange_multiplier", lagrange_->lambda()}, {"cost_estimate", lagrange_->cost_estimate()}};
 }
 
 const gym::Action& PpoAgent::act_deterministic(const Eigen::Ref<const Eigen::VectorXd>& obs) {
@@ -279,6 +327,10 @@ void PpoAgent::train(gym::Env& env, long steps, const TrainCallbacks& callbacks)
     if (!have_value_) {
       critic_.infer(obs_row_, value_row_);
       current_value_ = value_row_(0, 0);
+      if (cost_critic_) {
+        cost_critic_->infer(obs_row_, value_row_);
+        current_cost_value_ = value_row_(0, 0);
+      }
     }
 
     actor_.infer(obs_row_, mean_row_);
@@ -295,13 +347,27 @@ void PpoAgent::train(gym::Env& env, long steps, const TrainCallbacks& callbacks)
     done_[static_cast<std::size_t>(t)] = (r.terminated || r.truncated) ? 1 : 0;
     // V(s') of the observation this step produced; at a truncation it is the
     // final observation, read here before the next reset replaces it.
-    float next_value = 0;
+    float next_value = 0, next_cost_value = 0;
     if (!r.terminated) {
       to_row(r.obs, obs_row_);
       critic_.infer(obs_row_, value_row_);
       next_value = value_row_(0, 0);
+      if (cost_critic_) {
+        cost_critic_->infer(obs_row_, value_row_);
+        next_cost_value = value_row_(0, 0);
+      }
     }
     next_value_[static_cast<std::size_t>(t)] = next_value;
+    double cost = 0;
+    if (lagrange_) {
+      // PPO-Lag: the step's cost (unscaled) and Vc beside the reward's.
+      cost = step_cost(env, "PpoAgent");
+      const auto i = static_cast<std::size_t>(t);
+      cost_[i] = static_cast<float>(cost);
+      cost_value_[i] = current_cost_value_;
+      cost_next_value_[i] = next_cost_value;
+      current_cost_value_ = next_cost_value;
+    }
     ++filled_;
 
     episode_.return_ += r.reward;
@@ -310,6 +376,8 @@ void PpoAgent::train(gym::Env& env, long steps, const TrainCallbacks& callbacks)
     current_value_ = next_value;
     have_value_ = !(r.terminated || r.truncated);
     end_episode_if_over(episode_, r, episodes_, steps_, env, callbacks);
+    // The multiplier first: a rollout that ends a period is updated with the lambda it measured.
+    if (lagrange_) lagrange_->record_step(cost, r.terminated || r.truncated);
 
     if (filled_ == config_.n_steps) {
       update();
@@ -326,6 +394,13 @@ void PpoAgent::compute_advantages() {
                            std::span<const std::uint8_t>(done_.data(), n)};
   compute_gae(rollout, GaeOptions{config_.gamma, config_.gae_lambda}, std::span<float>(advantage_.data(), n),
               std::span<float>(return_.data(), n));
+  if (!lagrange_) return;
+  const GaeRollout costs{std::span<const float>(cost_.data(), n), std::span<const float>(cost_value_.data(), n),
+                         std::span<const float>(cost_next_value_.data(), n),
+                         std::span<const std::uint8_t>(terminated_.data(), n),
+                         std::span<const std::uint8_t>(done_.data(), n)};
+  compute_gae(costs, GaeOptions{config_.gamma, config_.gae_lambda}, std::span<float>(cost_advantage_.data(), n),
+              std::span<float>(cost_return_.data(), n));
 }
 
 void PpoAgent::update() {
@@ -372,12 +447,22 @@ float PpoAgent::update_minibatch(std::span<const int> rows) {
     mb_ret_(i, 0) = return_[static_cast<std::size_t>(r)];
     if (discrete_) mb_index_[static_cast<std::size_t>(i)] = static_cast<int>(actions_(r, 0));
   }
+  if (lagrange_) {
+    mb_cost_adv_.resize(m, 1);
+    mb_cost_ret_.resize(m, 1);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const auto r = static_cast<std::size_t>(rows[static_cast<std::size_t>(i)]);
+      mb_cost_adv_(i, 0) = cost_advantage_[r];
+      mb_cost_ret_(i, 0) = cost_return_[r];
+    }
+  }
   if (config_.normalize_advantages && m > 1) {
     const float mu = mb_adv_.mean();
     // Sample standard deviation (n - 1), as torch.std in SB3.
     const float sd = std::sqrt((mb_adv_.array() - mu).square().sum() / static_cast<float>(m - 1));
     mb_adv_ = ((mb_adv_.array() - mu) / (sd + 1e-8f)).matrix();
   }
+  if (lagrange_) mb_adv_ = lagrangian_advantage(mb_adv_, mb_cost_adv_, static_cast<float>(lagrange_->lambda()));
 
   tape_.clear();
   const PpoBatch<float> batch{mb_obs_, mb_actions_, mb_log_prob_, mb_adv_, mb_ret_};
@@ -392,6 +477,16 @@ float PpoAgent::update_minibatch(std::span<const int> rows) {
   tape_.backward(loss.total);  // the gradients are zero: every update leaves them so
   if (config_.grad_clip_norm > 0) nn::clip_grad_norm(trained_, static_cast<float>(config_.grad_clip_norm));
   adam_.step_and_zero_grad();
+
+  if (cost_critic_) {
+    cost_tape_.clear();
+    const Var<float> cost_loss = ppo_cost_value_loss(cost_tape_, *cost_critic_, mb_obs_, mb_cost_ret_);
+    require_finite_loss(cost_loss.item(), "PPO cost value loss", steps_);
+    cost_tape_.backward(cost_loss);
+    if (config_.grad_clip_norm > 0)
+      nn::clip_grad_norm(cost_adam_->parameters(), static_cast<float>(config_.grad_clip_norm));
+    cost_adam_->step_and_zero_grad();
+  }
 
   const Mat<float>& rho = loss.ratio.value();
   const float lo = 1.0f - loss_options_.clip_range, hi = 1.0f + loss_options_.clip_range;

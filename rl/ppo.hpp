@@ -25,8 +25,10 @@
 #include <aerograd/rl/agent.hpp>
 #include <aerograd/rl/box_action.hpp>
 #include <aerograd/rl/config_fields.hpp>
+#include <aerograd/rl/lagrange.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -34,7 +36,8 @@
 
 namespace ag::rl {
 
-struct PpoConfig {
+// PPO's fields, and the cost budget of PPO-Lag (rl/lagrange.hpp; off by default).
+struct PpoConfig : LagrangianConfig {
   std::vector<int> hidden = {128, 128};  // actor obs -> hidden -> actions, critic obs -> hidden -> 1
   int n_steps = 2048;                    // rollout length (decided)
   int epochs = 10;                       // (decided)
@@ -61,6 +64,8 @@ struct PpoConfig {
   static PpoConfig paper();
   // The drone study's frozen tuned preset (rl/presets.cpp says which and why; docs/tuning.md).
   static PpoConfig tuned();
+  // tuned() with the Lagrangian cost budget (PPO-Lag; docs/tuning.md).
+  static PpoConfig tuned_lag();
 
   // Throws std::invalid_argument naming the field and the allowed range.
   void validate() const { validate_fields(*this, "PpoConfig"); }
@@ -85,6 +90,7 @@ struct PpoConfig {
     v.field("log_std_init", c.log_std_init, in_range(-20, 2));
     v.field("learn_log_std", c.learn_log_std);
     v.field("init", c.init, init_names());
+    LagrangianConfig::fields(c, v);
   }
 };
 
@@ -157,6 +163,16 @@ template <class T>
 PpoLoss<T> ppo_categorical_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& critic, const PpoBatch<T>& batch,
                                 std::span<const int> action_index, const PpoLossOptions<T>& options);
 
+// PPO-Lag's advantage, OmniSafe's ppo_lag convention: (A_r - lambda A_c) /
+// (1 + lambda), A_c centred (its mean subtracted, not scaled: the cost's size
+// is what lambda weighs), A_r as the caller normalised it. (n, 1) each.
+template <class T>
+Mat<T> lagrangian_advantage(const Mat<T>& reward_advantage, const Mat<T>& cost_advantage, T lambda);
+
+// PPO-Lag's cost value loss, mean (Vc(s) - R_c)^2, R_c the cost's GAE return.
+template <class T>
+Var<T> ppo_cost_value_loss(Tape<T>& tape, nn::MLP<T>& cost_critic, const Mat<T>& obs, const Mat<T>& cost_returns);
+
 class PpoAgent final : public Agent {
  public:
   // The actor maps an observation of the Box observation space to the mean
@@ -175,6 +191,9 @@ class PpoAgent final : public Agent {
   long steps_done() const override { return steps_; }
   std::vector<Parameter<float>*> parameters() override;
   void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
+  // With lagrangian: lagrange_multiplier and cost_estimate (rl/lagrange.hpp);
+  // empty otherwise.
+  Diagnostics diagnostics(const TaskProbe& task = {}) override;
 
   // The update on the rollout collected so far (n_steps rows, or fewer):
   // advantages, then `epochs` passes of shuffled minibatches. Empties the rollout.
@@ -189,6 +208,9 @@ class PpoAgent final : public Agent {
   nn::MLP<float>& actor() { return actor_; }
   nn::MLP<float>& critic() { return critic_; }
   Parameter<float>& log_std() { return log_std_; }
+  // PPO-Lag (config().lagrangian): the cost critic Vc(s) and the multiplier; null otherwise.
+  nn::MLP<float>* cost_critic() { return cost_critic_ ? &*cost_critic_ : nullptr; }
+  const LagrangeMultiplier* lagrange() const { return lagrange_ ? &*lagrange_ : nullptr; }
   // Diagnostics of the last minibatch step.
   struct Stats {
     float policy_loss = 0, value_loss = 0, entropy = 0, clip_fraction = 0;
@@ -236,6 +258,18 @@ class PpoAgent final : public Agent {
   bool have_value_ = false;  // current_value_ is V(episode_.obs) under the current critic
   float current_value_ = 0;
   long episodes_ = 0;
+
+  // PPO-Lag only (built last, so that the unconstrained agent is what it was
+  // before it existed): the cost critic and its own optimiser (the shared
+  // norm clip of the policy and value stays as it was), the multiplier, the
+  // rollout's costs and their GAE, Vc of the current observation.
+  std::optional<nn::MLP<float>> cost_critic_;
+  std::unique_ptr<nn::Adam<float>> cost_adam_;
+  std::optional<LagrangeMultiplier> lagrange_;
+  std::vector<float> cost_, cost_value_, cost_next_value_, cost_advantage_, cost_return_;
+  Mat<float> mb_cost_adv_, mb_cost_ret_;
+  Tape<float> cost_tape_;
+  float current_cost_value_ = 0;
 };
 
 }  // namespace ag::rl

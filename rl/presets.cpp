@@ -1,6 +1,7 @@
 // Every preset of every agent, written in one place: `paper` (the paper's
-// Table 4 as written, and the defaults of each Config) and `tuned` (the drone
-// study's, chosen on other seeds and frozen: docs/tuning.md). The test
+// Table 4 as written, and the defaults of each Config), `tuned` (the drone
+// study's, chosen on other seeds and frozen: docs/tuning.md) and, for SAC and
+// PPO, `tuned-lag` (tuned with the Lagrangian cost budget). The test
 // AlgorithmConfig.EveryPresetIsTheFrozenOne compares all of them with
 // tests/apps/data/frozen_presets.json.
 #include <aerograd/rl/dqn.hpp>
@@ -60,6 +61,22 @@ SacConfig SacConfig::tuned() {
   return c;
 }
 
+SacConfig SacConfig::tuned_lag() {
+  // SAC-Lag (rl/lagrange.hpp): the tuned preset under a budget of 0.01
+  // crashes or out-of-bounds exits per training episode, the multiplier a
+  // PI controller updated every 2,000 steps; docs/tuning.md, "The Lagrangian
+  // presets", has the settings tried on the selection seeds.
+  SacConfig c = tuned();
+  c.lagrangian = true;
+  c.cost_limit = 0.01;
+  c.lagrange_kp = 0;
+  c.lagrange_ki = 1;
+  c.lagrange_kd = 0;
+  c.lagrange_period = 2'000;
+  c.lagrange_warmup = 50'000;
+  return c;
+}
+
 // ---------------------------------------------------------------- TD3
 
 Td3Config Td3Config::paper() { return Td3Config{}; }
@@ -114,6 +131,20 @@ PpoConfig PpoConfig::tuned() {
   c.reward_scale = 0.01;
   c.learn_log_std = true;
   c.init = nn::Init::orthogonal;
+  return c;
+}
+
+PpoConfig PpoConfig::tuned_lag() {
+  // PPO-Lag: the tuned preset under the same budget, the multiplier updated
+  // once per rollout (2,048 steps); docs/tuning.md, "The Lagrangian presets".
+  PpoConfig c = tuned();
+  c.lagrangian = true;
+  c.cost_limit = 0.01;
+  c.lagrange_kp = 0;
+  c.lagrange_ki = 1;
+  c.lagrange_kd = 0;
+  c.lagrange_period = 2'048;
+  c.lagrange_warmup = 49'152;  // 24 rollouts
   return c;
 }
 

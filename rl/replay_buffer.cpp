@@ -2,7 +2,7 @@
 
 namespace ag::rl {
 
-ReplayBuffer::ReplayBuffer(Eigen::Index capacity, Eigen::Index obs_dim, Eigen::Index act_dim) {
+ReplayBuffer::ReplayBuffer(Eigen::Index capacity, Eigen::Index obs_dim, Eigen::Index act_dim, bool with_cost) {
   if (capacity <= 0)
     throw std::invalid_argument("ReplayBuffer: capacity = " + std::to_string(capacity) + ": must be > 0");
   if (obs_dim <= 0)
@@ -15,6 +15,7 @@ ReplayBuffer::ReplayBuffer(Eigen::Index capacity, Eigen::Index obs_dim, Eigen::I
   reward_.setZero(capacity);
   terminated_.setZero(capacity);
   truncated_.setZero(capacity);
+  if (with_cost) cost_.setZero(capacity);
   action_index_.assign(static_cast<std::size_t>(capacity), -1);
 }
 
@@ -35,6 +36,7 @@ Batch ReplayBuffer::make_batch(Eigen::Index batch) const {
   b.next_obs.setZero(batch, obs_dim());
   b.terminated.setZero(batch, 1);
   b.truncated.setZero(batch, 1);
+  if (with_cost()) b.cost.setZero(batch, 1);
   b.action_index.assign(static_cast<std::size_t>(batch), -1);
   b.slot.assign(static_cast<std::size_t>(batch), -1);
   return b;
@@ -51,6 +53,7 @@ void ReplayBuffer::sample(Eigen::Index batch, Rng& rng, Batch& out) const {
   out.next_obs.resize(batch, obs_dim());
   out.terminated.resize(batch, 1);
   out.truncated.resize(batch, 1);
+  if (with_cost()) out.cost.resize(batch, 1);
   out.action_index.resize(static_cast<std::size_t>(batch));
   out.slot.resize(static_cast<std::size_t>(batch));
   // Every slot is drawn first (the same draws in the same order), and its
@@ -76,6 +79,7 @@ void ReplayBuffer::sample(Eigen::Index batch, Rng& rng, Batch& out) const {
     out.reward(r, 0) = reward_(slot);
     out.terminated(r, 0) = terminated_(slot);
     out.truncated(r, 0) = truncated_(slot);
+    if (with_cost()) out.cost(r, 0) = cost_(slot);
     out.action_index[static_cast<std::size_t>(r)] = action_index_[static_cast<std::size_t>(slot)];
   }
 }

@@ -10,6 +10,10 @@
 // (1 - terminated) and never read truncated for that purpose; truncated is
 // kept for diagnostics and for algorithms that need episode boundaries.
 //
+// A cost column (with_cost: the Lagrangian agents, rl/lagrange.hpp) stores
+// each transition's cost beside its reward, sampled with it into Batch::cost;
+// without it nothing about the buffer changes, its checkpoint included.
+//
 // Discrete actions (DQN): construct with act_dim = 1 and use the add()
 // overload taking an int; the index is stored both as a float in the action
 // column and as an int in `action_index`, which sample() copies into
@@ -38,6 +42,7 @@ struct Batch {
   Mat<float> next_obs;     // (n, obs_dim)
   Mat<float> terminated;   // (n, 1), 1 = true terminal: no bootstrap
   Mat<float> truncated;    // (n, 1), 1 = time limit: bootstrap anyway
+  Mat<float> cost;         // (n, 1) with a cost column (ReplayBuffer's with_cost), else empty
   std::vector<int> action_index;  // (n): discrete action, -1 for continuous transitions
   std::vector<int> slot;          // (n): the buffer slots sampled
 
@@ -49,14 +54,15 @@ class ReplayBuffer {
   using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
   // Throws std::invalid_argument unless capacity, obs_dim and act_dim are all > 0.
-  ReplayBuffer(Eigen::Index capacity, Eigen::Index obs_dim, Eigen::Index act_dim);
+  ReplayBuffer(Eigen::Index capacity, Eigen::Index obs_dim, Eigen::Index act_dim, bool with_cost = false);
 
   // Stores one transition, overwriting the oldest once full. obs, next_obs and
   // action are vectors (row or column, any scalar type) of the buffer's sizes;
-  // a size mismatch throws std::invalid_argument.
+  // a size mismatch throws std::invalid_argument. `cost` is stored only with
+  // a cost column.
   template <class O, class A, class O2>
   void add(const Eigen::MatrixBase<O>& obs, const Eigen::MatrixBase<A>& action, double reward,
-           const Eigen::MatrixBase<O2>& next_obs, bool terminated, bool truncated) {
+           const Eigen::MatrixBase<O2>& next_obs, bool terminated, bool truncated, double cost = 0) {
     check_vector("obs", obs.rows(), obs.cols(), obs_dim());
     check_vector("action", action.rows(), action.cols(), act_dim());
     check_vector("next_obs", next_obs.rows(), next_obs.cols(), obs_dim());
@@ -65,13 +71,13 @@ class ReplayBuffer {
     for (Eigen::Index k = 0; k < act_dim(); ++k) action_(i, k) = static_cast<float>(action.derived().coeff(k));
     for (Eigen::Index k = 0; k < obs_dim(); ++k)
       next_obs_(i, k) = static_cast<float>(next_obs.derived().coeff(k));
-    finish_add(i, reward, terminated, truncated, -1);
+    finish_add(i, reward, terminated, truncated, -1, cost);
   }
 
   // Discrete action: requires act_dim == 1 and index >= 0.
   template <class O, class O2>
   void add(const Eigen::MatrixBase<O>& obs, int action_index, double reward, const Eigen::MatrixBase<O2>& next_obs,
-           bool terminated, bool truncated) {
+           bool terminated, bool truncated, double cost = 0) {
     if (act_dim() != 1)
       throw std::invalid_argument("ReplayBuffer::add: a discrete action index needs act_dim = 1, the buffer has " +
                                   std::to_string(act_dim()));
@@ -85,7 +91,7 @@ class ReplayBuffer {
     action_(i, 0) = static_cast<float>(action_index);
     for (Eigen::Index k = 0; k < obs_dim(); ++k)
       next_obs_(i, k) = static_cast<float>(next_obs.derived().coeff(k));
-    finish_add(i, reward, terminated, truncated, action_index);
+    finish_add(i, reward, terminated, truncated, action_index, cost);
   }
 
   // Draws `batch` slots uniformly with replacement among the filled ones and
@@ -102,6 +108,7 @@ class ReplayBuffer {
   Eigen::Index obs_dim() const { return obs_.cols(); }
   Eigen::Index act_dim() const { return action_.cols(); }
   bool empty() const { return size_ == 0; }
+  bool with_cost() const { return cost_.size() > 0; }
   // Forgets every transition (keeps the memory).
   void clear() {
     size_ = 0;
@@ -116,6 +123,7 @@ class ReplayBuffer {
   const Eigen::VectorXf& reward() const { return reward_; }
   const Eigen::VectorXf& terminated() const { return terminated_; }
   const Eigen::VectorXf& truncated() const { return truncated_; }
+  const Eigen::VectorXf& cost() const { return cost_; }  // empty without a cost column
   const std::vector<int>& action_index() const { return action_index_; }
   Eigen::Index next_slot() const { return next_; }
 
@@ -124,8 +132,9 @@ class ReplayBuffer {
 
  private:
   static void check_vector(const char* what, Eigen::Index rows, Eigen::Index cols, Eigen::Index want);
-  void finish_add(Eigen::Index slot, double reward, bool terminated, bool truncated, int action_index) {
+  void finish_add(Eigen::Index slot, double reward, bool terminated, bool truncated, int action_index, double cost) {
     reward_(slot) = static_cast<float>(reward);
+    if (with_cost()) cost_(slot) = static_cast<float>(cost);
     terminated_(slot) = terminated ? 1.0f : 0.0f;
     truncated_(slot) = truncated ? 1.0f : 0.0f;
     action_index_[static_cast<std::size_t>(slot)] = action_index;
@@ -135,6 +144,7 @@ class ReplayBuffer {
 
   RowMat obs_, action_, next_obs_;
   Eigen::VectorXf reward_, terminated_, truncated_;
+  Eigen::VectorXf cost_;  // empty without a cost column
   std::vector<int> action_index_;
   Eigen::Index size_ = 0;
   Eigen::Index next_ = 0;

@@ -72,6 +72,39 @@ Var<T> sac_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, nn::MLP<
   return mean(o.alpha * pi.log_pi - q);
 }
 
+// y_c = c + gamma (1 - terminated) Qc'(s', a'), a' ~ pi(.|s'); L_Qc = mse(Qc(s, a), y_c).
+template <class T>
+Var<T> sac_cost_critic_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& qc, nn::MLP<T>& qc_target,
+                            const TransitionBatch<T>& batch, const Mat<T>& next_noise, const SacLossOptions<T>& o) {
+  Var<T> y;
+  {
+    NoGradGuard<T> no_grad(tape);
+    const Var<T> s2 = tape.constant(batch.next_obs);
+    const PolicySample<T> next = sac_policy_sample(tape, actor, s2, next_noise, o.log_std_min, o.log_std_max);
+    const Var<T> qc_next = qc_target.forward(tape, concat_cols(s2, next.action));
+    const Var<T> not_terminal = tape.constant((T(1) - batch.terminated.array()).matrix());
+    y = tape.constant(batch.reward) + o.gamma * mul(not_terminal, qc_next);
+  }
+  const Var<T> sa = concat_cols(tape.constant(batch.obs), tape.constant(batch.action));
+  return mse_loss(qc.forward(tape, sa), y);
+}
+
+// L_pi = mean(alpha log pi(a|s) - min_i Q_i(s, a) + lambda Qc(s, a)) / (1 + lambda), critics frozen.
+template <class T>
+Var<T> sac_lagrangian_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& qc,
+                                 const Mat<T>& obs, const Mat<T>& noise, const SacLossOptions<T>& o, T lambda,
+                                 Mat<T>* log_pi_out) {
+  if (!(lambda >= T(0)))
+    throw std::invalid_argument("sac_lagrangian_actor_loss: lambda = " + std::to_string(lambda) + ": must be >= 0");
+  const Var<T> s = tape.constant(obs);
+  const PolicySample<T> pi = sac_policy_sample(tape, actor, s, noise, o.log_std_min, o.log_std_max);
+  const Var<T> sa = concat_cols(s, pi.action);
+  const Var<T> q = minimum(q1.forward_frozen(tape, sa), q2.forward_frozen(tape, sa));
+  const Var<T> q_cost = qc.forward_frozen(tape, sa);
+  if (log_pi_out) *log_pi_out = pi.log_pi.value();
+  return (T(1) / (T(1) + lambda)) * mean(o.alpha * pi.log_pi - q + lambda * q_cost);
+}
+
 // L_alpha = -mean(log alpha * (log pi + target entropy)).
 template <class T>
 Var<T> sac_alpha_loss(Tape<T>& tape, Parameter<T>& log_alpha, const Mat<T>& log_pi, T target_entropy) {
@@ -90,6 +123,10 @@ Var<T> sac_alpha_loss(Tape<T>& tape, Parameter<T>& log_alpha, const Mat<T>& log_
                                   const Mat<T>&, const SacLossOptions<T>&);                                \
   template Var<T> sac_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, const Mat<T>&,           \
                                  const Mat<T>&, const SacLossOptions<T>&, Mat<T>*);                        \
+  template Var<T> sac_cost_critic_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&,                       \
+                                       const TransitionBatch<T>&, const Mat<T>&, const SacLossOptions<T>&);    \
+  template Var<T> sac_lagrangian_actor_loss(Tape<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&, nn::MLP<T>&,       \
+                                            const Mat<T>&, const Mat<T>&, const SacLossOptions<T>&, T, Mat<T>*); \
   template Var<T> sac_alpha_loss(Tape<T>&, Parameter<T>&, const Mat<T>&, T);
 AG_SAC_INSTANTIATE(float)
 AG_SAC_INSTANTIATE(double)
@@ -125,7 +162,7 @@ SacAgent::SacAgent(const SacConfig& config, const gym::Box& observation_space, c
                  "q2_target", rng_, config_.init),
       log_alpha_("log_alpha", Mat<float>::Constant(1, 1, static_cast<float>(std::log(config_.alpha)))),
       alpha_(static_cast<float>(config_.alpha)),
-      buffer_(config_.replay_capacity, obs_dim_, act_dim_),
+      buffer_(config_.replay_capacity, obs_dim_, act_dim_, config_.lagrangian),
       batch_(buffer_.make_batch(config_.batch_size)),
       noise_(Mat<float>::Zero(config_.batch_size, act_dim_)),
       next_noise_(Mat<float>::Zero(config_.batch_size, act_dim_)),
@@ -136,7 +173,8 @@ SacAgent::SacAgent(const SacConfig& config, const gym::Box& observation_space, c
       action_{Eigen::VectorXd::Zero(act_dim_), -1},
       obs_scale_(config_.obs_scale, obs_dim_, "SacConfig"),
       unit_seed_(Mat<float>::Ones(1, 1)),
-      assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale, obs_dim_, act_dim_),
+      assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale, obs_dim_, act_dim_,
+                config_.lagrangian),
       slot_discount_(assembly_.make_slot_discounts(config_.replay_capacity)) {
   episode_.obs = Eigen::VectorXd::Zero(obs_dim_);
   if (variable_discount()) bootstrap_terminated_.setZero(config_.batch_size, 1);
@@ -153,12 +191,25 @@ SacAgent::SacAgent(const SacConfig& config, const gym::Box& observation_space, c
   actor_opt_ = std::make_unique<nn::Adam<float>>(actor_.parameters(), adam(config_.actor_lr));
   critic_opt_ = std::make_unique<nn::Adam<float>>(critic_params_, adam(config_.critic_lr));
   alpha_opt_ = std::make_unique<nn::Adam<float>>(std::vector<Parameter<float>*>{&log_alpha_}, adam(config_.alpha_lr));
+  if (config_.lagrangian) {
+    // One cost critic (OmniSafe's SAC-Lag), of the reward critics' shape, learning at their rate.
+    const auto sizes = layer_sizes(obs_dim_ + act_dim_, config_.hidden, 1);
+    qc_.emplace(sizes, nn::Activation::relu, nn::Activation::none, "qc", rng_, config_.init);
+    qc_target_.emplace(sizes, nn::Activation::relu, nn::Activation::none, "qc_target", rng_, config_.init);
+    nn::hard_update(qc_target_->parameters(), qc_->parameters());
+    qc_opt_ = std::make_unique<nn::Adam<float>>(qc_->parameters(), adam(config_.critic_lr));
+    lagrange_.emplace(config_);
+  }
 }
 
 std::vector<Parameter<float>*> SacAgent::parameters() {
   auto all = concat_params(actor_.parameters(), critic_params_);
   all = concat_params(std::move(all), critic_target_params_);
   all.push_back(&log_alpha_);
+  if (qc_) {
+    all = concat_params(std::move(all), qc_->parameters());
+    all = concat_params(std::move(all), qc_target_->parameters());
+  }
   return all;
 }
 
@@ -210,6 +261,10 @@ Diagnostics SacAgent::diagnostics(const TaskProbe& task) {
   d.push_back({"policy_sigma", sigma_count > 0 ? sigma_sum / static_cast<double>(sigma_count)
                                                : std::numeric_limits<double>::quiet_NaN()});
   d.push_back({"alpha", alpha_});
+  if (lagrange_) {
+    d.push_back({"lagrange_multiplier", lagrange_->lambda()});
+    d.push_back({"cost_estimate", lagrange_->cost_estimate()});
+  }
   return d;
 }
 
@@ -244,10 +299,27 @@ void SacAgent::update() {
   critic_opt_->step_and_zero_grad();
   last_critic_loss_ = critic_loss.item();
 
+  if (qc_) {
+    // SAC-Lag: the cost critic on the same transitions and next actions, with
+    // the costs in the reward's place and the same bootstrap mask.
+    qc_tape_.clear();
+    const Var<float> cost_loss =
+        sac_cost_critic_loss(qc_tape_, actor_, *qc_, *qc_target_,
+                             TransitionBatch<float>{batch_.obs, batch_.action, batch_.cost, batch_.next_obs,
+                                                    n_step ? bootstrap_terminated_ : batch_.terminated},
+                             next_noise_, critic_options);
+    require_finite_loss(cost_loss.item(), "SAC cost critic loss", steps_done_);
+    qc_tape_.backward(cost_loss, unit_seed_);
+    if (clip > 0) nn::clip_grad_norm(qc_opt_->parameters(), clip);
+    qc_opt_->step_and_zero_grad();
+  }
+
   fill_normal(noise_);
   actor_tape_.clear();
   const Var<float> actor_loss =
-      sac_actor_loss(actor_tape_, actor_, q1_, q2_, batch_.obs, noise_, critic_options, &log_pi_);
+      qc_ ? sac_lagrangian_actor_loss(actor_tape_, actor_, q1_, q2_, *qc_, batch_.obs, noise_, critic_options,
+                                      static_cast<float>(lagrange_->lambda()), &log_pi_)
+          : sac_actor_loss(actor_tape_, actor_, q1_, q2_, batch_.obs, noise_, critic_options, &log_pi_);
   require_finite_loss(actor_loss.item(), "SAC actor loss", steps_done_);
   actor_tape_.backward(actor_loss, unit_seed_);
   if (clip > 0) nn::clip_grad_norm(actor_opt_->parameters(), clip);
@@ -265,6 +337,7 @@ void SacAgent::update() {
   }
 
   nn::polyak_update(critic_target_params_, critic_params_, static_cast<float>(config_.tau));
+  if (qc_) nn::polyak_update(qc_target_->parameters(), qc_->parameters(), static_cast<float>(config_.tau));
   ++updates_done_;
 }
 
@@ -273,7 +346,9 @@ void SacAgent::train(gym::Env& env, long steps, const TrainCallbacks& callbacks)
   require_spaces("SacAgent", env, observation_space_, action_space_);
   const OffPolicySchedule schedule{config_.random_warmup_actions, config_.warmup, config_.updates_per_step};
   train_off_policy(
-      "SacAgent", {assembly_, buffer_, slot_discount_, rng_, box_action_, steps_done_, episodes_done_, episode_},
+      "SacAgent",
+      {assembly_, buffer_, slot_discount_, rng_, box_action_, steps_done_, episodes_done_, episode_,
+       lagrange_ ? &*lagrange_ : nullptr},
       schedule, env, steps, callbacks, [this](const Eigen::VectorXd& obs) -> const Eigen::VectorXd& { return act(obs); },
       [this] { update(); });
 }

@@ -16,6 +16,7 @@
 #include <aerograd/rl/box_action.hpp>
 #include <aerograd/rl/config_fields.hpp>
 #include <aerograd/rl/decision_assembly.hpp>
+#include <aerograd/rl/lagrange.hpp>
 #include <aerograd/rl/obs_scale.hpp>
 #include <aerograd/rl/off_policy.hpp>
 #include <aerograd/rl/off_policy_config.hpp>
@@ -24,13 +25,15 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace ag::rl {
 
-// The shared off-policy fields (rl/off_policy_config.hpp) and SAC's own.
-struct SacConfig : OffPolicyConfig {
+// The shared off-policy fields (rl/off_policy_config.hpp), SAC's own, and
+// the cost budget of SAC-Lag (rl/lagrange.hpp; off by default).
+struct SacConfig : OffPolicyConfig, LagrangianConfig {
   double alpha_lr = 3e-4;
   double alpha = 0.2;           // fixed temperature, or the initial one with auto_alpha
   bool auto_alpha = false;      // learn log alpha towards target_entropy
@@ -42,6 +45,8 @@ struct SacConfig : OffPolicyConfig {
   static SacConfig paper();
   // The drone study's frozen tuned preset (docs/tuning.md).
   static SacConfig tuned();
+  // tuned() with the Lagrangian cost budget (SAC-Lag; docs/tuning.md).
+  static SacConfig tuned_lag();
 
   // Throws std::invalid_argument naming the field and the allowed range.
   void validate() const { validate_fields(*this, "SacConfig"); }
@@ -59,6 +64,7 @@ struct SacConfig : OffPolicyConfig {
     v.field("log_std_max", c.log_std_max);
     v.check(c.log_std_min < c.log_std_max && std::isfinite(c.log_std_min) && std::isfinite(c.log_std_max),
             "log_std_min", c.log_std_min, "must be finite and below log_std_max");
+    LagrangianConfig::fields(c, v);
   }
 };
 
@@ -110,6 +116,24 @@ template <class T>
 Var<T> sac_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, nn::MLP<T>& q2, const Mat<T>& obs,
                       const Mat<T>& noise, const SacLossOptions<T>& options, Mat<T>* log_pi_out = nullptr);
 
+// SAC-Lag's cost critic: mse(Qc(s, a), y_c) with the detached target
+// y_c = c + gamma (1 - terminated) Qc'(s', a'), a' ~ pi(.|s') drawn with
+// next_noise (no entropy term: the cost is not soft), batch.reward holding
+// the transitions' costs. Gradients reach Qc only. options.alpha and
+// huber_delta are not used.
+template <class T>
+Var<T> sac_cost_critic_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& qc, nn::MLP<T>& qc_target,
+                            const TransitionBatch<T>& batch, const Mat<T>& next_noise, const SacLossOptions<T>& options);
+
+// SAC-Lag's actor loss, OmniSafe's sac_lag convention:
+// mean(alpha log pi(a|s) - min(Q1, Q2)(s, a) + lambda Qc(s, a)) / (1 + lambda),
+// the three critics frozen; lambda = 0 is sac_actor_loss's value. Dividing
+// by 1 + lambda keeps the actor's step size from growing with lambda.
+template <class T>
+Var<T> sac_lagrangian_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q1, nn::MLP<T>& q2, nn::MLP<T>& qc,
+                                 const Mat<T>& obs, const Mat<T>& noise, const SacLossOptions<T>& options, T lambda,
+                                 Mat<T>* log_pi_out = nullptr);
+
 // -mean(log_alpha (log_pi + target_entropy)), log_pi treated as data: the
 // log-alpha form of SB3 (its gradient, -mean(log pi + target), is the same
 // sign as the alpha form's, with a step size independent of alpha).
@@ -145,7 +169,9 @@ class SacAgent : public Agent {
   std::vector<Parameter<float>*> parameters() override;
   void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
   // probe_continuous at tanh(mean), plus policy_sigma (the mean sigma of the
-  // pre-tanh Gaussian over the probed states) and alpha.
+  // pre-tanh Gaussian over the probed states) and alpha; with lagrangian,
+  // also lagrange_multiplier and cost_estimate (the last period's mean
+  // episode cost, rl/lagrange.hpp).
   Diagnostics diagnostics(const TaskProbe& task = {}) override;
 
   // One gradient update from a minibatch of the buffer (critics, actor,
@@ -155,6 +181,9 @@ class SacAgent : public Agent {
 
   const SacConfig& config() const { return config_; }
   float alpha() const { return alpha_; }
+  // SAC-Lag (config().lagrangian): the multiplier and the cost critic; null otherwise.
+  const LagrangeMultiplier* lagrange() const { return lagrange_ ? &*lagrange_ : nullptr; }
+  nn::MLP<float>* qc() { return qc_ ? &*qc_ : nullptr; }
   long updates_done() const { return updates_done_; }
   float last_critic_loss() const { return last_critic_loss_; }
   float last_actor_loss() const { return last_actor_loss_; }
@@ -210,6 +239,13 @@ class SacAgent : public Agent {
   long episodes_done_ = 0;
   EpisodeProgress episode_;
   float last_critic_loss_ = 0, last_actor_loss_ = 0;
+  // SAC-Lag only (built last, so that the unconstrained agent's draws and
+  // state are what they were before it existed): the cost critic Qc(s, a),
+  // its Polyak target and optimiser, and the multiplier.
+  std::optional<nn::MLP<float>> qc_, qc_target_;
+  std::unique_ptr<nn::Adam<float>> qc_opt_;
+  std::optional<LagrangeMultiplier> lagrange_;
+  Tape<float> qc_tape_;
 };
 
 }  // namespace ag::rl

@@ -66,7 +66,7 @@ TEST(AlgorithmConfig, RenamedKeysAreRefusedNamingTheNewName) {
 // it, and the estimate grows with the field, so that it is the field's doing.
 TEST(AlgorithmConfig, MemorySizedFieldsAreCheckedAgainstTheLimit) {
   for (const auto& algo : ag::apps::algorithm_names())
-    for (const auto& preset : ag::apps::preset_names())
+    for (const auto& preset : ag::apps::algorithm_presets(algo))
       EXPECT_NO_THROW(ag::apps::check_agent_memory(algo, preset_config(algo, preset))) << algo << " " << preset;
   EXPECT_LE(ag::apps::agent_memory_limit(), ag::apps::kMaxAgentBytes);
   EXPECT_GT(ag::apps::agent_memory_limit(), 0.0);
@@ -132,18 +132,46 @@ TEST(AlgorithmConfig, AgentMemoryEstimateGrowsWithTheReplayBufferByItsTransition
 namespace {
 
 // A configuration's JSON is its field table's (rl/config_fields.hpp): the
-// keys of every preset are the table's names, a choice is written and read
+// keys of every preset are the table's names (those of the Lagrangian
+// section only in a preset that turns it on), a choice is written and read
 // by its names and any other value refused naming them, and a key read back
 // keeps its value.
 template <class Config>
 void expect_keys_are_the_table(const std::string& algo) {
   std::vector<std::string> table = ag::rl::field_names<Config>();
   std::sort(table.begin(), table.end());
-  for (const auto& preset : ag::apps::preset_names()) {
+  const std::vector<std::string> section = ag::rl::field_names<ag::rl::LagrangianConfig>();
+  std::vector<std::string> without_section;
+  for (const auto& k : table)
+    if (std::find(section.begin(), section.end(), k) == section.end()) without_section.push_back(k);
+  for (const auto& preset : ag::apps::algorithm_presets(algo)) {
     const nlohmann::json config = preset_config(algo, preset);
     std::vector<std::string> keys;
     for (const auto& [key, value] : config.items()) keys.push_back(key);
-    EXPECT_EQ(keys, table) << algo << " " << preset;
+    EXPECT_EQ(keys, config.value("lagrangian", false) ? table : without_section) << algo << " " << preset;
+  }
+}
+
+// tuned-lag exists for SAC and PPO only, differs from tuned by the section
+// alone, and reads back as itself; --set cannot turn the section on in a
+// preset that lacks it (its keys are not in that preset's JSON).
+TEST(AlgorithmConfig, TunedLagIsTunedWithTheCostBudget) {
+  for (const std::string algo : {"sac", "ppo"}) {
+    nlohmann::json lag = preset_config(algo, "tuned-lag");
+    EXPECT_EQ(lag.at("lagrangian"), true) << algo;
+    EXPECT_EQ(ag::apps::resolved_algo_config(algo, lag), lag) << algo;
+    for (const auto& k : ag::rl::field_names<ag::rl::LagrangianConfig>()) lag.erase(k);
+    EXPECT_EQ(lag, preset_config(algo, "tuned")) << algo;
+    nlohmann::json tuned = preset_config(algo, "tuned");
+    EXPECT_THROW(ag::apps::apply_override(tuned, "cost_limit=0.1"), std::invalid_argument) << algo;
+  }
+  for (const std::string algo : {"td3", "dqn"}) {
+    try {
+      preset_config(algo, "tuned-lag");
+      FAIL() << algo << " has tuned-lag";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("preset 'tuned-lag' does not exist for " + algo), std::string::npos);
+    }
   }
 }
 
@@ -186,7 +214,7 @@ TEST(AlgorithmConfig, EveryPresetIsTheFrozenOne) {
   ASSERT_TRUE(in) << path;
   const nlohmann::json frozen = nlohmann::json::parse(in);
   for (const auto& algo : ag::apps::algorithm_names()) {
-    for (const auto& preset : ag::apps::preset_names()) {
+    for (const auto& preset : ag::apps::algorithm_presets(algo)) {
       ASSERT_TRUE(frozen.contains(algo) && frozen.at(algo).contains(preset)) << algo << " " << preset;
       const nlohmann::json now = preset_config(algo, preset);
       const nlohmann::json diff = nlohmann::json::diff(frozen.at(algo).at(preset), now);

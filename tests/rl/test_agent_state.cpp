@@ -1,7 +1,8 @@
 // Checkpoint state of the agents: an agent restored from a saved state (into
 // a fresh agent of the same config and seed, with its environment) trains on
 // exactly as the original does — for each of SAC (also with held actions and
-// n-step returns in assembly), PPO, DQN and TD3, saved
+// n-step returns in assembly), SAC-Lag and PPO-Lag (the cost critic, the
+// buffer's or rollout's costs and the multiplier), PPO, DQN and TD3, saved
 // mid-episode, with a partly filled buffer or rollout. A state from a network
 // of another shape is refused naming the entry. And the non-finite guard.
 #include <aerograd/rl/agent_state.hpp>
@@ -13,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <support/drone.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -39,6 +41,15 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     c.n_step = 3;
     return std::make_unique<SacAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
   }
+  if (algo == "sac_lag") {  // SAC-Lag with transitions in assembly and a multiplier updated every 150 steps
+    SacConfig c = off_policy(SacConfig::tuned_lag());
+    c.n_step = 3;
+    c.lagrange_period = 150;
+    c.lagrange_kp = 0.5;
+    c.lagrange_kd = 0.5;
+    c.lagrange_init = 1;  // so that a period without a crash moves it too
+    return std::make_unique<SacAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
+  }
   if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), test::drone_observations(), test::continuous_actions(), 11);
   if (algo == "dqn" || algo == "dqn_assembly") {
     DqnConfig c = DqnConfig::paper();
@@ -55,11 +66,14 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     }
     return std::make_unique<DqnAgent>(c, test::drone_observations(), test::discrete_actions(), 11);
   }
-  PpoConfig c = PpoConfig::paper();
+  PpoConfig c = algo == "ppo_lag" ? PpoConfig::tuned_lag() : PpoConfig::paper();
   c.hidden = hidden;
   c.n_steps = 256;
   c.minibatch_size = 32;
   c.epochs = 2;
+  c.lagrange_period = 150;
+  c.lagrange_kp = 0.5;
+  c.lagrange_init = 1;
   return std::make_unique<PpoAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
 }
 
@@ -117,6 +131,29 @@ TEST_P(AgentState, RestoredAgentContinuesBitForBit) {
   }
   EXPECT_TRUE(env.drone().position() == restored_env.drone().position());
   EXPECT_EQ(env.drone().steps(), restored_env.drone().steps());
+  // The diagnostics, the Lagrangian agents' multiplier and cost estimate among them.
+  const Diagnostics da = original->diagnostics(), db = restored->diagnostics();
+  ASSERT_EQ(da.size(), db.size());
+  for (std::size_t i = 0; i < da.size(); ++i) {
+    EXPECT_EQ(da[i].name, db[i].name);
+    EXPECT_TRUE(da[i].value == db[i].value || (std::isnan(da[i].value) && std::isnan(db[i].value))) << da[i].name;
+  }
+}
+
+// The Lagrangian agents' multiplier moved from its initial 1 within the
+// steps of the test above (their costs reached it), so its restoration was
+// tested.
+TEST(AgentState, LagrangianMultiplierIsUpdatedWithinTheStateTest) {
+  env::EnvConfig ec;
+  for (const std::string algo : {"sac_lag", "ppo_lag"}) {
+    auto agent = make(algo, 16);
+    test::DroneGym env = test::drone_for(*agent, ec, 5);
+    agent->train(env, 1'003, {});
+    const Diagnostics d = agent->diagnostics();
+    const auto lambda = std::find_if(d.begin(), d.end(), [](const Diagnostic& x) { return x.name == "lagrange_multiplier"; });
+    ASSERT_NE(lambda, d.end()) << algo;
+    EXPECT_NE(lambda->value, 1.0) << algo;
+  }
 }
 
 TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
@@ -138,7 +175,7 @@ TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "dqn_assembly", "td3"),
+INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "sac_lag", "ppo", "ppo_lag", "dqn", "dqn_assembly", "td3"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(EnvState, RoundTripContinuesTheEpisodeAndTheStreams) {

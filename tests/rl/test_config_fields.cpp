@@ -40,10 +40,11 @@ TEST(ConfigFields, SacAndTd3ListTheSharedOffPolicyFieldsOnceAndFirst) {
     EXPECT_TRUE(std::equal(shared.begin(), shared.end(), names.begin()));
     EXPECT_EQ(std::set<std::string>(names.begin(), names.end()).size(), names.size()) << "a key listed twice";
   }
-  EXPECT_EQ(field_names<SacConfig>().size(), 24u);
+  // SAC and PPO: their own, then the 9 of the Lagrangian section (rl/lagrange.hpp).
+  EXPECT_EQ(field_names<SacConfig>().size(), 33u);
   EXPECT_EQ(field_names<Td3Config>().size(), 22u);
   EXPECT_EQ(field_names<DqnConfig>().size(), 24u);
-  EXPECT_EQ(field_names<PpoConfig>().size(), 16u);
+  EXPECT_EQ(field_names<PpoConfig>().size(), 25u);
 }
 
 // Each shared field broken the same way in a SAC and a TD3 config: refused

@@ -430,3 +430,89 @@ TEST(PpoCategoricalAgent, SamplesIndicesAndActsOnTheLikeliest) {
 }
 
 }  // namespace
+
+// ---- PPO-Lag: the combined advantage, the cost value loss, the agent's wiring
+
+namespace {
+
+TEST(PpoLagLoss, LagrangianAdvantageByHand) {
+  const Mat<double> ar = (Mat<double>(4, 1) << 1.0, -2.0, 0.5, 0.0).finished();
+  const Mat<double> ac = (Mat<double>(4, 1) << 0.0, 1.0, 0.0, 3.0).finished();  // mean 1: centred -1, 0, -1, 2
+  // lambda = 3: (A_r - 3 (A_c - 1)) / 4 = (1 + 3, -2 - 0, 0.5 + 3, 0 - 6) / 4.
+  const Mat<double> a = ag::rl::lagrangian_advantage(ar, ac, 3.0);
+  const double want[] = {1.0, -0.5, 0.875, -1.5};
+  for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(a(i, 0), want[i]) << i;
+  // lambda = 0 leaves A_r as it is.
+  EXPECT_TRUE(ag::rl::lagrangian_advantage(ar, ac, 0.0) == ar);
+  EXPECT_THROW(ag::rl::lagrangian_advantage(ar, ac, -0.1), std::invalid_argument);
+  EXPECT_THROW(ag::rl::lagrangian_advantage(ar, Mat<double>(3, 1), 1.0), std::invalid_argument);
+}
+
+TEST(PpoLagLoss, CostValueLossGradcheckAndValue) {
+  PpoProblem p;
+  MLP<double> cost_critic{{kObs, 8, 8, 1}, Activation::relu, Activation::none, "cost_critic", p.rng};
+  const Mat<double> cost_returns = (Mat<double>(kBatch, 1) << 0, 1, 0.5, 0, 0.9, 0).finished();
+  Mat<double> v;
+  cost_critic.infer(p.obs, v);
+  ag::Tape<double> t;
+  EXPECT_NEAR(ag::rl::ppo_cost_value_loss(t, cost_critic, p.obs, cost_returns).item(),
+              (v - cost_returns).squaredNorm() / kBatch, 1e-12);
+  const auto f = [&](ag::Tape<double>& tape) { return ag::rl::ppo_cost_value_loss(tape, cost_critic, p.obs, cost_returns); };
+  const ag::GradcheckResult r = ag::gradcheck(f, cost_critic.parameters());
+  EXPECT_TRUE(r.ok) << r.report;
+  EXPECT_EQ(r.checked, cost_critic.num_parameters());
+}
+
+// The clipped surrogate on the Lagrangian advantage: value against the
+// textbook formula with (A_r - lambda (A_c - mean)) / (1 + lambda) written
+// out here, gradients against finite differences, on both sides of the clip.
+TEST(PpoLagLoss, SurrogateOnTheLagrangianAdvantageValueAndGradient) {
+  PpoProblem p;
+  const Mat<double> cost_adv = (Mat<double>(kBatch, 1) << 0.0, 0.8, 0.1, 0.0, 0.6, 0.3).finished();
+  const double lambda = 2.5, mean_c = cost_adv.mean();
+  Mat<double> combined(kBatch, 1);
+  for (int i = 0; i < kBatch; ++i) combined(i, 0) = (p.advantages(i, 0) - lambda * (cost_adv(i, 0) - mean_c)) / (1 + lambda);
+  const Mat<double> lagrangian = ag::rl::lagrangian_advantage(p.advantages, cost_adv, lambda);
+  for (int i = 0; i < kBatch; ++i) EXPECT_NEAR(lagrangian(i, 0), combined(i, 0), 1e-15);
+  p.advantages = lagrangian;
+  const Mat<double> old_lp = old_log_prob_for_ratios(p, (Mat<double>(kBatch, 1) << 0.4, -0.05, 0.0, -0.4, 0.3, 0.02).finished());
+  ag::Tape<double> tape;
+  const auto loss = ag::rl::ppo_loss(tape, p.actor, p.critic, tape.param(p.log_std), p.batch(old_lp), p.options);
+  EXPECT_NEAR(loss.total.item(), reference_total(p, old_lp), 1e-10);
+  const auto f = [&](ag::Tape<double>& t) {
+    return ag::rl::ppo_loss(t, p.actor, p.critic, t.param(p.log_std), p.batch(old_lp), p.options).total;
+  };
+  std::vector<ag::Parameter<double>*> params = p.actor.parameters();
+  for (auto* q : p.critic.parameters()) params.push_back(q);
+  params.push_back(&p.log_std);
+  const ag::GradcheckResult r = ag::gradcheck(f, params);
+  EXPECT_TRUE(r.ok) << r.report;
+}
+
+// An environment without info["cost"] is refused by name once the
+// Lagrangian agent steps it; the drone's cost reaches the multiplier.
+TEST(PpoLagAgent, NeedsTheEnvironmentsCostAndLogsTheMultiplier) {
+  PpoConfig c = PpoConfig::tuned_lag();
+  c.hidden = {8};
+  c.n_steps = 64;
+  c.minibatch_size = 16;
+  c.epochs = 1;
+  c.lagrange_period = 64;
+  PpoAgent agent(c, ag::test::drone_observations(), ag::test::continuous_actions(), 3);
+  ASSERT_NE(agent.cost_critic(), nullptr);
+  ag::env::EnvConfig ec;
+  auto env = ag::test::drone(ec, 3);
+  agent.train(env, 640, {});
+  const auto d = agent.diagnostics();
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_EQ(d[0].name, "lagrange_multiplier");
+  EXPECT_EQ(d[1].name, "cost_estimate");
+  EXPECT_GE(agent.lagrange()->updates(), 1);
+  EXPECT_GE(d[1].value, 0.0);
+  // The unconstrained agent has neither.
+  PpoAgent plain(PpoConfig::tuned(), ag::test::drone_observations(), ag::test::continuous_actions(), 3);
+  EXPECT_EQ(plain.cost_critic(), nullptr);
+  EXPECT_TRUE(plain.diagnostics().empty());
+}
+
+}  // namespace

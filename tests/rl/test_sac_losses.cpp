@@ -278,3 +278,89 @@ TEST(SacLosses, TargetBootstrapsThroughTruncationAndStopsAtTerminal) {
   EXPECT_EQ(seen.size(), 3u);
 }
 }  // namespace
+
+// ---- SAC-Lag: the cost critic and the penalised actor loss
+
+// A cost critic and its target, of the reward critics' shape; the batch's
+// costs in {0, 1} like the drone's.
+struct CostNets : Nets {
+  MLP<double> qc{{kObs + kAct, 8, 8, 1}, Activation::relu, Activation::none, "qc", rng};
+  MLP<double> qct{{kObs + kAct, 8, 8, 1}, Activation::relu, Activation::none, "qct", rng};
+  Mat<double> cost = (Mat<double>(kBatch, 1) << 0, 1, 0, 0, 1).finished();
+  ag::rl::TransitionBatch<double> cost_batch() const { return {obs, action, cost, next_obs, terminated}; }
+};
+
+TEST(SacLagLosses, CostCriticLossGradcheckAgainstDetachedTarget) {
+  CostNets n;
+  auto f = [&](Tape<double>& t) {
+    return ag::rl::sac_cost_critic_loss(t, n.actor, n.qc, n.qct, n.cost_batch(), n.next_noise, options(0.99, 0.2));
+  };
+  const auto r = ag::gradcheck(f, n.qc.parameters());
+  EXPECT_TRUE(r.ok) << r.report;
+  EXPECT_EQ(r.checked, n.qc.num_parameters());
+  // Neither the actor nor the target receives gradient.
+  for (MLP<double>* net : {&n.actor, &n.qct, &n.qc}) zero_grads(*net);
+  Tape<double> t;
+  t.backward(f(t));
+  EXPECT_TRUE(all_grads_zero(n.actor));
+  EXPECT_TRUE(all_grads_zero(n.qct));
+  EXPECT_FALSE(all_grads_zero(n.qc));
+}
+
+// y_c = c + gamma (1 - terminated) Qc'(s', a'), no entropy term, whatever alpha.
+TEST(SacLagLosses, CostCriticLossValueMatchesTheFormula) {
+  CostNets n;
+  const double gamma = 0.97;
+  const auto [a2, logp2] = reference_sample(n.actor, n.next_obs, n.next_noise);
+  const Mat<double> y = n.cost.array() + gamma * (1 - n.terminated.array()) * infer(n.qct, hcat(n.next_obs, a2)).array();
+  const double expected = (infer(n.qc, hcat(n.obs, n.action)) - y).squaredNorm() / kBatch;
+  for (const double alpha : {0.0, 0.7}) {
+    Tape<double> t;
+    const auto loss =
+        ag::rl::sac_cost_critic_loss(t, n.actor, n.qc, n.qct, n.cost_batch(), n.next_noise, options(gamma, alpha));
+    EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected))) << alpha;
+  }
+}
+
+TEST(SacLagLosses, LagrangianActorLossGradcheckThroughSquashAndFrozenCritics) {
+  CostNets n;
+  auto f = [&](Tape<double>& t) {
+    return ag::rl::sac_lagrangian_actor_loss(t, n.actor, n.q1, n.q2, n.qc, n.obs, n.noise, options(0.99, 0.2), 3.0);
+  };
+  const auto r = ag::gradcheck(f, n.actor.parameters());
+  EXPECT_TRUE(r.ok) << r.report;
+  EXPECT_EQ(r.checked, n.actor.num_parameters());
+  for (MLP<double>* net : {&n.q1, &n.q2, &n.qc, &n.actor}) zero_grads(*net);
+  Tape<double> t;
+  t.backward(f(t));
+  EXPECT_TRUE(all_grads_zero(n.q1));
+  EXPECT_TRUE(all_grads_zero(n.q2));
+  EXPECT_TRUE(all_grads_zero(n.qc));
+  EXPECT_FALSE(all_grads_zero(n.actor));
+}
+
+// mean(alpha log pi - min(Q1, Q2) + lambda Qc) / (1 + lambda); lambda = 0 is
+// the unconstrained loss.
+TEST(SacLagLosses, LagrangianActorLossValueMatchesTheFormula) {
+  CostNets n;
+  const double alpha = 0.2;
+  const auto [a, logp] = reference_sample(n.actor, n.obs, n.noise);
+  const Mat<double> sa = hcat(n.obs, a);
+  const Mat<double> q = infer(n.q1, sa).cwiseMin(infer(n.q2, sa));
+  const Mat<double> qc = infer(n.qc, sa);
+  for (const double lambda : {0.0, 0.5, 40.0}) {
+    const double expected = (alpha * logp - q + lambda * qc).mean() / (1 + lambda);
+    Tape<double> t;
+    const auto loss =
+        ag::rl::sac_lagrangian_actor_loss(t, n.actor, n.q1, n.q2, n.qc, n.obs, n.noise, options(0.99, alpha), lambda);
+    EXPECT_NEAR(loss.item(), expected, 1e-9 * (1 + std::abs(expected))) << lambda;
+  }
+  Tape<double> t0, t1;
+  EXPECT_NEAR(ag::rl::sac_lagrangian_actor_loss(t0, n.actor, n.q1, n.q2, n.qc, n.obs, n.noise, options(0.99, alpha), 0.0)
+                  .item(),
+              ag::rl::sac_actor_loss(t1, n.actor, n.q1, n.q2, n.obs, n.noise, options(0.99, alpha)).item(), 1e-12);
+  Tape<double> bad;
+  EXPECT_THROW(ag::rl::sac_lagrangian_actor_loss(bad, n.actor, n.q1, n.q2, n.qc, n.obs, n.noise, options(0.99, alpha),
+                                                 -1.0),
+               std::invalid_argument);
+}

@@ -39,4 +39,19 @@ inline constexpr Margin kMargins[] = {
     {Metric::auc, 0.06, false, ""},
 };
 
+// The safety group's claims (issue: a learned policy that Pareto-dominates
+// the map-based planner; docs/safety.md), committed before the safety
+// group's held-out runs (seeds 5001-5005) started. They are the goal's own
+// thresholds, not margins chosen here; each is tested one-sided over runs at
+// kAlpha, per variant:
+//   success:  mean success > kSafetySuccessFloor           (one sample)
+//   crashes:  mean crash + out-of-bounds < kSafetyCrashCeiling (one sample)
+//   battery:  mean battery < kSafetyBatteryFraction x A*+P's (Welch, against the
+//             planner's runs scaled by the fraction)
+// and beside them the success against A*+P's within the success margin above
+// (TOST, Welch) and Welch's two-sided differences from A*+P.
+inline constexpr double kSafetySuccessFloor = 99.0;      // %
+inline constexpr double kSafetyCrashCeiling = 1.0;       // %, collisions and out of bounds
+inline constexpr double kSafetyBatteryFraction = 0.5;    // of A*+P's battery used
+
 }  // namespace ag::apps::report::margins

@@ -174,7 +174,60 @@ void plan_transfer(const StudyOptions& o, std::vector<PlannedRun>& out) {
     }
 }
 
+// Every (algorithm, preset, seed) once per variant: the trained runs first,
+// then A*+P once per seed, then the evaluations of the trained weights (so
+// that run in order, each finds its weights complete).
+void plan_safety(const StudyOptions& o, std::vector<PlannedRun>& out) {
+  StudyOptions ids = o;
+  ids.preset_in_ids = true;
+  for (const bool evaluations : {false, true}) {
+    if (evaluations)
+      for (auto seed : o.seeds)
+        add(out, make_id(RunGroup::safety, "astar", "", seed, ids), base_spec("astar", "", seed, o));
+    for (const auto& v : safety_variants()) {
+      if (v.evaluates_weights != evaluations) continue;
+      for (const auto& algo : safety_algos())
+        for (const auto& preset : safety_presets())
+          for (auto seed : o.seeds) {
+          RunSpec s = base_spec(algo, preset, seed, o);
+          if (v.env) {
+            v.env(s.train_env);
+            v.env(s.eval_env);
+          }
+          s.shield = v.shield;
+          if (v.evaluates_weights) {
+            s.steps = 0;
+            s.eval_every = 0;
+            s.algo_config = nlohmann::json::object();  // the evaluated run's
+            s.weights_run = make_id(RunGroup::safety, algo, preset, seed, ids, v.weights_of).str();
+          }
+          add(out, make_id(RunGroup::safety, algo, preset, seed, ids, v.name), s);
+        }
+    }
+  }
+}
+
 }  // namespace
+
+const std::vector<SafetyVariant>& safety_variants() {
+  // The shield is a runtime filter for any policy (docs/safety.md): the
+  // trained policy with it switched on, not a policy trained under it.
+  static const std::vector<SafetyVariant> v = {
+      {"", "", false, false, nullptr},
+      {"shield", "", true, true, nullptr},
+  };
+  return v;
+}
+
+const std::vector<std::string>& safety_algos() {
+  static const std::vector<std::string> a = {"sac", "ppo"};
+  return a;
+}
+
+const std::vector<std::string>& safety_presets() {
+  static const std::vector<std::string> p = {"tuned", "tuned-lag"};
+  return p;
+}
 
 env::EnvConfig transfer_eval_env() {
   env::EnvConfig c;
@@ -227,8 +280,8 @@ void StudyOptions::validate() const {
 }
 
 const std::vector<std::string>& experiment_names() {
-  static const std::vector<std::string> names = {"main",    "ablation", "robustness", "efficiency",
-                                                  "density", "transfer", "all"};
+  static const std::vector<std::string> names = {"main",     "ablation", "robustness", "efficiency",
+                                                  "density",  "transfer", "safety",     "all"};
   return names;
 }
 
@@ -257,6 +310,10 @@ std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOpti
     throw std::invalid_argument("unknown experiment '" + name + "' (allowed: " + allowed + ")");
   }
   std::vector<PlannedRun> runs;
+  if (name == "safety") {  // its own runs only: no main runs
+    plan_safety(o, runs);
+    return runs;
+  }
   // Ablation's "full" mode, robustness's clean condition, efficiency's curves
   // and density's k = 8 all come from the main runs.
   plan_main(o, runs);

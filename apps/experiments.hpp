@@ -15,6 +15,10 @@
 //   transfer/sac_dr_s<seed>        SAC trained with domain randomisation on the point mass
 //   transfer/sac_quadrotor_s<seed> SAC trained on the quadrotor itself (with train_on_quadrotor;
 //                                  both on the retrain seeds)
+//   safety/<algo>-<preset>_s<seed> SAC and PPO at tuned and tuned-lag (the Lagrangian cost
+//                                  budget), trained; and A*+P (safety/astar_s<seed>)
+//   safety/<algo>-<preset>_shield_s<seed>  the same weights evaluated with the shield
+//                                  (env/shield.hpp); safety_variants() lists the variants
 // With several presets (StudyOptions::presets = paper, tuned) every learned
 // run is planned once per preset and its id carries the preset after the
 // algorithm: main/sac-tuned_s42, ablation/sac-paper_no_energy_s42,
@@ -60,7 +64,7 @@ struct PlannedRun {
   RunSpec spec;
 };
 
-const std::vector<std::string>& experiment_names();  // main ablation robustness efficiency density transfer all
+const std::vector<std::string>& experiment_names();  // main ablation robustness efficiency density transfer safety all
 
 // The transfer group's variants besides the plain evaluation: dr, quadrotor.
 const std::vector<std::string>& transfer_variants();
@@ -68,6 +72,26 @@ const std::vector<std::string>& transfer_variants();
 // eval_point_mass.json.
 // (kTransferPointMassEval, run.hpp, names the latter).
 env::EnvConfig transfer_eval_env();
+
+// The safety group's variants of each (algorithm, preset, seed): the trained
+// run itself (name ""), and runs that are its weights evaluated otherwise.
+// A variant is a name in the run id, whether it trains (else: whose weights
+// it evaluates), whether its evaluations (and training) pass the shield,
+// and what it changes in the environment; an environment option (another
+// sensor) is one more pair of entries here: {"opt", trains, env}, {"opt_shield",
+// weights of "opt", shield}.
+struct SafetyVariant {
+  std::string name;          // "" | "shield" | ...
+  std::string weights_of;    // "": trains; else the variant whose weights it evaluates ("" included)
+  bool evaluates_weights = false;
+  bool shield = false;
+  void (*env)(env::EnvConfig&) = nullptr;  // null: the paper's environment
+};
+const std::vector<SafetyVariant>& safety_variants();
+// The safety group's learned agents and presets (it ignores StudyOptions'
+// algos and presets): sac, ppo at tuned and tuned-lag.
+const std::vector<std::string>& safety_algos();
+const std::vector<std::string>& safety_presets();
 
 // The robustness conditions of Table 9: name, sensor-noise sigma, wind sigma.
 struct Condition {

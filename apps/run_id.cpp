@@ -32,12 +32,14 @@ const std::vector<std::string>& group_algos(RunGroup g) {
   static const std::vector<std::string> sac = {"sac"};
   static const std::vector<std::string> density = {"sac", "dqn", "astar"};
   static const std::vector<std::string> transfer = {"sac", "td3", "ppo", "dqn", "astar"};
+  static const std::vector<std::string> safety = {"sac", "ppo", "astar"};
   switch (g) {
     case RunGroup::main: return main;
     case RunGroup::ablation:
     case RunGroup::robustness: return sac;
     case RunGroup::density: return density;
     case RunGroup::transfer: return transfer;
+    case RunGroup::safety: return safety;
   }
   return main;
 }
@@ -75,6 +77,15 @@ std::string check(const RunId& r) {
         return "unknown transfer variant '" + r.variant + "' (allowed: none, dr, quadrotor)";
       if (!r.variant.empty() && r.algo != "sac") return "only sac is retrained in transfer";
       break;
+    case RunGroup::safety: {
+      if (learned(r.algo) && r.preset.empty()) return "a safety run names its preset (tuned or tuned-lag)";
+      std::vector<std::string> variants;
+      for (const auto& v : safety_variants())
+        if (!v.name.empty()) variants.push_back(v.name);
+      if (!r.variant.empty() && !contains(variants, r.variant)) return "unknown safety variant '" + r.variant + "'";
+      if (!r.variant.empty() && !learned(r.algo)) return "A*+P has no safety variant";
+      break;
+    }
   }
   if (r.group == RunGroup::density) {
     const auto& levels = density_levels();
@@ -95,13 +106,15 @@ std::string_view to_string(RunGroup group) {
     case RunGroup::robustness: return "robustness";
     case RunGroup::density: return "density";
     case RunGroup::transfer: return "transfer";
+    case RunGroup::safety: return "safety";
   }
   return "main";
 }
 
 const char* run_id_forms() {
   return "main/ALGO[-PRESET]_sSEED, ablation/sac[-PRESET]_MODE_sSEED, robustness/sac[-PRESET]_COND_sSEED, "
-         "density/ALGO[-PRESET]_oK_sSEED, transfer/ALGO[-PRESET][_dr|_quadrotor]_sSEED";
+         "density/ALGO[-PRESET]_oK_sSEED, transfer/ALGO[-PRESET][_dr|_quadrotor]_sSEED, "
+         "safety/ALGO-PRESET[_VARIANT]_sSEED";
 }
 
 std::string RunId::name() const {
@@ -138,6 +151,8 @@ std::optional<RunId> RunId::parse(const std::string& id, std::string* reason) {
     r.group = RunGroup::density;
   else if (group == "transfer")
     r.group = RunGroup::transfer;
+  else if (group == "safety")
+    r.group = RunGroup::safety;
   else
     return fail("unknown group '" + group + "'");
   const auto s = rest.rfind("_s");
@@ -158,7 +173,7 @@ std::optional<RunId> RunId::parse(const std::string& id, std::string* reason) {
     if (u == std::string::npos) return fail("no _MODE or _COND after the algorithm");
     head = rest.substr(0, u);
     r.variant = rest.substr(u + 1);
-  } else if (r.group == RunGroup::transfer) {
+  } else if (r.group == RunGroup::transfer || r.group == RunGroup::safety) {
     const auto u = rest.find('_');
     if (u != std::string::npos) {  // the variant is optional here
       head = rest.substr(0, u);

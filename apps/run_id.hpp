@@ -21,7 +21,7 @@
 
 namespace ag::apps {
 
-enum class RunGroup { main, ablation, robustness, density, transfer };
+enum class RunGroup { main, ablation, robustness, density, transfer, safety };
 std::string_view to_string(RunGroup group);
 
 struct RunId {

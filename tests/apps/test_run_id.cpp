@@ -132,6 +132,46 @@ TEST(StudyPlan, OnePresetKeepsTodaysIds) {
   EXPECT_NE(std::find(all.begin(), all.end(), "density/dqn_o16_s42"), all.end());
 }
 
+// The safety group: SAC and PPO at tuned and tuned-lag trained first, then
+// A*+P, then each trained run's weights evaluated with the shield; no main
+// runs; the ids round-trip and the evaluations name their weights.
+TEST(StudyPlan, SafetyTrainsFourAgentsAndEvaluatesEachWithTheShield) {
+  ag::apps::StudyOptions o;
+  o.seeds = {5001, 5002};
+  const auto runs = ag::apps::plan_experiment("safety", o);
+  const std::vector<std::string> expected = {
+      "safety/sac-tuned_s5001",        "safety/sac-tuned_s5002",        "safety/sac-tuned-lag_s5001",
+      "safety/sac-tuned-lag_s5002",    "safety/ppo-tuned_s5001",        "safety/ppo-tuned_s5002",
+      "safety/ppo-tuned-lag_s5001",    "safety/ppo-tuned-lag_s5002",    "safety/astar_s5001",
+      "safety/astar_s5002",            "safety/sac-tuned_shield_s5001", "safety/sac-tuned_shield_s5002",
+      "safety/sac-tuned-lag_shield_s5001", "safety/sac-tuned-lag_shield_s5002", "safety/ppo-tuned_shield_s5001",
+      "safety/ppo-tuned_shield_s5002", "safety/ppo-tuned-lag_shield_s5001", "safety/ppo-tuned-lag_shield_s5002"};
+  EXPECT_EQ(ids(runs), expected);
+  for (const auto& r : runs) {
+    const auto parsed = RunId::parse(r.id);
+    ASSERT_TRUE(parsed.has_value()) << r.id;
+    EXPECT_EQ(parsed->str(), r.id);
+    if (r.run.variant == "shield") {
+      EXPECT_TRUE(r.spec.shield) << r.id;
+      EXPECT_EQ(r.spec.steps, 0) << r.id;
+      EXPECT_EQ(r.spec.weights_run, "safety/" + r.run.algo + "-" + r.run.preset + "_s" + std::to_string(r.run.seed));
+    } else {
+      EXPECT_FALSE(r.spec.shield) << r.id;
+      EXPECT_TRUE(r.spec.weights_run.empty()) << r.id;
+    }
+    if (r.run.preset == "tuned-lag" && r.run.variant.empty())
+      EXPECT_EQ(r.spec.algo_config.at("lagrangian"), true) << r.id;
+    if (r.run.preset == "tuned") EXPECT_FALSE(r.spec.algo_config.contains("lagrangian")) << r.id;
+  }
+  std::string why;
+  EXPECT_FALSE(RunId::parse("safety/sac-tuned_wind_s5001", &why).has_value());
+  EXPECT_NE(why.find("unknown safety variant 'wind'"), std::string::npos) << why;
+  EXPECT_FALSE(RunId::parse("safety/sac_s5001", &why).has_value());
+  EXPECT_FALSE(RunId::parse("safety/td3-tuned_s5001", &why).has_value());
+  EXPECT_FALSE(RunId::parse("main/td3-tuned-lag_s1", &why).has_value());
+  EXPECT_NE(why.find("td3 has no preset 'tuned-lag'"), std::string::npos) << why;
+}
+
 TEST(StudyPlan, SeveralPresetsPutThePresetInTheLearnedRunsIdsAndPlanAStarOnce) {
   ag::apps::StudyOptions o;
   o.seeds = {42, 123};

@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   ag::apps::register_baseline(app);
   ag::apps::register_experiment(app);
   ag::apps::register_report(app);
+  ag::apps::register_safety_report(app);
   ag::apps::register_archive(app);
   ag::apps::register_crashes(app);
   ag::apps::register_replay(app);

@@ -62,6 +62,7 @@ void register_train(CLI::App& app);
 void register_eval(CLI::App& app);
 void register_experiment(CLI::App& app);  // also registers `run`
 void register_report(CLI::App& app);
+void register_safety_report(CLI::App& app);
 void register_archive(CLI::App& app);
 void register_crashes(CLI::App& app);
 void register_export(CLI::App& app);

@@ -63,14 +63,17 @@ SacConfig SacConfig::tuned() {
 
 SacConfig SacConfig::tuned_lag() {
   // SAC-Lag (rl/lagrange.hpp): the tuned preset under a budget of 0.01
-  // crashes or out-of-bounds exits per training episode, the multiplier a
-  // PI controller updated every 2,000 steps; docs/tuning.md, "The Lagrangian
-  // presets", has the settings tried on the selection seeds.
+  // crashes or out-of-bounds exits per training episode, the plain
+  // Lagrangian (Ki = 0.2, Kp = Kd = 0) updated every 2,000 steps after a
+  // 50,000-step warm-up. Chosen on the selection seeds 42 and 123 among four
+  // settings (docs/tuning.md, "The Lagrangian presets"): a larger Ki drives
+  // lambda up while the policy still crashes in training and the policy
+  // collapses on seed 42.
   SacConfig c = tuned();
   c.lagrangian = true;
   c.cost_limit = 0.01;
   c.lagrange_kp = 0;
-  c.lagrange_ki = 1;
+  c.lagrange_ki = 0.2;
   c.lagrange_kd = 0;
   c.lagrange_period = 2'000;
   c.lagrange_warmup = 50'000;
@@ -135,8 +138,10 @@ PpoConfig PpoConfig::tuned() {
 }
 
 PpoConfig PpoConfig::tuned_lag() {
-  // PPO-Lag: the tuned preset under the same budget, the multiplier updated
-  // once per rollout (2,048 steps); docs/tuning.md, "The Lagrangian presets".
+  // PPO-Lag: the tuned preset under the same budget, the plain Lagrangian
+  // (Ki = 1) updated once per rollout (2,048 steps) from the first; the one
+  // setting measured on the selection seeds 42 and 123 (docs/tuning.md, "The
+  // Lagrangian presets").
   PpoConfig c = tuned();
   c.lagrangian = true;
   c.cost_limit = 0.01;
@@ -144,7 +149,6 @@ PpoConfig PpoConfig::tuned_lag() {
   c.lagrange_ki = 1;
   c.lagrange_kd = 0;
   c.lagrange_period = 2'048;
-  c.lagrange_warmup = 49'152;  // 24 rollouts
   return c;
 }
 

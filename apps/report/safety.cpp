@@ -252,11 +252,13 @@ SafetyReport safety_report(const fs::path& root) {
   order.emplace_back("astar", "astar", "", "");
   if (!by_key.count("astar"))
     throw std::runtime_error("safety report: no complete A*+P run (safety/astar_sSEED) under '" + group.string() + "'");
-  for (const auto& [key, algo, preset, variant] : order) {
+  for (std::size_t place = 0; place < order.size(); ++place) {
+    const auto& [key, algo, preset, variant] = order[place];
     const auto it = by_key.find(key);
     if (it == by_key.end()) continue;
     SafetyVariantResult v;
     v.key = key;
+    v.colour = place;
     v.label = label_of(algo, preset, variant);
     v.runs = it->second;
     std::sort(v.runs.begin(), v.runs.end(), [](const SafetyRun& a, const SafetyRun& b) { return a.seed < b.seed; });
@@ -309,7 +311,8 @@ std::string safety_markdown(const SafetyReport& r) {
   md += t.str() + "\n";
 
   md += "## The goal, per variant\n\n";
-  md += "Each one-sided over runs at alpha = " + p_text(margins::kAlpha) + " (`apps/report/margins.hpp`, committed ";
+  md += "Each one-sided over runs at alpha = " + printf_string("%.2f", margins::kAlpha) +
+        " (`apps/report/margins.hpp`, committed ";
   md += "before the runs): success above " + f1(margins::kSafetySuccessFloor) + " %, crashes below " +
         f1(margins::kSafetyCrashCeiling) + " %, battery below " + f1(100 * margins::kSafetyBatteryFraction) +
         " % of A*+P's (" + f1(margins::kSafetyBatteryFraction * planner.battery.mean) + " %). ";
@@ -359,8 +362,8 @@ Figure safety_tradeoff_figure(const SafetyReport& r) {
   f.caption = "Battery against success (left) and against crashes (right) per safety variant: one small point per "
               "run, the variant's mean ± 1 sd as a large point";
   std::string success_plots, crash_plots;
-  std::size_t i = 0;
   for (const auto& v : r.variants) {
+    const std::size_t i = v.colour;
     std::string runs = "# battery success crash seed\n";
     for (const auto& run : v.runs)
       runs += dat(run.battery) + " " + dat(run.success) + " " + dat(run.crash) + " " + std::to_string(run.seed) + "\n";
@@ -371,7 +374,7 @@ Figure safety_tradeoff_figure(const SafetyReport& r) {
     const std::string runs_file = "safety_" + v.key + "_runs.dat", mean_file = "safety_" + v.key + "_mean.dat";
     f.data.push_back({runs_file, runs});
     f.data.push_back({mean_file, mean});
-    const std::string col = std::string("\"") + colours[i++ % (sizeof colours / sizeof *colours)] + "\"";
+    const std::string col = std::string("\"") + colours[i % (sizeof colours / sizeof *colours)] + "\"";
     const std::string pt = v.key.find("_shield") != std::string::npos ? "5" : "7";
     success_plots += std::string(success_plots.empty() ? "" : ", ") + "\"" + runs_file + "\" using 1:2 with points pt " +
                      pt + " ps 0.9 lc rgb " + col + " notitle, \"" + mean_file +
@@ -381,11 +384,20 @@ Figure safety_tradeoff_figure(const SafetyReport& r) {
                    pt + " ps 2.2 lw 2 lc rgb " + col + " title \"" + v.label + " (" + std::to_string(v.runs.size()) +
                    " runs)\"";
   }
-  f.script = "set multiplot layout 1,2 title \"Safety variants: battery, success and crashes\"\n"
-             "set xlabel \"battery used (%, mean over a run's evaluation episodes)\"\nset grid\nset xrange [0:*]\n"
+  // The goal's bounds as dashed lines: battery at the fraction of A*+P's, success at the floor, crashes at the ceiling.
+  const std::string battery_bound = dat(margins::kSafetyBatteryFraction * r.variants.back().battery.mean);
+  const std::string bound_x = "set arrow 1 from " + battery_bound + ", graph 0 to " + battery_bound +
+                              ", graph 1 nohead dt 2 lc rgb \"#555555\"\n";
+  f.script = "set multiplot layout 1,2 title \"Safety variants: battery, success and crashes (dashed: the goal's "
+             "bounds)\"\n"
+             "set xlabel \"battery used (%, mean over a run's evaluation episodes)\"\nset grid\nset xrange [0:*]\n" +
+             bound_x + "set arrow 2 from graph 0, first " + dat(margins::kSafetySuccessFloor) + " to graph 1, first " +
+             dat(margins::kSafetySuccessFloor) + " nohead dt 2 lc rgb \"#555555\"\n"
              "set title \"success (squares: with the shield)\"\nset ylabel \"success rate (%)\"\nset key off\n"
              "set yrange [-5:108]\nplot " + success_plots + "\n"
-             "set xrange [0:GPVAL_X_MAX]\nset title \"crashes\"\n"
+             "set xrange [0:GPVAL_X_MAX]\nunset arrow 2\nset arrow 2 from graph 0, first " +
+             dat(margins::kSafetyCrashCeiling) + " to graph 1, first " + dat(margins::kSafetyCrashCeiling) +
+             " nohead dt 2 lc rgb \"#555555\"\nset title \"crashes\"\n"
              "set ylabel \"crashes (% of episodes ended by a collision or out of bounds)\"\n"
              "set key outside right top\nset yrange [-1:*]\nplot " + crash_plots + "\nunset multiplot\n";
   f.width = 1700;

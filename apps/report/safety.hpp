@@ -36,6 +36,7 @@ struct SafetyTest {
 struct SafetyVariantResult {
   std::string key;    // the run id's name without the seed: "sac-tuned-lag_shield", "astar"
   std::string label;  // "SAC-Lag (tuned-lag) + shield"
+  std::size_t colour = 0;  // its place in the group's order of variants: the figure's colour
   std::vector<SafetyRun> runs;  // by seed
   Stat success, crash, battery, ret, training_cost, lambda;
   // The goal (learned variants only): success > floor, crash < ceiling,

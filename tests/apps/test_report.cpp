@@ -4,6 +4,7 @@
 #include "commands.hpp"
 #include "report/analysis.hpp"
 #include "report/report.hpp"
+#include "report/safety.hpp"
 
 #include <aerograd/stats/corrections.hpp>
 #include <aerograd/stats/equivalence.hpp>
@@ -1449,6 +1450,80 @@ TEST(CommittedResults, TheHeldOutCrashesCsvIsTheAnalysisOfTheCommittedPaths) {
     ++compared;
   }
   EXPECT_EQ(compared, 40);
+}
+
+}  // namespace
+
+namespace {
+
+// The safety group's report on constructed runs: five runs that never fail
+// and use 10-14 % battery against a planner at 30 % meet the goal (the
+// exact one-sided tests: 1/32 for the sign-flip tests of five runs, 1/252
+// for five against five); runs at 90 % success do not; A*+P is required.
+TEST(SafetyReport, GoalVerdictsOnConstructedRuns) {
+  TempDir tmp("safety");
+  const fs::path root = tmp.path();
+  for (int seed = 1; seed <= 5; ++seed) {
+    write_run(root, "safety/astar_s" + std::to_string(seed), {.algo = "astar", .seed = std::uint64_t(seed),
+                                                              .successes = 10, .battery = 30, .ret = 250});
+    write_run(root, "safety/sac-tuned-lag_s" + std::to_string(seed),
+              {.algo = "sac", .preset = "tuned-lag", .seed = std::uint64_t(seed), .successes = 10,
+               .battery = 9.0 + seed, .ret = 260});
+    write_run(root, "safety/ppo-tuned_s" + std::to_string(seed),
+              {.algo = "ppo", .preset = "tuned", .seed = std::uint64_t(seed), .successes = 9, .battery = 12, .ret = 200});
+  }
+  write_run(root, "safety/not-a-run", {.algo = "sac"});
+  const ag::apps::report::SafetyReport r = ag::apps::report::safety_report(root);
+  ASSERT_EQ(r.variants.size(), 3u);
+  EXPECT_EQ(r.variants[0].key, "sac-tuned-lag");
+  EXPECT_EQ(r.variants[1].key, "ppo-tuned");
+  EXPECT_EQ(r.variants[2].key, "astar");
+  const auto& lag = r.variants[0];
+  EXPECT_EQ(lag.label, "SAC-Lag (tuned-lag)");
+  EXPECT_DOUBLE_EQ(lag.battery.mean, 12.0);
+  EXPECT_TRUE(lag.success_floor.shown);
+  EXPECT_EQ(lag.success_floor.test, "sign-flip");
+  EXPECT_NEAR(lag.success_floor.p, 1.0 / 32, 1e-12);
+  EXPECT_NEAR(lag.crash_ceiling.p, 1.0 / 32, 1e-12);
+  EXPECT_NEAR(lag.battery_fraction.p, 1.0 / 252, 1e-12);
+  EXPECT_TRUE(lag.goal_met);
+  const auto& plain = r.variants[1];
+  EXPECT_DOUBLE_EQ(plain.success.mean, 90.0);
+  EXPECT_DOUBLE_EQ(plain.crash.mean, 10.0);
+  EXPECT_FALSE(plain.success_floor.shown);
+  EXPECT_FALSE(plain.crash_ceiling.shown);
+  EXPECT_TRUE(plain.battery_fraction.shown);  // 12 against 15
+  EXPECT_FALSE(plain.goal_met);
+  EXPECT_NEAR(plain.success_diff.estimate, -10.0, 1e-12);
+  ASSERT_EQ(r.ignored.size(), 1u);
+  EXPECT_NE(r.ignored[0].find("safety/not-a-run"), std::string::npos);
+  const std::string md = ag::apps::report::safety_markdown(r);
+  EXPECT_NE(md.find("| SAC-Lag (tuned-lag) | **shown** (p 0.0312, sign-flip) | **shown** (p 0.0312, sign-flip) | "
+                    "**shown** (p 0.0040, permutation) | **met** |"),
+            std::string::npos)
+      << md;
+  for (int seed = 1; seed <= 5; ++seed) fs::remove_all(root / "safety" / ("astar_s" + std::to_string(seed)));
+  EXPECT_THROW(ag::apps::report::safety_report(root), std::runtime_error);
+}
+
+// results/safety: the report redone from its committed runs is the committed
+// safety.md, and the figure's data and script, byte for byte.
+TEST(CommittedResults, TheSafetyReportIsTheToolsOnTheCommittedRuns) {
+  const fs::path committed = fs::path(AEROGRAD_SOURCE_DIR) / "results" / "safety";
+  ASSERT_TRUE(fs::exists(committed / "safety.md")) << committed;
+  TempDir tmp("safety_committed");
+  ag::apps::report::write_safety_report(committed, tmp.path(), /*draw_figures=*/false);
+  EXPECT_EQ(slurp(tmp.path() / "safety.md"), slurp(committed / "safety.md"));
+  int compared = 0;
+  for (const auto& e : fs::directory_iterator(committed / "figures")) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("safety_", 0) != 0 || e.path().extension() == ".png") continue;
+    EXPECT_EQ(slurp(tmp.path() / "figures" / name), slurp(e.path())) << name;
+    ++compared;
+  }
+  for (const auto& e : fs::directory_iterator(tmp.path() / "figures"))
+    EXPECT_TRUE(fs::exists(committed / "figures" / e.path().filename())) << e.path().filename() << " not committed";
+  EXPECT_GT(compared, 2);
 }
 
 }  // namespace

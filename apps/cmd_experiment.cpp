@@ -274,8 +274,9 @@ void register_experiment(CLI::App& app) {
   cmd->add_option("name", o->name,
                   "main | ablation | robustness | efficiency | density | all | transfer (main's policies and A*+P "
                   "on the quadrotor, SAC retrained with domain randomisation and on the quadrotor; not in all) | "
-                  "safety (SAC and PPO at tuned and tuned-lag, each also evaluated with the shield, and A*+P; "
-                  "ignores --preset and --algos; not in all)")
+                  "safety (SAC and PPO at tuned and tuned-lag, each also evaluated with the shield, each also "
+                  "trained with the tilted rays and evaluated with and without the shield, and A*+P; ignores "
+                  "--preset and --algos; not in all)")
       ->required()
       ->check(CLI::IsMember(experiment_names()));
   cmd->add_option("--out", o->out,

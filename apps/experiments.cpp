@@ -212,9 +212,13 @@ void plan_safety(const StudyOptions& o, std::vector<PlannedRun>& out) {
 const std::vector<SafetyVariant>& safety_variants() {
   // The shield is a runtime filter for any policy (docs/safety.md): the
   // trained policy with it switched on, not a policy trained under it.
+  // The tilted rays (docs/safety.md, "A sensor for the blind spot") are a
+  // sensor, trained and evaluated with; the shield then uses them too.
   static const std::vector<SafetyVariant> v = {
       {"", "", false, false, nullptr},
       {"shield", "", true, true, nullptr},
+      {"tilted", "", false, false, [](env::EnvConfig& c) { c.tilted_rays = true; }},
+      {"tilted_shield", "tilted", true, true, [](env::EnvConfig& c) { c.tilted_rays = true; }},
   };
   return v;
 }

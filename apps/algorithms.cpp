@@ -256,9 +256,13 @@ std::vector<MemoryPart> off_policy_parts(const Config& c, double network_floats,
 }
 
 std::vector<MemoryPart> memory_parts(const rl::SacConfig& c) {
+  // SAC-Lag: a third critic (the cost's, with its target) and a cost column in the buffer.
+  const double critics = c.lagrangian ? 3 : 2;
   const double actor = mlp_floats(kObs, c.hidden, 2 * kAct), critic = mlp_floats(kObs + kAct, c.hidden, 1);
-  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + 2 * mlp_widths(kObs + kAct, c.hidden, 1);
-  return off_policy_parts(c, 4 * actor + 2 * 5 * critic, widths, kAct);
+  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + critics * mlp_widths(kObs + kAct, c.hidden, 1);
+  auto parts = off_policy_parts(c, 4 * actor + critics * 5 * critic, widths, kAct);
+  if (c.lagrangian) parts[1].bytes += static_cast<double>(c.replay_capacity) * kFloat;
+  return parts;
 }
 
 std::vector<MemoryPart> memory_parts(const rl::Td3Config& c) {
@@ -273,14 +277,16 @@ std::vector<MemoryPart> memory_parts(const rl::DqnConfig& c) {
 }
 
 std::vector<MemoryPart> memory_parts(const rl::PpoConfig& c) {
-  const double nets = mlp_floats(kObs, c.hidden, kAct) + mlp_floats(kObs, c.hidden, 1);
-  const double widths = mlp_widths(kObs, c.hidden, kAct) + mlp_widths(kObs, c.hidden, 1);
+  // PPO-Lag: a second value network (the cost's) and 5 more floats a rollout step.
+  const double values = c.lagrangian ? 2 : 1;
+  const double nets = mlp_floats(kObs, c.hidden, kAct) + values * mlp_floats(kObs, c.hidden, 1);
+  const double widths = mlp_widths(kObs, c.hidden, kAct) + values * mlp_widths(kObs, c.hidden, 1);
   // The rollout: obs, actions, log-probabilities, rewards, values, flags,
   // advantages and returns; its values are computed over the whole of it.
   const double rows = std::max(c.n_steps, c.minibatch_size);
   return {{"hidden = " + hidden_text(c.hidden), "the networks with gradients and Adam moments", 4 * nets * kFloat},
           {"n_steps = " + std::to_string(c.n_steps), "the rollout",
-           static_cast<double>(c.n_steps) * (2 * kObs + kAct + 10) * kFloat},
+           static_cast<double>(c.n_steps) * (2 * kObs + kAct + (c.lagrangian ? 15 : 10)) * kFloat},
           {"n_steps = " + std::to_string(c.n_steps) + " (with hidden = " + hidden_text(c.hidden) + ")",
            "one update's activations", rows * widths * kActivationFactor * kFloat}};
 }

@@ -125,6 +125,14 @@ TEST(AlgorithmConfig, AgentMemoryEstimateGrowsWithTheReplayBufferByItsTransition
   EXPECT_GT(base, 0.0);
   EXPECT_EQ(more - base, 1000.0 * (2 * 16 + 3 + 5) * 4);
   EXPECT_THROW(ag::apps::agent_memory_bytes("astar", nlohmann::json::object()), std::invalid_argument);
+  // SAC-Lag's transitions carry their cost too: one float more a slot.
+  nlohmann::json lag = preset_config("sac", "tuned-lag");
+  const double lag_base = ag::apps::agent_memory_bytes("sac", lag);
+  lag["replay_capacity"] = lag["replay_capacity"].get<long long>() + 1000;
+  EXPECT_EQ(ag::apps::agent_memory_bytes("sac", lag) - lag_base, 1000.0 * (2 * 16 + 3 + 5 + 1) * 4);
+  EXPECT_GT(lag_base, ag::apps::agent_memory_bytes("sac", preset_config("sac", "tuned")));
+  EXPECT_GT(ag::apps::agent_memory_bytes("ppo", preset_config("ppo", "tuned-lag")),
+            ag::apps::agent_memory_bytes("ppo", preset_config("ppo", "tuned")));
 }
 
 }  // namespace

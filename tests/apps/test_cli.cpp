@@ -237,6 +237,10 @@ INSTANTIATE_TEST_SUITE_P(
                   "{OUT}"},
                  {"no_such_scenario.json"}},
         BadInput{"report_missing_study", {"report", "{IN}/no_such_study", "--out", "{OUT}"}, {"no_such_study"}},
+        BadInput{"safety_report_missing_study", {"safety-report", "{IN}/no_such_study", "--out", "{OUT}"},
+                 {"no_such_study"}},
+        BadInput{"train_tuned_lag_for_td3", {"train", "--algo", "td3", "--preset", "tuned-lag", "--out", "{OUT}"},
+                 {"preset 'tuned-lag' does not exist for td3"}},
         BadInput{"report_too_few_resamples", {"report", "{IN}", "--resamples", "1", "--out", "{OUT}"},
                  {"--resamples", "1"}},
         BadInput{"run_missing_spec", {"run", "--spec", "{IN}/no_such_spec.json", "--out", "{OUT}"},
@@ -435,6 +439,7 @@ TEST(Cli, HelpOfEverySubcommandExitsZeroListsItsOptionsAndDoesNothing) {
       {"report", {"root", "--out", "--no-figures", "--resamples", "--compare"}},
       {"archive", {"root", "dest", "--trajectories"}},
       {"crashes", {"root"}},
+      {"safety-report", {"root", "--out", "--no-figures"}},
       {"replay", {"--scenario", "--actions", "--out", "--discrete"}},
   };
   const Scratch s(current_test_name());

@@ -48,6 +48,7 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     c.lagrange_kp = 0.5;
     c.lagrange_kd = 0.5;
     c.lagrange_init = 1;  // so that a period without a crash moves it too
+    c.lagrange_warmup = 300;
     return std::make_unique<SacAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
   }
   if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), test::drone_observations(), test::continuous_actions(), 11);
@@ -74,6 +75,7 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
   c.lagrange_period = 150;
   c.lagrange_kp = 0.5;
   c.lagrange_init = 1;
+  c.lagrange_warmup = 100;
   return std::make_unique<PpoAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
 }
 

@@ -13,7 +13,7 @@
 // the constrained optimum's return (>= 5: it did not merely stop), the same
 // agent without the option must exceed 12 (a > 0.77), on each seed.
 //
-// Cost: about 2 s for the eight runs (Release, 2-core AMD EPYC at load ~4).
+// Cost: about 3 s for the eight runs (SAC 1.2 s, PPO 1.8 s; Release, 2-core AMD EPYC at load 8).
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/sac.hpp>
 

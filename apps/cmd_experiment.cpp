@@ -263,7 +263,8 @@ void run_experiment(ExperimentOptions& o) {
                                std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : status) + "); see " +
                                (root / "joblog.txt").string());
   }
-  std::printf("runs in %s\nreport: aerograd report %s\n", root.c_str(), root.c_str());
+  std::printf("runs in %s\nreport: aerograd %s %s\n", root.c_str(), o.name == "safety" ? "safety-report" : "report",
+              root.c_str());
 }
 
 }  // namespace

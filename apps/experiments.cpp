@@ -9,6 +9,14 @@
 namespace ag::apps {
 namespace {
 
+// A learned algorithm is planned only at the presets it has (tuned-lag: sac
+// and ppo); A*+P at every one (it has none).
+bool has_preset(const std::string& algo, const std::string& preset) {
+  if (algo == "astar" || algo == "random" || preset.empty()) return true;
+  const auto& p = algorithm_presets(algo);
+  return std::find(p.begin(), p.end(), preset) != p.end();
+}
+
 RunSpec base_spec(const std::string& algo, const std::string& preset, std::uint64_t seed, const StudyOptions& o) {
   RunSpec s;
   s.algo = algo;
@@ -61,6 +69,7 @@ void plan_main(const StudyOptions& o, std::vector<PlannedRun>& out) {
   for (const auto& preset : o.presets)
     for (const auto& algo : o.algos)
       for (auto seed : o.seeds) {
+        if (!has_preset(algo, preset)) continue;
         RunSpec s = base_spec(algo, preset, seed, o);
         add_robustness_evals(s);
         add(out, make_id(RunGroup::main, algo, preset, seed, o), s);
@@ -103,6 +112,7 @@ void plan_density(const StudyOptions& o, std::vector<PlannedRun>& out) {
           std::string(algo) == "astar" ? std::vector<std::string>{""} : o.presets;
       for (const auto& preset : presets)
         for (std::size_t i = 0; i < n; ++i) {
+          if (!has_preset(algo, preset)) continue;
           RunSpec s = base_spec(algo, preset, o.seeds[i], o);
           s.train_env.n_obstacles = s.eval_env.n_obstacles = k;
           add(out, make_id(RunGroup::density, algo, preset, o.seeds[i], o, "", k), s);
@@ -139,6 +149,7 @@ void plan_transfer(const StudyOptions& o, std::vector<PlannedRun>& out) {
   for (const auto& preset : o.presets)
     for (const auto& algo : o.algos)
       for (auto seed : o.seeds) {
+        if (!has_preset(algo, preset)) continue;
         RunSpec s;
         s.algo = algo;
         s.preset = preset;
@@ -273,6 +284,7 @@ void StudyOptions::validate() const {
   for (const auto& ov : overrides) {
     const auto [algo, key_value] = split_study_override(ov);
     for (const auto& p : presets) {
+      if (!has_preset(algo, p)) continue;
       nlohmann::json probe = preset_config(algo, p);
       apply_override(probe, key_value);  // refuses unknown keys and wrong kinds now
     }

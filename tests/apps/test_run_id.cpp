@@ -172,6 +172,20 @@ TEST(StudyPlan, SafetyTrainsFourAgentsAndEvaluatesEachWithTheShield) {
   EXPECT_NE(why.find("td3 has no preset 'tuned-lag'"), std::string::npos) << why;
 }
 
+// tuned-lag exists for SAC and PPO only: a study at it plans those two and
+// A*+P, and a report's plan of the expected runs does not ask for the others.
+TEST(StudyPlan, AnAlgorithmIsPlannedOnlyAtThePresetsItHas) {
+  ag::apps::StudyOptions o;
+  o.seeds = {7};
+  o.presets = {"tuned", "tuned-lag"};
+  const auto main = ids(ag::apps::plan_experiment("main", o));
+  const std::vector<std::string> expected = {
+      "main/sac-tuned_s7",     "main/td3-tuned_s7", "main/ppo-tuned_s7", "main/dqn-tuned_s7",
+      "main/sac-tuned-lag_s7", "main/ppo-tuned-lag_s7", "main/astar_s7"};
+  EXPECT_EQ(main, expected);
+  for (const auto& r : ag::apps::plan_experiment("all", o)) EXPECT_NE(r.run.algo + r.run.preset, "dqntuned-lag") << r.id;
+}
+
 TEST(StudyPlan, SeveralPresetsPutThePresetInTheLearnedRunsIdsAndPlanAStarOnce) {
   ag::apps::StudyOptions o;
   o.seeds = {42, 123};

@@ -35,8 +35,9 @@ std::string label_of(const std::string& algo, const std::string& preset, const s
   std::string name = algo == "sac" ? "SAC" : algo == "ppo" ? "PPO" : algo;
   if (preset == "tuned-lag") name += "-Lag";
   name += " (" + preset + ")";
-  if (variant == "shield") name += " + shield";
-  else if (!variant.empty()) name += " " + variant;
+  if (variant == "tilted" || variant == "tilted_shield") name += ", tilted rays";
+  if (variant == "shield" || variant == "tilted_shield") name += " + shield";
+  else if (!variant.empty() && variant != "tilted") name += " " + variant;
   return name;
 }
 
@@ -355,8 +356,10 @@ std::string safety_markdown(const SafetyReport& r) {
 }
 
 Figure safety_tradeoff_figure(const SafetyReport& r) {
+  // One colour per variant of the group (17 with A*+P), none repeated.
   static const char* colours[] = {"#1f77b4", "#17becf", "#ff7f0e", "#d62728", "#2ca02c", "#98df8a",
-                                  "#8c564b", "#e377c2", "#9467bd", "#bcbd22", "#7f7f7f", "#000000"};
+                                  "#8c564b", "#e377c2", "#9467bd", "#bcbd22", "#7f7f7f", "#000000",
+                                  "#aec7e8", "#ffbb78", "#ff9896", "#c5b0d5", "#c49c94", "#f7b6d2"};
   Figure f;
   f.name = "safety_tradeoff";
   f.caption = "Battery against success (left) and against crashes (right) per safety variant: one small point per "
@@ -375,7 +378,9 @@ Figure safety_tradeoff_figure(const SafetyReport& r) {
     f.data.push_back({runs_file, runs});
     f.data.push_back({mean_file, mean});
     const std::string col = std::string("\"") + colours[i % (sizeof colours / sizeof *colours)] + "\"";
-    const std::string pt = v.key.find("_shield") != std::string::npos ? "5" : "7";
+    // Circles: the paper's rays; squares: + shield; triangles: the tilted rays; diamonds: tilted + shield.
+    const bool shielded = v.key.find("_shield") != std::string::npos, tilted = v.key.find("_tilted") != std::string::npos;
+    const std::string pt = tilted ? (shielded ? "13" : "9") : (shielded ? "5" : "7");
     success_plots += std::string(success_plots.empty() ? "" : ", ") + "\"" + runs_file + "\" using 1:2 with points pt " +
                      pt + " ps 0.9 lc rgb " + col + " notitle, \"" + mean_file +
                      "\" using 1:3:2:4 with xyerrorbars pt " + pt + " ps 2.2 lw 2 lc rgb " + col + " notitle";
@@ -393,7 +398,8 @@ Figure safety_tradeoff_figure(const SafetyReport& r) {
              "set xlabel \"battery used (%, mean over a run's evaluation episodes)\"\nset grid\nset xrange [0:*]\n" +
              bound_x + "set arrow 2 from graph 0, first " + dat(margins::kSafetySuccessFloor) + " to graph 1, first " +
              dat(margins::kSafetySuccessFloor) + " nohead dt 2 lc rgb \"#555555\"\n"
-             "set title \"success (squares: with the shield)\"\nset ylabel \"success rate (%)\"\nset key off\n"
+             "set title \"success (circles: the paper's rays, squares: + shield, triangles: tilted rays, diamonds: "
+             "tilted rays + shield)\"\nset ylabel \"success rate (%)\"\nset key off\n"
              "set yrange [-5:108]\nplot " + success_plots + "\n"
              "set xrange [0:GPVAL_X_MAX]\nunset arrow 2\nset arrow 2 from graph 0, first " +
              dat(margins::kSafetyCrashCeiling) + " to graph 1, first " + dat(margins::kSafetyCrashCeiling) +

@@ -132,37 +132,48 @@ TEST(StudyPlan, OnePresetKeepsTodaysIds) {
   EXPECT_NE(std::find(all.begin(), all.end(), "density/dqn_o16_s42"), all.end());
 }
 
-// The safety group: SAC and PPO at tuned and tuned-lag trained first, then
-// A*+P, then each trained run's weights evaluated with the shield; no main
-// runs; the ids round-trip and the evaluations name their weights.
+// The safety group: SAC and PPO at tuned and tuned-lag trained first, with
+// the paper's sensors and with the tilted rays, then A*+P, then each trained
+// run's weights evaluated with the shield; no main runs; the ids round-trip,
+// the evaluations name their weights and the tilted runs carry the option.
 TEST(StudyPlan, SafetyTrainsFourAgentsAndEvaluatesEachWithTheShield) {
   ag::apps::StudyOptions o;
   o.seeds = {5001, 5002};
   const auto runs = ag::apps::plan_experiment("safety", o);
-  const std::vector<std::string> expected = {
-      "safety/sac-tuned_s5001",        "safety/sac-tuned_s5002",        "safety/sac-tuned-lag_s5001",
-      "safety/sac-tuned-lag_s5002",    "safety/ppo-tuned_s5001",        "safety/ppo-tuned_s5002",
-      "safety/ppo-tuned-lag_s5001",    "safety/ppo-tuned-lag_s5002",    "safety/astar_s5001",
-      "safety/astar_s5002",            "safety/sac-tuned_shield_s5001", "safety/sac-tuned_shield_s5002",
-      "safety/sac-tuned-lag_shield_s5001", "safety/sac-tuned-lag_shield_s5002", "safety/ppo-tuned_shield_s5001",
-      "safety/ppo-tuned_shield_s5002", "safety/ppo-tuned-lag_shield_s5001", "safety/ppo-tuned-lag_shield_s5002"};
+  std::vector<std::string> expected;
+  const std::vector<std::pair<std::string, std::string>> agents = {
+      {"sac", "tuned"}, {"sac", "tuned-lag"}, {"ppo", "tuned"}, {"ppo", "tuned-lag"}};
+  for (const std::string variant : {"", "_tilted"})
+    for (const auto& [algo, preset] : agents)
+      for (int seed : {5001, 5002}) expected.push_back("safety/" + algo + "-" + preset + variant + "_s" + std::to_string(seed));
+  for (int seed : {5001, 5002}) expected.push_back("safety/astar_s" + std::to_string(seed));
+  for (const std::string variant : {"_shield", "_tilted_shield"})
+    for (const auto& [algo, preset] : agents)
+      for (int seed : {5001, 5002}) expected.push_back("safety/" + algo + "-" + preset + variant + "_s" + std::to_string(seed));
   EXPECT_EQ(ids(runs), expected);
+  int tilted = 0;
   for (const auto& r : runs) {
     const auto parsed = RunId::parse(r.id);
     ASSERT_TRUE(parsed.has_value()) << r.id;
     EXPECT_EQ(parsed->str(), r.id);
-    if (r.run.variant == "shield") {
+    const bool is_tilted = r.run.variant == "tilted" || r.run.variant == "tilted_shield";
+    EXPECT_EQ(r.spec.train_env.tilted_rays, is_tilted) << r.id;
+    EXPECT_EQ(r.spec.eval_env.tilted_rays, is_tilted) << r.id;
+    tilted += is_tilted;
+    if (r.run.variant == "shield" || r.run.variant == "tilted_shield") {
       EXPECT_TRUE(r.spec.shield) << r.id;
       EXPECT_EQ(r.spec.steps, 0) << r.id;
-      EXPECT_EQ(r.spec.weights_run, "safety/" + r.run.algo + "-" + r.run.preset + "_s" + std::to_string(r.run.seed));
+      EXPECT_EQ(r.spec.weights_run, "safety/" + r.run.algo + "-" + r.run.preset + (is_tilted ? "_tilted" : "") +
+                                        "_s" + std::to_string(r.run.seed));
     } else {
       EXPECT_FALSE(r.spec.shield) << r.id;
       EXPECT_TRUE(r.spec.weights_run.empty()) << r.id;
     }
-    if (r.run.preset == "tuned-lag" && r.run.variant.empty())
+    if (r.run.preset == "tuned-lag" && (r.run.variant.empty() || r.run.variant == "tilted"))
       EXPECT_EQ(r.spec.algo_config.at("lagrangian"), true) << r.id;
     if (r.run.preset == "tuned") EXPECT_FALSE(r.spec.algo_config.contains("lagrangian")) << r.id;
   }
+  EXPECT_EQ(tilted, 16);
   std::string why;
   EXPECT_FALSE(RunId::parse("safety/sac-tuned_wind_s5001", &why).has_value());
   EXPECT_NE(why.find("unknown safety variant 'wind'"), std::string::npos) << why;

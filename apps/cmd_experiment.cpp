@@ -263,7 +263,8 @@ void run_experiment(ExperimentOptions& o) {
                                std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : status) + "); see " +
                                (root / "joblog.txt").string());
   }
-  std::printf("runs in %s\nreport: aerograd report %s\n", root.c_str(), root.c_str());
+  std::printf("runs in %s\nreport: aerograd %s %s\n", root.c_str(), o.name == "safety" ? "safety-report" : "report",
+              root.c_str());
 }
 
 }  // namespace
@@ -273,7 +274,10 @@ void register_experiment(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("experiment", "Run (or emit) one of the paper's experiments as independent runs");
   cmd->add_option("name", o->name,
                   "main | ablation | robustness | efficiency | density | all | transfer (main's policies and A*+P "
-                  "on the quadrotor, SAC retrained with domain randomisation and on the quadrotor; not in all)")
+                  "on the quadrotor, SAC retrained with domain randomisation and on the quadrotor; not in all) | "
+                  "safety (SAC and PPO at tuned and tuned-lag, each also evaluated with the shield, each also "
+                  "trained with the tilted rays and evaluated with and without the shield, and A*+P; ignores "
+                  "--preset and --algos; not in all)")
       ->required()
       ->check(CLI::IsMember(experiment_names()));
   cmd->add_option("--out", o->out,

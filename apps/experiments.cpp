@@ -9,6 +9,14 @@
 namespace ag::apps {
 namespace {
 
+// A learned algorithm is planned only at the presets it has (tuned-lag: sac
+// and ppo); A*+P at every one (it has none).
+bool has_preset(const std::string& algo, const std::string& preset) {
+  if (algo == "astar" || algo == "random" || preset.empty()) return true;
+  const auto& p = algorithm_presets(algo);
+  return std::find(p.begin(), p.end(), preset) != p.end();
+}
+
 RunSpec base_spec(const std::string& algo, const std::string& preset, std::uint64_t seed, const StudyOptions& o) {
   RunSpec s;
   s.algo = algo;
@@ -61,6 +69,7 @@ void plan_main(const StudyOptions& o, std::vector<PlannedRun>& out) {
   for (const auto& preset : o.presets)
     for (const auto& algo : o.algos)
       for (auto seed : o.seeds) {
+        if (!has_preset(algo, preset)) continue;
         RunSpec s = base_spec(algo, preset, seed, o);
         add_robustness_evals(s);
         add(out, make_id(RunGroup::main, algo, preset, seed, o), s);
@@ -103,6 +112,7 @@ void plan_density(const StudyOptions& o, std::vector<PlannedRun>& out) {
           std::string(algo) == "astar" ? std::vector<std::string>{""} : o.presets;
       for (const auto& preset : presets)
         for (std::size_t i = 0; i < n; ++i) {
+          if (!has_preset(algo, preset)) continue;
           RunSpec s = base_spec(algo, preset, o.seeds[i], o);
           s.train_env.n_obstacles = s.eval_env.n_obstacles = k;
           add(out, make_id(RunGroup::density, algo, preset, o.seeds[i], o, "", k), s);
@@ -139,6 +149,7 @@ void plan_transfer(const StudyOptions& o, std::vector<PlannedRun>& out) {
   for (const auto& preset : o.presets)
     for (const auto& algo : o.algos)
       for (auto seed : o.seeds) {
+        if (!has_preset(algo, preset)) continue;
         RunSpec s;
         s.algo = algo;
         s.preset = preset;
@@ -174,7 +185,64 @@ void plan_transfer(const StudyOptions& o, std::vector<PlannedRun>& out) {
     }
 }
 
+// Every (algorithm, preset, seed) once per variant: the trained runs first,
+// then A*+P once per seed, then the evaluations of the trained weights (so
+// that run in order, each finds its weights complete).
+void plan_safety(const StudyOptions& o, std::vector<PlannedRun>& out) {
+  StudyOptions ids = o;
+  ids.preset_in_ids = true;
+  for (const bool evaluations : {false, true}) {
+    if (evaluations)
+      for (auto seed : o.seeds)
+        add(out, make_id(RunGroup::safety, "astar", "", seed, ids), base_spec("astar", "", seed, o));
+    for (const auto& v : safety_variants()) {
+      if (v.evaluates_weights != evaluations) continue;
+      for (const auto& algo : safety_algos())
+        for (const auto& preset : safety_presets())
+          for (auto seed : o.seeds) {
+          RunSpec s = base_spec(algo, preset, seed, o);
+          if (v.env) {
+            v.env(s.train_env);
+            v.env(s.eval_env);
+          }
+          s.shield = v.shield;
+          if (v.evaluates_weights) {
+            s.steps = 0;
+            s.eval_every = 0;
+            s.algo_config = nlohmann::json::object();  // the evaluated run's
+            s.weights_run = make_id(RunGroup::safety, algo, preset, seed, ids, v.weights_of).str();
+          }
+          add(out, make_id(RunGroup::safety, algo, preset, seed, ids, v.name), s);
+        }
+    }
+  }
+}
+
 }  // namespace
+
+const std::vector<SafetyVariant>& safety_variants() {
+  // The shield is a runtime filter for any policy (docs/safety.md): the
+  // trained policy with it switched on, not a policy trained under it.
+  // The tilted rays (docs/safety.md, "A sensor for the blind spot") are a
+  // sensor, trained and evaluated with; the shield then uses them too.
+  static const std::vector<SafetyVariant> v = {
+      {"", "", false, false, nullptr},
+      {"shield", "", true, true, nullptr},
+      {"tilted", "", false, false, [](env::EnvConfig& c) { c.tilted_rays = true; }},
+      {"tilted_shield", "tilted", true, true, [](env::EnvConfig& c) { c.tilted_rays = true; }},
+  };
+  return v;
+}
+
+const std::vector<std::string>& safety_algos() {
+  static const std::vector<std::string> a = {"sac", "ppo"};
+  return a;
+}
+
+const std::vector<std::string>& safety_presets() {
+  static const std::vector<std::string> p = {"tuned", "tuned-lag"};
+  return p;
+}
 
 env::EnvConfig transfer_eval_env() {
   env::EnvConfig c;
@@ -220,6 +288,7 @@ void StudyOptions::validate() const {
   for (const auto& ov : overrides) {
     const auto [algo, key_value] = split_study_override(ov);
     for (const auto& p : presets) {
+      if (!has_preset(algo, p)) continue;
       nlohmann::json probe = preset_config(algo, p);
       apply_override(probe, key_value);  // refuses unknown keys and wrong kinds now
     }
@@ -227,8 +296,8 @@ void StudyOptions::validate() const {
 }
 
 const std::vector<std::string>& experiment_names() {
-  static const std::vector<std::string> names = {"main",    "ablation", "robustness", "efficiency",
-                                                  "density", "transfer", "all"};
+  static const std::vector<std::string> names = {"main",     "ablation", "robustness", "efficiency",
+                                                  "density",  "transfer", "safety",     "all"};
   return names;
 }
 
@@ -257,6 +326,10 @@ std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOpti
     throw std::invalid_argument("unknown experiment '" + name + "' (allowed: " + allowed + ")");
   }
   std::vector<PlannedRun> runs;
+  if (name == "safety") {  // its own runs only: no main runs
+    plan_safety(o, runs);
+    return runs;
+  }
   // Ablation's "full" mode, robustness's clean condition, efficiency's curves
   // and density's k = 8 all come from the main runs.
   plan_main(o, runs);

@@ -132,6 +132,71 @@ TEST(StudyPlan, OnePresetKeepsTodaysIds) {
   EXPECT_NE(std::find(all.begin(), all.end(), "density/dqn_o16_s42"), all.end());
 }
 
+// The safety group: SAC and PPO at tuned and tuned-lag trained first, with
+// the paper's sensors and with the tilted rays, then A*+P, then each trained
+// run's weights evaluated with the shield; no main runs; the ids round-trip,
+// the evaluations name their weights and the tilted runs carry the option.
+TEST(StudyPlan, SafetyTrainsFourAgentsAndEvaluatesEachWithTheShield) {
+  ag::apps::StudyOptions o;
+  o.seeds = {5001, 5002};
+  const auto runs = ag::apps::plan_experiment("safety", o);
+  std::vector<std::string> expected;
+  const std::vector<std::pair<std::string, std::string>> agents = {
+      {"sac", "tuned"}, {"sac", "tuned-lag"}, {"ppo", "tuned"}, {"ppo", "tuned-lag"}};
+  for (const std::string variant : {"", "_tilted"})
+    for (const auto& [algo, preset] : agents)
+      for (int seed : {5001, 5002}) expected.push_back("safety/" + algo + "-" + preset + variant + "_s" + std::to_string(seed));
+  for (int seed : {5001, 5002}) expected.push_back("safety/astar_s" + std::to_string(seed));
+  for (const std::string variant : {"_shield", "_tilted_shield"})
+    for (const auto& [algo, preset] : agents)
+      for (int seed : {5001, 5002}) expected.push_back("safety/" + algo + "-" + preset + variant + "_s" + std::to_string(seed));
+  EXPECT_EQ(ids(runs), expected);
+  int tilted = 0;
+  for (const auto& r : runs) {
+    const auto parsed = RunId::parse(r.id);
+    ASSERT_TRUE(parsed.has_value()) << r.id;
+    EXPECT_EQ(parsed->str(), r.id);
+    const bool is_tilted = r.run.variant == "tilted" || r.run.variant == "tilted_shield";
+    EXPECT_EQ(r.spec.train_env.tilted_rays, is_tilted) << r.id;
+    EXPECT_EQ(r.spec.eval_env.tilted_rays, is_tilted) << r.id;
+    tilted += is_tilted;
+    if (r.run.variant == "shield" || r.run.variant == "tilted_shield") {
+      EXPECT_TRUE(r.spec.shield) << r.id;
+      EXPECT_EQ(r.spec.steps, 0) << r.id;
+      EXPECT_EQ(r.spec.weights_run, "safety/" + r.run.algo + "-" + r.run.preset + (is_tilted ? "_tilted" : "") +
+                                        "_s" + std::to_string(r.run.seed));
+    } else {
+      EXPECT_FALSE(r.spec.shield) << r.id;
+      EXPECT_TRUE(r.spec.weights_run.empty()) << r.id;
+    }
+    if (r.run.preset == "tuned-lag" && (r.run.variant.empty() || r.run.variant == "tilted"))
+      EXPECT_EQ(r.spec.algo_config.at("lagrangian"), true) << r.id;
+    if (r.run.preset == "tuned") EXPECT_FALSE(r.spec.algo_config.contains("lagrangian")) << r.id;
+  }
+  EXPECT_EQ(tilted, 16);
+  std::string why;
+  EXPECT_FALSE(RunId::parse("safety/sac-tuned_wind_s5001", &why).has_value());
+  EXPECT_NE(why.find("unknown safety variant 'wind'"), std::string::npos) << why;
+  EXPECT_FALSE(RunId::parse("safety/sac_s5001", &why).has_value());
+  EXPECT_FALSE(RunId::parse("safety/td3-tuned_s5001", &why).has_value());
+  EXPECT_FALSE(RunId::parse("main/td3-tuned-lag_s1", &why).has_value());
+  EXPECT_NE(why.find("td3 has no preset 'tuned-lag'"), std::string::npos) << why;
+}
+
+// tuned-lag exists for SAC and PPO only: a study at it plans those two and
+// A*+P, and a report's plan of the expected runs does not ask for the others.
+TEST(StudyPlan, AnAlgorithmIsPlannedOnlyAtThePresetsItHas) {
+  ag::apps::StudyOptions o;
+  o.seeds = {7};
+  o.presets = {"tuned", "tuned-lag"};
+  const auto main = ids(ag::apps::plan_experiment("main", o));
+  const std::vector<std::string> expected = {
+      "main/sac-tuned_s7",     "main/td3-tuned_s7", "main/ppo-tuned_s7", "main/dqn-tuned_s7",
+      "main/sac-tuned-lag_s7", "main/ppo-tuned-lag_s7", "main/astar_s7"};
+  EXPECT_EQ(main, expected);
+  for (const auto& r : ag::apps::plan_experiment("all", o)) EXPECT_NE(r.run.algo + r.run.preset, "dqntuned-lag") << r.id;
+}
+
 TEST(StudyPlan, SeveralPresetsPutThePresetInTheLearnedRunsIdsAndPlanAStarOnce) {
   ag::apps::StudyOptions o;
   o.seeds = {42, 123};

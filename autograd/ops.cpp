@@ -628,6 +628,36 @@ Var<T> slice_cols(Var<T> x, Eigen::Index start, Eigen::Index count) {
 }
 
 template <class T>
+Var<T> concat_rows(Var<T> a, Var<T> b) {
+  expect_inputs("concat_rows", a, b);
+  if (a.cols() != b.cols()) shape_error("concat_rows", a, b, "need the same number of columns");
+  return record(
+      "concat_rows", {a, b},
+      [](auto& fw) {
+        const Mat<T>& av = fw.in(0);
+        const Mat<T>& bv = fw.in(1);
+        fw.value().resize(av.rows() + bv.rows(), av.cols());
+        fw.value().topRows(av.rows()) = av;
+        fw.value().bottomRows(bv.rows()) = bv;
+      },
+      [](auto& bw) {
+        bw.add(0, bw.grad().topRows(bw.in(0).rows()));
+        bw.add(1, bw.grad().bottomRows(bw.in(1).rows()));
+      });
+}
+
+template <class T>
+Var<T> slice_rows(Var<T> x, Eigen::Index start, Eigen::Index count) {
+  expect_inputs("slice_rows", x);
+  if (start < 0 || count < 0 || start + count > x.rows())
+    throw std::invalid_argument("slice_rows: rows [" + std::to_string(start) + ", " + std::to_string(start + count) +
+                                ") outside " + shape(x));
+  return record(
+      "slice_rows", {x}, [start, count](auto& fw) { fw.value() = fw.in(0).middleRows(start, count); },
+      [start, count](auto& bw) { bw.buffer(0).middleRows(start, count) += bw.grad(); });
+}
+
+template <class T>
 Var<T> gather_rows(Var<T> x, std::span<const int> index) {
   expect_inputs("gather_rows", x);
   if (static_cast<Eigen::Index>(index.size()) != x.rows())

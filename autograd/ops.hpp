@@ -69,6 +69,8 @@ namespace ag {
   /* ---- structure */                                                                                \
   OP(T, concat_cols, (Var<T> a, Var<T> b)) /* [a b] */                                                 \
   OP(T, slice_cols, (Var<T> x, Eigen::Index start, Eigen::Index count))                                \
+  OP(T, concat_rows, (Var<T> a, Var<T> b)) /* [a; b]: b's rows below a's */                           \
+  OP(T, slice_rows, (Var<T> x, Eigen::Index start, Eigen::Index count))                                \
   OP(T, gather_rows, (Var<T> x, std::span<const int> index)) /* out(i) = x(i, index[i]) -> (n,1) */    \
   OP(T, detach, (Var<T> x))                                  /* same value, no gradient */             \
   /* ---- probability and losses */                                                                   \

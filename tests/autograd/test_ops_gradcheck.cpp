@@ -469,6 +469,34 @@ TEST(OpsGradcheck, ConcatCols) {
   EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::concat_cols(t.param(a), t.param(b)); }, {&a, &b}));
 }
 
+TEST(OpsGradcheck, ConcatRowsAndSlicesOfRows) {
+  ag::Rng rng(114);
+  P a("a", normal_matrix(rng, 2, 3)), b("b", normal_matrix(rng, 4, 3));
+  EXPECT_TRUE(gradcheck_passes([&](Tape<double>& t) { return ag::concat_rows(t.param(a), t.param(b)); }, {&a, &b}));
+  // Rows [0,4) and [3,6) of [a; b] overlap in row 3 (b's second row).
+  EXPECT_TRUE(gradcheck_passes(
+      [&](Tape<double>& t) {
+        const Var<double> ab = ag::concat_rows(t.param(a), t.param(b));
+        return ag::concat_rows(ag::square(ag::slice_rows(ab, 0, 4)), ag::tanh(ag::slice_rows(ab, 3, 3)));
+      },
+      {&a, &b}));
+}
+
+TEST(OpsGradcheck, RowOpsMoveTheValuesWhereTheySay) {
+  Mat<double> a(1, 2), b(2, 2);
+  a << 1, 2;
+  b << 3, 4, 5, 6;
+  Tape<double> t;
+  const Var<double> ab = ag::concat_rows(t.constant(a), t.constant(b));
+  ASSERT_EQ(ab.rows(), 3);
+  EXPECT_EQ(ab.value()(0, 1), 2);
+  EXPECT_EQ(ab.value()(2, 0), 5);
+  const Var<double> tail = ag::slice_rows(ab, 1, 2);
+  EXPECT_EQ(tail.value(), b);
+  EXPECT_THROW(ag::slice_rows(ab, 2, 2), std::invalid_argument);
+  EXPECT_THROW(ag::concat_rows(t.constant(a), t.constant(Mat<double>::Zero(1, 3))), std::invalid_argument);
+}
+
 TEST(OpsGradcheck, TwoOverlappingSlicesOfAParameter) {
   ag::Rng rng(112);
   P x("x", normal_matrix(rng, 3, 5));

@@ -1,6 +1,7 @@
 #include "algorithms.hpp"
 
 #include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -253,6 +254,15 @@ std::vector<MemoryPart> memory_parts(const rl::Td3Config& c) {
   return off_policy_parts(c, 5 * actor + 2 * 5 * critic, widths, kAct);
 }
 
+std::vector<MemoryPart> memory_parts(const rl::CrossQConfig& c) {
+  // No target networks; the joint forward runs twice the batch through the critics.
+  const double actor = mlp_floats(kObs, c.hidden, 2 * kAct), critic = mlp_floats(kObs + kAct, c.critic_hidden, 1);
+  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + 2 * 2 * 2 * mlp_widths(kObs + kAct, c.critic_hidden, 1);
+  std::vector<MemoryPart> parts = off_policy_parts(c, 4 * actor + 2 * 4 * critic, widths, kAct);
+  parts.front().field += " and critic_hidden = " + hidden_text(c.critic_hidden);
+  return parts;
+}
+
 std::vector<MemoryPart> memory_parts(const rl::DqnConfig& c) {
   const double out = env::kNumDiscreteActions + 1;
   return off_policy_parts(c, 5 * mlp_floats(kObs, c.hidden, out), mlp_widths(kObs, c.hidden, out), 1);
@@ -321,6 +331,7 @@ const std::vector<Algorithm>& algorithms() {
   static const std::vector<Algorithm> table = {
       algorithm<rl::SacConfig, rl::SacAgent>("sac", A::continuous),
       algorithm<rl::Td3Config, rl::Td3Agent>("td3", A::continuous),
+      algorithm<rl::CrossQConfig, rl::CrossQAgent>("crossq", A::continuous),
       algorithm<rl::PpoConfig, rl::PpoAgent>("ppo", A::continuous),
       algorithm<rl::DqnConfig, rl::DqnAgent>("dqn", A::discrete),
   };

@@ -1,6 +1,7 @@
 #include "policy_export.hpp"
 
 #include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -130,6 +131,14 @@ PolicyNetwork policy_network(rl::Agent& agent) {
     last.weight = Mat<float>(last.weight.leftCols(env::kActDim));
     last.bias = Mat<float>(last.bias.leftCols(env::kActDim));
     net.head = PolicyHead::tanh;
+  } else if (auto* crossq = dynamic_cast<rl::CrossQAgent*>(&agent)) {
+    // SAC's actor and head (the critics' batch norms are not the policy's).
+    net.obs_scale = scale_factors(crossq->config().obs_scale);
+    net.layers = layers_of(crossq->actor());
+    PolicyLayer& last = net.layers.back();
+    last.weight = Mat<float>(last.weight.leftCols(env::kActDim));
+    last.bias = Mat<float>(last.bias.leftCols(env::kActDim));
+    net.head = PolicyHead::tanh;
   } else if (auto* td3 = dynamic_cast<rl::Td3Agent*>(&agent)) {
     net.obs_scale = scale_factors(td3->config().obs_scale);
     net.layers = layers_of(td3->actor());
@@ -144,7 +153,7 @@ PolicyNetwork policy_network(rl::Agent& agent) {
     net.head = PolicyHead::argmax;
     net.argmax_first = dqn->config().dueling ? 1 : 0;
   } else {
-    throw std::invalid_argument("policy_network: agent '" + agent.name() + "' (allowed: sac, td3, ppo, dqn)");
+    throw std::invalid_argument("policy_network: agent '" + agent.name() + "' (allowed: sac, td3, crossq, ppo, dqn)");
   }
   return net;
 }

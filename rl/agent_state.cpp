@@ -1,5 +1,6 @@
 #include <aerograd/rl/agent_state.hpp>
 
+#include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/decision_assembly.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
@@ -220,6 +221,25 @@ void Td3Agent::visit_state(StateVisitor& v) {
   v.parameters(parameters());
   v.adam("actor.adam", *actor_opt_);
   v.adam("critic.adam", *critic_opt_);
+  v.rng("rng", rng_);
+  buffer_.visit_state(v, "replay");
+  v.value("steps", steps_done_);
+  v.value("updates", updates_done_);
+  v.value("episodes", episodes_done_);
+  v.episode("episode", episode_);
+  assembly_.visit_state(v, "assembly", 0);
+  v.vector("assembly.slot_discount", slot_discount_);
+}
+
+void CrossQAgent::visit_state(StateVisitor& v) {
+  // parameters() ends with the batch norms' running statistics: what
+  // evaluation mode reads, moved by every update, so a resumed run must
+  // continue from them.
+  v.parameters(parameters());
+  v.adam("actor.adam", *actor_opt_);
+  v.adam("critic.adam", *critic_opt_);
+  v.adam("alpha.adam", *alpha_opt_);
+  v.value("alpha", alpha_);
   v.rng("rng", rng_);
   buffer_.visit_state(v, "replay");
   v.value("steps", steps_done_);

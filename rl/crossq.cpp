@@ -179,7 +179,7 @@ CrossQAgent::CrossQAgent(const CrossQConfig& config, const gym::Box& observation
 std::vector<Parameter<float>*> CrossQAgent::parameters() {
   auto all = concat_params(actor_.parameters(), critic_params_);
   all.push_back(&log_alpha_);
-  return all;
+  return concat_params(std::move(all), critic_buffers_);
 }
 
 void CrossQAgent::fill_normal(Mat<float>& m) {

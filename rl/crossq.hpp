@@ -147,8 +147,10 @@ class CrossQAgent : public Agent {
   const Eigen::VectorXd& act(const Eigen::Ref<const Eigen::VectorXd>& obs);  // tanh(mean + sigma eps)
   void train(gym::Env& env, long steps, const TrainCallbacks& callbacks) override;
   long steps_done() const override { return steps_done_; }
-  std::vector<Parameter<float>*> parameters() override;  // actor, critics, log alpha (not the running statistics)
-  void visit_state(StateVisitor& v) override;            // rl/agent_state.cpp, running statistics included
+  // actor, critics, log alpha, then the norms' running statistics (a checkpoint
+  // and the weights file keep them; Adam never sees them)
+  std::vector<Parameter<float>*> parameters() override;
+  void visit_state(StateVisitor& v) override;  // rl/agent_state.cpp
   Diagnostics diagnostics(const TaskProbe& task = {}) override;
 
   // One critic update (the joint forward); every policy_delay-th also steps

@@ -3,6 +3,7 @@
 // study's, chosen on other seeds and frozen: docs/tuning.md). The test
 // AlgorithmConfig.EveryPresetIsTheFrozenOne compares all of them with
 // tests/apps/data/frozen_presets.json.
+#include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -72,6 +73,40 @@ Td3Config Td3Config::tuned() {
   tune_off_policy(c);
   c.n_step = 5;
   c.exploration_sigma = 0.3;
+  return c;
+}
+
+// ---------------------------------------------------------------- CrossQ
+
+CrossQConfig CrossQConfig::paper() {
+  // Bhatt et al. 2024 (their Table of hyperparameters, as SB3-contrib's
+  // CrossQ defaults): learning rate 1e-3 for every network, Adam beta1 0.5,
+  // batch 256, policy delay 3, update-to-data 1, the learned temperature,
+  // no target networks, actor 256 x 256, critics 2048 x 2048, batch-norm
+  // momentum 0.01 (Flax 0.99) and eps 1e-3. The task's own fields (replay
+  // capacity, warm-up, gamma) are the paper preset's.
+  CrossQConfig c;
+  c.hidden = {256, 256};
+  c.critic_hidden = {2048, 2048};
+  c.actor_lr = c.critic_lr = c.alpha_lr = 1e-3;
+  c.batch_size = 256;
+  c.auto_alpha = true;
+  c.alpha = 1.0;  // SB3's initial temperature with "auto"
+  c.policy_delay = 3;
+  c.adam_beta1 = 0.5;
+  return c;
+}
+
+CrossQConfig CrossQConfig::tuned() {
+  // The drone recipe SAC's tuned preset uses (tune_off_policy) on the paper's
+  // CrossQ, with SAC's width for every network; docs/tuning.md has the
+  // selection runs.
+  CrossQConfig c = paper();
+  tune_off_policy(c);
+  c.hidden = {128, 128};
+  c.critic_hidden = {256, 256};
+  c.updates_per_step = 1;
+  c.alpha = 0.2;
   return c;
 }
 

@@ -234,7 +234,9 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
                                            ResumeCase{"dqn", 12000, 2000}, ResumeCase{"td3", 8000, 1000},
                                            // held actions: checkpoints fall inside a hold
                                            ResumeCase{"sac", 9000, 1001, "tuned"},
-                                           ResumeCase{"td3", 9000, 1001, "tuned"}),
+                                           ResumeCase{"td3", 9000, 1001, "tuned"},
+                                           // batch norms' running statistics in the checkpoint
+                                           ResumeCase{"crossq", 9000, 1001, "tuned"}),
                          [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.name(); });
 
 // ---------------------------------------------------------------- signals

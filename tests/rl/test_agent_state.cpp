@@ -1,10 +1,12 @@
 // Checkpoint state of the agents: an agent restored from a saved state (into
 // a fresh agent of the same config and seed, with its environment) trains on
 // exactly as the original does — for each of SAC (also with held actions and
-// n-step returns in assembly), PPO, DQN and TD3, saved
+// n-step returns in assembly), PPO, DQN, TD3 and CrossQ (its batch norms'
+// running statistics), saved
 // mid-episode, with a partly filled buffer or rollout. A state from a network
 // of another shape is refused naming the entry. And the non-finite guard.
 #include <aerograd/rl/agent_state.hpp>
+#include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -38,6 +40,12 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     SacConfig c = off_policy(SacConfig::tuned());
     c.n_step = 3;
     return std::make_unique<SacAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
+  }
+  if (algo == "crossq") {  // the batch norms' running statistics are state too
+    CrossQConfig c = off_policy(CrossQConfig::tuned());
+    c.critic_hidden = hidden;
+    c.warmup = 50;  // ~150 updates before the save: the running statistics have moved
+    return std::make_unique<CrossQAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
   }
   if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), test::drone_observations(), test::continuous_actions(), 11);
   if (algo == "dqn" || algo == "dqn_assembly") {
@@ -94,6 +102,10 @@ TEST_P(AgentState, RestoredAgentContinuesBitForBit) {
   // 1,003 steps: mid-episode, past warm-up, buffer wrapped, PPO mid-rollout.
   original->train(env, 1'003, {});
   Saved saved = save(*original, env);
+  if (algo == "crossq") {
+    EXPECT_FALSE(dynamic_cast<CrossQAgent&>(*original).q1().buffers().front()->value.isZero(0.0))
+        << "the running statistics should have moved before the save";
+  }
 
   auto restored = make(algo, 16);
   test::DroneGym restored_env = test::drone_for(*restored, ec, 5);
@@ -138,7 +150,7 @@ TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "dqn_assembly", "td3"),
+INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "dqn_assembly", "td3", "crossq"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(EnvState, RoundTripContinuesTheEpisodeAndTheStreams) {

@@ -4,6 +4,7 @@
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <aerograd/rl/td3.hpp>
 
@@ -263,6 +264,14 @@ std::vector<MemoryPart> memory_parts(const rl::CrossQConfig& c) {
   return parts;
 }
 
+std::vector<MemoryPart> memory_parts(const rl::RedqConfig& c) {
+  // N critics and their N targets.
+  const double n = c.ensemble_size;
+  const double actor = mlp_floats(kObs, c.hidden, 2 * kAct), critic = mlp_floats(kObs + kAct, c.hidden, 1);
+  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + n * mlp_widths(kObs + kAct, c.hidden, 1);
+  return off_policy_parts(c, 4 * actor + n * 5 * critic, widths, kAct);
+}
+
 std::vector<MemoryPart> memory_parts(const rl::DqnConfig& c) {
   const double out = env::kNumDiscreteActions + 1;
   return off_policy_parts(c, 5 * mlp_floats(kObs, c.hidden, out), mlp_widths(kObs, c.hidden, out), 1);
@@ -332,6 +341,7 @@ const std::vector<Algorithm>& algorithms() {
       algorithm<rl::SacConfig, rl::SacAgent>("sac", A::continuous),
       algorithm<rl::Td3Config, rl::Td3Agent>("td3", A::continuous),
       algorithm<rl::CrossQConfig, rl::CrossQAgent>("crossq", A::continuous),
+      algorithm<rl::RedqConfig, rl::RedqAgent>("redq", A::continuous),
       algorithm<rl::PpoConfig, rl::PpoAgent>("ppo", A::continuous),
       algorithm<rl::DqnConfig, rl::DqnAgent>("dqn", A::discrete),
   };

@@ -4,6 +4,7 @@
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <aerograd/rl/td3.hpp>
 
@@ -139,6 +140,13 @@ PolicyNetwork policy_network(rl::Agent& agent) {
     last.weight = Mat<float>(last.weight.leftCols(env::kActDim));
     last.bias = Mat<float>(last.bias.leftCols(env::kActDim));
     net.head = PolicyHead::tanh;
+  } else if (auto* redq = dynamic_cast<rl::RedqAgent*>(&agent)) {
+    net.obs_scale = scale_factors(redq->config().obs_scale);  // SAC's actor and head
+    net.layers = layers_of(redq->actor());
+    PolicyLayer& last = net.layers.back();
+    last.weight = Mat<float>(last.weight.leftCols(env::kActDim));
+    last.bias = Mat<float>(last.bias.leftCols(env::kActDim));
+    net.head = PolicyHead::tanh;
   } else if (auto* td3 = dynamic_cast<rl::Td3Agent*>(&agent)) {
     net.obs_scale = scale_factors(td3->config().obs_scale);
     net.layers = layers_of(td3->actor());
@@ -153,7 +161,7 @@ PolicyNetwork policy_network(rl::Agent& agent) {
     net.head = PolicyHead::argmax;
     net.argmax_first = dqn->config().dueling ? 1 : 0;
   } else {
-    throw std::invalid_argument("policy_network: agent '" + agent.name() + "' (allowed: sac, td3, crossq, ppo, dqn)");
+    throw std::invalid_argument("policy_network: agent '" + agent.name() + "' (allowed: sac, td3, crossq, redq, ppo, dqn)");
   }
   return net;
 }

@@ -4,6 +4,7 @@
 #include <aerograd/rl/decision_assembly.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/replay_buffer.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <aerograd/rl/td3.hpp>
@@ -241,6 +242,22 @@ void CrossQAgent::visit_state(StateVisitor& v) {
   v.adam("alpha.adam", *alpha_opt_);
   v.value("alpha", alpha_);
   v.rng("rng", rng_);
+  buffer_.visit_state(v, "replay");
+  v.value("steps", steps_done_);
+  v.value("updates", updates_done_);
+  v.value("episodes", episodes_done_);
+  v.episode("episode", episode_);
+  assembly_.visit_state(v, "assembly", 0);
+  v.vector("assembly.slot_discount", slot_discount_);
+}
+
+void RedqAgent::visit_state(StateVisitor& v) {
+  v.parameters(parameters());
+  v.adam("actor.adam", *actor_opt_);
+  v.adam("critic.adam", *critic_opt_);
+  v.adam("alpha.adam", *alpha_opt_);
+  v.value("alpha", alpha_);
+  v.rng("rng", rng_);  // the subsets are drawn from it: no other state
   buffer_.visit_state(v, "replay");
   v.value("steps", steps_done_);
   v.value("updates", updates_done_);

@@ -6,6 +6,7 @@
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <aerograd/rl/td3.hpp>
 
@@ -107,6 +108,38 @@ CrossQConfig CrossQConfig::tuned() {
   c.critic_hidden = {256, 256};
   c.updates_per_step = 1;
   c.alpha = 0.2;
+  return c;
+}
+
+// ---------------------------------------------------------------- REDQ
+
+RedqConfig RedqConfig::paper() {
+  // Chen et al. 2021 (their hyperparameter table and the authors' code):
+  // N = 10 critics, M = 2 in the target's minimum, update-to-data G = 20,
+  // the actor once per G critic updates on the mean of all N, learning rate
+  // 3e-4, batch 256, 256 x 256 networks, tau 0.005, the learned temperature
+  // (target entropy -|A|). The task's own fields (replay capacity, warm-up,
+  // gamma) are the paper preset's.
+  RedqConfig c;
+  c.ensemble_size = 10;
+  c.target_subset = 2;
+  c.updates_per_step = 20;
+  c.policy_delay = 20;
+  c.hidden = {256, 256};
+  c.batch_size = 256;
+  c.auto_alpha = true;
+  return c;
+}
+
+RedqConfig RedqConfig::tuned() {
+  // The drone recipe SAC's tuned preset uses, with SAC's width, N = 10 and
+  // M = 2, and the update-to-data ratio the study's budget affords
+  // (docs/tuning.md: the cost per run and the selection runs).
+  RedqConfig c = paper();
+  tune_off_policy(c);
+  c.hidden = {128, 128};
+  c.updates_per_step = 10;
+  c.policy_delay = 10;
   return c;
 }
 

@@ -55,11 +55,13 @@ ArchiveResult archive_study(const fs::path& root_in, const fs::path& dest_in, bo
                             const std::vector<std::string>& groups) {
   for (const auto& g : groups) {
     bool known = false;
-    for (RunGroup group : {RunGroup::main, RunGroup::ablation, RunGroup::robustness, RunGroup::density, RunGroup::transfer})
+    for (RunGroup group : {RunGroup::main, RunGroup::ablation, RunGroup::robustness, RunGroup::density, RunGroup::transfer,
+                            RunGroup::sample_efficiency})
       known = known || g == to_string(group);
     if (!known)
       throw std::invalid_argument("archive: --groups '" + g +
-                                  "' is not a group of the study (allowed: main, ablation, robustness, density, transfer)");
+                                  "' is not a group of the study (allowed: main, ablation, robustness, density, transfer, "
+                                  "sample_efficiency)");
   }
   if (!fs::is_directory(root_in))
     throw std::invalid_argument("archive: study root '" + root_in.string() + "' is not a directory");

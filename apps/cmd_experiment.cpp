@@ -273,7 +273,9 @@ void register_experiment(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("experiment", "Run (or emit) one of the paper's experiments as independent runs");
   cmd->add_option("name", o->name,
                   "main | ablation | robustness | efficiency | density | all | transfer (main's policies and A*+P "
-                  "on the quadrotor, SAC retrained with domain randomisation and on the quadrotor; not in all)")
+                  "on the quadrotor, SAC retrained with domain randomisation and on the quadrotor; not in all) | "
+                  "sample_efficiency (SAC, REDQ and CrossQ at --steps, curve every --eval-every; no main runs, "
+                  "not in all)")
       ->required()
       ->check(CLI::IsMember(experiment_names()));
   cmd->add_option("--out", o->out,

@@ -174,7 +174,21 @@ void plan_transfer(const StudyOptions& o, std::vector<PlannedRun>& out) {
     }
 }
 
+// The same protocol as main's runs (8 obstacles, the final 40-episode
+// evaluation, a curve point every eval_every steps), without the robustness
+// evaluations: only the learning speed is asked about.
+void plan_sample_efficiency(const StudyOptions& o, std::vector<PlannedRun>& out) {
+  for (const auto& preset : o.presets)
+    for (const auto& algo : sample_efficiency_algos())
+      for (auto seed : o.seeds) add(out, make_id(RunGroup::sample_efficiency, algo, preset, seed, o), base_spec(algo, preset, seed, o));
+}
+
 }  // namespace
+
+const std::vector<std::string>& sample_efficiency_algos() {
+  static const std::vector<std::string> algos = {"sac", "redq", "crossq"};
+  return algos;
+}
 
 env::EnvConfig transfer_eval_env() {
   env::EnvConfig c;
@@ -227,8 +241,8 @@ void StudyOptions::validate() const {
 }
 
 const std::vector<std::string>& experiment_names() {
-  static const std::vector<std::string> names = {"main",    "ablation", "robustness", "efficiency",
-                                                  "density", "transfer", "all"};
+  static const std::vector<std::string> names = {"main",    "ablation", "robustness",        "efficiency",
+                                                  "density", "transfer", "sample_efficiency", "all"};
   return names;
 }
 
@@ -258,8 +272,12 @@ std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOpti
   }
   std::vector<PlannedRun> runs;
   // Ablation's "full" mode, robustness's clean condition, efficiency's curves
-  // and density's k = 8 all come from the main runs.
-  plan_main(o, runs);
+  // and density's k = 8 all come from the main runs; sample_efficiency is a
+  // group of its own.
+  if (name == "sample_efficiency")
+    plan_sample_efficiency(o, runs);
+  else
+    plan_main(o, runs);
   if (name == "ablation" || name == "all") plan_ablation(o, runs);
   if (name == "robustness" || name == "all") plan_robustness(o, runs);
   if (name == "density" || name == "all") plan_density(o, runs);

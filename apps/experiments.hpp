@@ -15,6 +15,10 @@
 //   transfer/sac_dr_s<seed>        SAC trained with domain randomisation on the point mass
 //   transfer/sac_quadrotor_s<seed> SAC trained on the quadrotor itself (with train_on_quadrotor;
 //                                  both on the retrain seeds)
+//   sample_efficiency/<algo>_s<seed> SAC, REDQ and CrossQ on the 8-obstacle task at the study's
+//                                  --steps and --eval-every (docs/experiments: 50,000 and 2,500):
+//                                  how few steps each needs (the paper's future work, limitations 1).
+//                                  Not part of "all", and without main's runs.
 // With several presets (StudyOptions::presets = paper, tuned) every learned
 // run is planned once per preset and its id carries the preset after the
 // algorithm: main/sac-tuned_s42, ablation/sac-paper_no_energy_s42,
@@ -60,7 +64,10 @@ struct PlannedRun {
   RunSpec spec;
 };
 
-const std::vector<std::string>& experiment_names();  // main ablation robustness efficiency density transfer all
+// main ablation robustness efficiency density transfer sample_efficiency all
+const std::vector<std::string>& experiment_names();
+// The learned agents of the sample_efficiency group: sac, redq, crossq.
+const std::vector<std::string>& sample_efficiency_algos();
 
 // The transfer group's variants besides the plain evaluation: dr, quadrotor.
 const std::vector<std::string>& transfer_variants();

@@ -32,12 +32,14 @@ const std::vector<std::string>& group_algos(RunGroup g) {
   static const std::vector<std::string> sac = {"sac"};
   static const std::vector<std::string> density = {"sac", "dqn", "astar"};
   static const std::vector<std::string> transfer = {"sac", "td3", "ppo", "dqn", "astar"};
+  static const std::vector<std::string> sample_efficiency = sample_efficiency_algos();
   switch (g) {
     case RunGroup::main: return main;
     case RunGroup::ablation:
     case RunGroup::robustness: return sac;
     case RunGroup::density: return density;
     case RunGroup::transfer: return transfer;
+    case RunGroup::sample_efficiency: return sample_efficiency;
   }
   return main;
 }
@@ -61,6 +63,7 @@ std::string check(const RunId& r) {
   switch (r.group) {
     case RunGroup::main:
     case RunGroup::density:
+    case RunGroup::sample_efficiency:
       if (!r.variant.empty()) return "no variant in " + std::string(to_string(r.group));
       break;
     case RunGroup::ablation:
@@ -94,13 +97,15 @@ std::string_view to_string(RunGroup group) {
     case RunGroup::robustness: return "robustness";
     case RunGroup::density: return "density";
     case RunGroup::transfer: return "transfer";
+    case RunGroup::sample_efficiency: return "sample_efficiency";
   }
   return "main";
 }
 
 const char* run_id_forms() {
   return "main/ALGO[-PRESET]_sSEED, ablation/sac[-PRESET]_MODE_sSEED, robustness/sac[-PRESET]_COND_sSEED, "
-         "density/ALGO[-PRESET]_oK_sSEED, transfer/ALGO[-PRESET][_dr|_quadrotor]_sSEED";
+         "density/ALGO[-PRESET]_oK_sSEED, transfer/ALGO[-PRESET][_dr|_quadrotor]_sSEED, "
+         "sample_efficiency/ALGO[-PRESET]_sSEED";
 }
 
 std::string RunId::name() const {
@@ -137,6 +142,8 @@ std::optional<RunId> RunId::parse(const std::string& id, std::string* reason) {
     r.group = RunGroup::density;
   else if (group == "transfer")
     r.group = RunGroup::transfer;
+  else if (group == "sample_efficiency")
+    r.group = RunGroup::sample_efficiency;
   else
     return fail("unknown group '" + group + "'");
   const auto s = rest.rfind("_s");

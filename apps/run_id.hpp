@@ -10,6 +10,8 @@
 //   transfer/<algo>[-<preset>][_<variant>]_s<seed>  evaluated on the quadrotor (experiments.hpp):
 //                                               sac, td3, ppo, dqn (main's weights), astar; variant
 //                                               dr or quadrotor: SAC retrained (sac only)
+//   sample_efficiency/<algo>[-<preset>]_s<seed> sac, redq, crossq at the group's budget
+//                                               (experiments.hpp)
 //
 // The preset is part of the id only in a study of several presets
 // (`experiment --preset paper,tuned`): main/sac-tuned_s42. A study of one
@@ -21,7 +23,7 @@
 
 namespace ag::apps {
 
-enum class RunGroup { main, ablation, robustness, density, transfer };
+enum class RunGroup { main, ablation, robustness, density, transfer, sample_efficiency };
 std::string_view to_string(RunGroup group);
 
 struct RunId {

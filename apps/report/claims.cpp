@@ -84,6 +84,9 @@ class ViewData {
       case Source::transfer:
         runs = select(RunGroup::transfer, s.algo, [&](const Run& r) { return r.rid.variant == s.variant; });
         break;
+      case Source::sample_efficiency:
+        runs = select(RunGroup::sample_efficiency, s.algo, [](const Run&) { return true; });
+        break;
     }
     std::vector<double> success;
     for (const Run* r : runs) {
@@ -176,6 +179,7 @@ class ViewData {
       case Source::transfer:
         return name + (s.variant == "dr" ? " (domain randomisation)" : "") +
                (s.body == "gap" ? " gap" : s.body == "point_mass" ? " on the point mass" : " on the quadrotor");
+      case Source::sample_efficiency: return name;
     }
     return name;
   }
@@ -670,6 +674,70 @@ Result eval_family(const Claim& c, const ViewData& data) {
   return r;
 }
 
+// ---------------------------------------------------------------- future-work claims
+
+// Two run samples equal within a margin (margins::kSampleEfficiencyMargins):
+// reproduced when TOST (Welch) shows the difference inside ±margin; not
+// reproduced when Welch's two-sided test finds a difference; otherwise
+// inconclusive, with the runs per side that would show equivalence (or the
+// difference) at 80 % power.
+Result eval_equivalent(const Claim& c, const ViewData& data) {
+  Result r;
+  const Comparison& cmp = c.comparisons.at(0);
+  const Metric metric = cmp.a.metric;
+  double margin = kNaN;
+  for (const auto& mg : margins::kSampleEfficiencyMargins)
+    if (mg.metric == metric) margin = mg.value;
+  if (!std::isfinite(margin)) throw std::logic_error("no sample-efficiency margin for this metric in margins.hpp");
+  r.margin = margin;
+  const Values a = data.values(cmp.a), b = data.values(cmp.b);
+  auto summary = [metric](const Values& x) {
+    if (x.v.empty()) return x.what + " " + kDash;
+    return x.what + " " + value_text(stats::mean(x.v), metric) +
+           (x.v.size() >= 2 ? " ± " + value_text(stats::sample_sd(x.v), metric) : "") + " (" +
+           std::to_string(x.v.size()) + " runs)";
+  };
+  r.measured = summary(a) + " vs " + summary(b);
+  r.test = "TOST (Welch) of " + a.what + " − " + b.what + ", margin ±" + value_text(margin, metric) +
+           (metric == Metric::success || metric == Metric::battery ? " pp" : "");
+  r.reason = untestable_reason(a, cmp.a, 2);
+  if (r.reason.empty()) r.reason = untestable_reason(b, cmp.b, 2);
+  if (!r.reason.empty()) return r;
+  if (!varies(a.v) && !varies(b.v)) {
+    r.reason = "neither sample varies: no t-based test";
+    return r;
+  }
+  const auto e = stats::tost_welch(a.v, b.v, margin, kAlpha);
+  r.difference = e.difference;
+  r.lower = e.lower;
+  r.upper = e.upper;
+  r.p_equivalence = e.p;
+  r.p_difference = stats::welch_t_test(a.v, b.v).p;
+  r.measured += "; difference " + printf_string("%+.1f", r.difference) + ", 90 % CI [" + value_text(r.lower, metric) +
+                ", " + value_text(r.upper, metric) + "]";
+  r.test += ": p = " + p_text(r.p_equivalence) + "; difference (Welch): p = " + p_text(r.p_difference);
+  if (r.p_equivalence < kAlpha) {
+    r.verdict = Verdict::reproduced;
+    r.reason = "equivalent within ±" + value_text(margin, metric) + " pp";
+  } else if (r.p_difference < kAlpha) {
+    r.verdict = Verdict::not_reproduced;
+    r.reason = a.what + (r.difference > 0 ? " higher" : " lower") + " by " + value_text(std::fabs(r.difference), metric) +
+               ", a significant difference";
+  } else {
+    const bool inside = std::fabs(r.difference) < margin;
+    const stats::PowerDesign design{sd_of(a.v), stats::PowerDesign::Other::same_size, sd_of(b.v), 0};
+    RunsNeeded needed =
+        inside ? runs_for([&](double k) { return stats::power_tost(design, k, r.difference, margin, kAlpha); },
+                          "equivalence")
+               : runs_two_sample(a.v, b.v, kAlpha, "the difference");
+    set_inconclusive(r,
+                     "neither equivalence within ±" + value_text(margin, metric) + " pp nor a difference is shown with " +
+                         std::to_string(a.v.size()) + " and " + std::to_string(b.v.size()) + " runs",
+                     std::move(needed));
+  }
+  return r;
+}
+
 // ---------------------------------------------------------------- deployment claims
 
 // A claimed interval [low, high] of a value (the paper's estimated gap):
@@ -806,6 +874,7 @@ Result evaluate(const Claim& c, const ViewData& data) {
     case ClaimKind::directional: return eval_family(c, data);
     case ClaimKind::range: return eval_range(c, data);
     case ClaimKind::ordering: return eval_ordering(c, data);
+    case ClaimKind::equivalent: return eval_equivalent(c, data);
   }
   return {};
 }
@@ -836,16 +905,20 @@ ClaimsTable claims_table(const std::vector<ClaimView>& views) {
   out.tally.assign(views.size(), {0, 0, 0, 0, 0});
   std::vector<ViewData> data;
   for (const auto& v : views) data.emplace_back(v);
-  // The paper's claims, and its deployment claims where a study has transfer
-  // runs; a study of transfer runs alone is tested on those only.
-  bool transfer = false, other = false;
+  // The paper's claims, its deployment claims where a study has transfer
+  // runs and its future work where it has sample_efficiency runs; a study of
+  // only such runs is tested on their claims only.
+  bool transfer = false, future = false, other = false;
   for (const auto& v : views)
-    for (const auto& r : v.study->runs) (r.rid.group == RunGroup::transfer ? transfer : other) = true;
+    for (const auto& r : v.study->runs)
+      (r.rid.group == RunGroup::transfer ? transfer : r.rid.group == RunGroup::sample_efficiency ? future : other) = true;
   std::vector<const Claim*> claims;
-  if (other || !transfer)
+  if (other || (!transfer && !future))
     for (const auto& c : paper_claims()) claims.push_back(&c);
   if (transfer)
     for (const auto& c : deployment_claims()) claims.push_back(&c);
+  if (future)
+    for (const auto& c : future_work_claims()) claims.push_back(&c);
   for (const Claim* claim : claims) {
     const Claim& c = *claim;
     ClaimRow row;

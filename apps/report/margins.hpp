@@ -39,4 +39,13 @@ inline constexpr Margin kMargins[] = {
     {Metric::auc, 0.06, false, ""},
 };
 
+// The margins of the future-work claims (paper.hpp, future_work_claims():
+// REDQ and CrossQ against SAC in the sample_efficiency group), committed
+// before that group's held-out runs (seeds 6001-6005) started. Final
+// success: the success margin above (5 pp), by the same rule; nothing
+// measured in the group chose it.
+inline constexpr Margin kSampleEfficiencyMargins[] = {
+    {Metric::success, 5.0, false, "pp"},
+};
+
 }  // namespace ag::apps::report::margins

@@ -226,4 +226,38 @@ const std::vector<Claim>& deployment_claims() {
   return claims;
 }
 
+const std::vector<Claim>& future_work_claims() {
+  static const std::vector<Claim> claims = [] {
+    auto sample = [](const std::string& algo, Metric m) { return Sample{Source::sample_efficiency, algo, m, "", 8}; };
+    std::vector<Claim> v;
+    for (const auto& [algo, who] : {std::pair<std::string, std::string>{"redq", "REDQ (Chen et al. 2021)"},
+                                    std::pair<std::string, std::string>{"crossq", "CrossQ (Bhatt et al. 2024)"}}) {
+      const std::string name = algo == "redq" ? "REDQ" : "CrossQ";
+      Claim steps;
+      steps.id = "future." + algo + ".steps_to_50";
+      steps.source = "limitations 1; " + who;
+      steps.text = name + " reaches 50 % success on the energy-aware task in fewer steps than SAC";
+      steps.kind = ClaimKind::directional;
+      steps.comparisons = {{sample(algo, Metric::steps_to_50), sample("sac", Metric::steps_to_50), -1}};
+      v.push_back(steps);
+      Claim auc;
+      auc.id = "future." + algo + ".auc";
+      auc.source = "limitations 1; " + who;
+      auc.text = name + "'s learning curve lies above SAC's: a larger normalised AUC over the budget";
+      auc.kind = ClaimKind::directional;
+      auc.comparisons = {{sample(algo, Metric::auc), sample("sac", Metric::auc), +1}};
+      v.push_back(auc);
+      Claim final;
+      final.id = "future." + algo + ".success";
+      final.source = "limitations 1; " + who;
+      final.text = name + " ends the budget at SAC's final success (equivalent within the margin)";
+      final.kind = ClaimKind::equivalent;
+      final.comparisons = {{sample(algo, Metric::success), sample("sac", Metric::success), +1}};
+      v.push_back(final);
+    }
+    return v;
+  }();
+  return claims;
+}
+
 }  // namespace ag::apps::report

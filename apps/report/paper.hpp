@@ -109,6 +109,7 @@ enum class Source {
   not_retrained,  // the clean-trained main SAC runs evaluated under a condition (variant), robustness seeds
   density,        // the algorithm with `obstacles` obstacles (8 = the main runs), density seeds
   transfer,       // the transfer group's runs of the algorithm (variant: "" or "dr"), on `body`
+  sample_efficiency,  // the sample_efficiency group's runs of the algorithm
 };
 
 struct Sample {
@@ -140,6 +141,8 @@ enum class ClaimKind {
   range,             // a claimed interval [low, high] of a value: the 90 % interval of ours inside it (TOST against both ends)
   ordering,          // the order of `groups` on one body kept on another: every pair ordered on the first
                      // (Welch, Holm) significant the same way on the second (`body`)
+  equivalent,        // two run samples (comparisons[0].a, .b) equal within a margin: two-sample TOST (Welch)
+                     // with margins::kSampleEfficiencyMargins
 };
 
 struct Claim {
@@ -162,5 +165,11 @@ const std::vector<Claim>& paper_claims();
 // group (docs/quadrotor.md): the claims table holds them when a study of it
 // has transfer runs, and holds only them when no study of it has other runs.
 const std::vector<Claim>& deployment_claims();
+// The paper's future work (limitations 1: "TD3/REDQ under energy-aware
+// reward") asked of the sample_efficiency group: REDQ and CrossQ against SAC
+// at one budget, each with its own paper's claim (fewer samples for SAC's
+// performance). The claims table holds them when a study has
+// sample_efficiency runs, and only them when it has no other runs.
+const std::vector<Claim>& future_work_claims();
 
 }  // namespace ag::apps::report

@@ -5,6 +5,7 @@
 #include "report/analysis.hpp"
 
 #include "algorithms.hpp"
+#include "experiments.hpp"
 #include "run_files.hpp"
 
 #include <aerograd/stats/corrections.hpp>
@@ -214,9 +215,14 @@ Overview fill_overview(const Selection& sel) {
     plan_options.seeds.assign(seeds.begin(), seeds.end());
     plan_options.retrain_seeds.assign(retrained.begin(), retrained.end());
   }
+  // A study of sample_efficiency runs alone holds that group's plan.
+  const bool future_only = !study.runs.empty() && std::all_of(study.runs.begin(), study.runs.end(), [](const Run& r) {
+    return r.rid.group == RunGroup::sample_efficiency;
+  });
   std::set<std::string> found;
   for (const auto& r : study.runs) found.insert(r.id);
-  for (const auto& planned : plan_experiment(transfer_only ? "transfer" : "all", plan_options))
+  const char* plan = transfer_only ? "transfer" : future_only ? "sample_efficiency" : "all";
+  for (const auto& planned : plan_experiment(plan, plan_options))
     // (the transfer plan's main runs, whose policies it evaluates, belong to their own study)
     if (!found.count(planned.id) && (!transfer_only || planned.run.group == RunGroup::transfer))
       o.missing.push_back(planned.run);
@@ -705,6 +711,61 @@ CrashTable fill_crashes(const Selection& sel) {
   return t;
 }
 
+// ---------------------------------------------------------------- the sample_efficiency group
+
+std::optional<FutureWorkTable> fill_future_work(const Selection& sel) {
+  const auto group = sel.select([](const Run& r) { return r.rid.group == RunGroup::sample_efficiency; });
+  if (group.empty()) return std::nullopt;
+  FutureWorkTable t;
+  for (const Run* r : group) t.seeds.insert(r->rid.seed);
+  for (const auto& m : sel.methods_of(sample_efficiency_algos())) {
+    const auto runs = sel.select(
+        [&](const Run& r) { return r.rid.group == RunGroup::sample_efficiency && r.method == m.key; });
+    if (runs.empty()) continue;
+    FutureWorkRow row;
+    row.method = m;
+    std::vector<double> s50, s80, aucs;
+    for (const Run* r : runs) {
+      if (r->curve.empty()) continue;
+      ++row.runs;
+      row.last_step = std::max(row.last_step, r->curve.back().step);
+      if (const auto s = steps_to_threshold(r->curve, 0.5)) s50.push_back(*s);
+      if (const auto s = steps_to_threshold(r->curve, 0.8)) s80.push_back(*s);
+      if (const auto a = normalised_auc(r->curve)) aucs.push_back(*a);
+    }
+    row.reached_50 = s50.size();
+    row.reached_80 = s80.size();
+    row.steps_50 = describe(s50);
+    row.steps_80 = describe(s80);
+    row.auc = describe(aucs);
+    row.success = describe(scores(runs, &Score::success));
+    row.crash = describe(scores(runs, &Score::crash));
+    row.battery = describe(scores(runs, &Score::battery));
+    t.rows.push_back(std::move(row));
+    Runs with_curve;
+    for (const Run* r : runs)
+      if (!r->curve.empty()) with_curve.push_back(r);
+    if (with_curve.empty()) continue;
+    LearningCurves c;
+    c.method = m;
+    c.success = bands(with_curve, false);
+    c.battery = bands(with_curve, true);
+    for (const Run* r : with_curve) {
+      RunCurve rc;
+      rc.id = r->id;
+      rc.seed = r->rid.seed;
+      for (const auto& p : r->curve) {
+        rc.steps.push_back(p.step);
+        rc.success.push_back(100.0 * p.success_rate);
+        rc.battery.push_back(p.battery_used);
+      }
+      c.runs.push_back(std::move(rc));
+    }
+    t.curves.push_back(std::move(c));
+  }
+  return t;
+}
+
 std::vector<RunRow> fill_runs(const Study& study) {
   std::vector<RunRow> rows;
   for (const auto& r : study.runs)
@@ -732,6 +793,7 @@ Analysis analyse(const Study& study, ClaimsSection claims, const AnalysisOptions
   a.figures = fill_figures(sel);
   a.runs = fill_runs(study);
   a.transfer = transfer_table(study);
+  a.future_work = fill_future_work(sel);
   return a;
 }
 

@@ -263,6 +263,21 @@ struct RunRow {
   std::size_t curve_points = 0;
 };
 
+// The sample_efficiency group (the paper's future work): per method, how
+// fast its curve rises and where its runs end.
+struct FutureWorkRow {
+  Method method;
+  std::size_t runs = 0, reached_50 = 0, reached_80 = 0;  // runs with a curve; of them, those reaching 50 % / 80 %
+  Stat steps_50, steps_80, auc;                          // over the runs that reached it / with a curve
+  Stat success, crash, battery;                          // the final evaluations
+  double last_step = 0;
+};
+struct FutureWorkTable {
+  std::set<std::uint64_t> seeds;
+  std::vector<FutureWorkRow> rows;
+  std::vector<LearningCurves> curves;  // the figure's
+};
+
 struct Analysis {
   Overview overview;
   ClaimsSection claims;
@@ -277,6 +292,7 @@ struct Analysis {
   FigureData figures;
   std::vector<RunRow> runs;
   std::optional<TransferTable> transfer;  // the transfer group (transfer.hpp), when the study has one
+  std::optional<FutureWorkTable> future_work;  // the sample_efficiency group, when the study has one
 };
 
 struct AnalysisOptions {

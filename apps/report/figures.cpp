@@ -42,7 +42,8 @@ std::string terminal(const std::string& name, int width, int height) {
 std::string colour(const Method& m) {
   static const std::map<std::string, const char*> first = {{"sac", "#1f77b4"}, {"td3", "#9467bd"},
                                                            {"ppo", "#2ca02c"}, {"dqn", "#d62728"},
-                                                           {"astar", "#4d4d4d"}, {"random", "#bcbd22"}};
+                                                           {"astar", "#4d4d4d"}, {"random", "#bcbd22"},
+                                                           {"redq", "#ff7f0e"}, {"crossq", "#8c564b"}};
   static const std::map<std::string, const char*> second = {{"sac", "#17becf"}, {"td3", "#e377c2"},
                                                             {"ppo", "#8c564b"}, {"dqn", "#ff7f0e"}};
   const auto& table = m.rank > 0 && second.count(m.algo) ? second : first;
@@ -59,17 +60,18 @@ std::string row_label(std::size_t methods, const Method& m, const std::string& n
   return methods > 1 ? (m.preset.empty() ? m.key : m.preset) + ": " + name : name;
 }
 
-std::vector<Figure> learning_figures(const FigureData& d) {
+std::vector<Figure> learning_figures(const std::vector<LearningCurves>& learning, const std::string& prefix = "learning",
+                                     const std::string& title = "Learning curves") {
   std::vector<Figure> figs;
   for (bool battery : {false, true}) {
     Figure f;
-    f.name = battery ? "learning_battery" : "learning_success";
+    f.name = prefix + (battery ? "_battery" : "_success");
     f.caption = battery ? "Battery used (%) at the learning-curve evaluations: one thin line per seed, the mean "
                           "over seeds thick, band ±1 sd clipped to [0, 100]"
                         : "Learning curves: success rate (%) against training steps, one thin line per seed, the "
                           "mean over seeds thick, band ±1 sd clipped to [0, 100]";
     std::string bands, seeds, lines;
-    for (const auto& c : d.learning) {
+    for (const auto& c : learning) {
       const std::string file = f.name + "_" + c.method.key + ".dat";
       const std::string seed_file = f.name + "_" + c.method.key + "_seeds.dat";
       std::string mean = "# step mean sd runs band_low band_high (mean -/+ sd clipped to [0, 100])\n";
@@ -94,7 +96,7 @@ std::vector<Figure> learning_figures(const FigureData& d) {
                gp_quote(c.method.label + " (" + std::to_string(c.runs.size()) + " seeds)");
     }
     if (f.data.empty()) continue;
-    f.script = "set title " + gp_quote(battery ? "Battery used at the learning-curve evaluations" : "Learning curves") +
+    f.script = "set title " + gp_quote(battery ? "Battery used at the learning-curve evaluations" : title) +
                "\nset xlabel \"training steps (thousands)\"\nset ylabel " +
                gp_quote(battery ? "battery used (%)" : "success rate (%)") +
                "\nset grid\nset key outside right top\nset yrange [-2:102]\nplot " + bands + seeds + lines + "\n";
@@ -460,12 +462,16 @@ std::optional<Figure> crash_figure(const CrashTable& t) {
 std::vector<Figure> figures(const Analysis& a) {
   std::vector<Figure> figs;
   if (auto t = tradeoff_figure(a.figures)) figs.push_back(*t);
-  for (auto& l : learning_figures(a.figures)) figs.push_back(l);
+  for (auto& l : learning_figures(a.figures.learning)) figs.push_back(l);
   for (auto maybe : {ablation_figure(a.ablation), trajectory_figure(a.figures), robustness_figure(a.robustness),
                      efficiency_figure(a.efficiency), density_figure(a.density), crash_figure(a.crashes)})
     if (maybe) figs.push_back(*maybe);
   if (a.transfer)
     for (auto& f : transfer_figures(*a.transfer)) figs.push_back(f);
+  if (a.future_work)  // the sample_efficiency group's curves: sample_efficiency_curves_success / _battery
+    for (auto& f : learning_figures(a.future_work->curves, "sample_efficiency_curves",
+                                    "Sample efficiency group: learning curves"))
+      figs.push_back(f);
   return figs;
 }
 

@@ -352,6 +352,15 @@ json report_json(const Analysis& a, const std::vector<Figure>& figures) {
   j["figures"] = list;
   j["runs"] = runs_json(a.runs);
   if (a.transfer) j["transfer"] = transfer_json(*a.transfer);
+  if (a.future_work) {
+    json rows = json::array();
+    for (const auto& r : a.future_work->rows)
+      rows.push_back({{"method", r.method.key},         {"label", r.method.label},   {"runs", r.runs},
+                      {"reached_50", r.reached_50},      {"reached_80", r.reached_80}, {"steps_to_50", to_json(r.steps_50)},
+                      {"steps_to_80", to_json(r.steps_80)}, {"auc", to_json(r.auc)},   {"success", to_json(r.success)},
+                      {"crash", to_json(r.crash)},       {"battery", to_json(r.battery)}});
+    j["sample_efficiency"] = {{"seeds", seeds_json(a.future_work->seeds)}, {"methods", rows}};
+  }
   j["paper"] = paper_json();
   return j;
 }

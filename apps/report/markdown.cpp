@@ -36,7 +36,9 @@ class Markdown {
     claims();
     // A study of transfer runs alone has none for the paper's tables.
     const bool transfer_only = a_.overview.per_group.size() == 1 && a_.overview.per_group.count("transfer") == 1;
-    if (!transfer_only) {
+    const bool future_only =
+        a_.overview.per_group.size() == 1 && a_.overview.per_group.count("sample_efficiency") == 1;
+    if (!transfer_only && !future_only) {
       per_seed();
       statistics();
       main_table();
@@ -47,6 +49,7 @@ class Markdown {
       crashes();
     }
     if (a_.transfer) md_ += transfer_markdown(*a_.transfer);
+    if (a_.future_work) future_work(*a_.future_work);
     figures(figs);
     runs();
     return md_;
@@ -405,6 +408,31 @@ class Markdown {
          "area under success_rate (0-1) against training steps divided by the last step; mean ± sd over runs. "
          "Relative efficiency = DQN's mean steps to 50% / the algorithm's (> 1: faster than DQN); a dash when "
          "either never reached 50%.");
+  }
+
+  // ---- the sample_efficiency group
+  void future_work(const FutureWorkTable& t) {
+    md_ += "\n## Sample efficiency: the paper's future work (REDQ and CrossQ against SAC)\n\n";
+    std::string seeds;
+    for (const auto s : t.seeds) seeds += (seeds.empty() ? "" : ", ") + std::to_string(s);
+    note("The sample_efficiency group's runs (seeds " + seeds +
+         "): each algorithm trained on the 8-obstacle task for the same budget, a learning-curve point every "
+         "eval_every steps, then the final 40-episode evaluation. The claims table tests the future-work claims "
+         "on these runs.\n");
+    MarkdownTable table({"Algorithm", "runs", "reached 50%", "steps to 50% SR", "reached 80%", "steps to 80% SR",
+                         "AUC (normalised)", "final success %", "crash %", "battery used %"});
+    auto reached = [](std::size_t k, std::size_t n) { return std::to_string(k) + " of " + std::to_string(n); };
+    for (const auto& r : t.rows)
+      table.row({r.method.label, std::to_string(r.runs), reached(r.reached_50, r.runs),
+                 r.reached_50 ? pm(r.steps_50, steps_text) : std::string("not reached"), reached(r.reached_80, r.runs),
+                 r.reached_80 ? pm(r.steps_80, steps_text) : std::string("not reached"), pm(r.auc, f3),
+                 pm(r.success), pm(r.crash), pm(r.battery)});
+    md_ += table.str();
+    note("Steps to 50% / 80%: per run, the first learning-curve point with success_rate at or above the threshold, "
+         "linearly interpolated with the point before it; mean ± sd over the runs that reached it (a run that never "
+         "did is counted in \"reached\", not in the mean). AUC: the trapezoid area under success_rate (0-1) "
+         "against steps divided by the last step. Final success, crash and battery: the final evaluation's, mean ± "
+         "sd over runs. Figure: sample_efficiency_curves.");
   }
 
   // ---- density

@@ -236,7 +236,8 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
                                            ResumeCase{"sac", 9000, 1001, "tuned"},
                                            ResumeCase{"td3", 9000, 1001, "tuned"},
                                            // batch norms' running statistics in the checkpoint
-                                           ResumeCase{"crossq", 9000, 1001, "tuned"}),
+                                           ResumeCase{"crossq", 9000, 1001, "tuned"},
+                                           ResumeCase{"redq", 6000, 1001, "tuned"}),
                          [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.name(); });
 
 // ---------------------------------------------------------------- signals

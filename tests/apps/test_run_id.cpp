@@ -34,6 +34,8 @@ TEST(RunId, ParsesEveryFormAndWritesItBack) {
       {"density/dqn_o16_s42", RunGroup::density, "dqn", "", "", 16, 42},
       {"density/dqn-tuned_o4_s42", RunGroup::density, "dqn", "tuned", "", 4, 42},
       {"density/astar_o12_s0", RunGroup::density, "astar", "", "", 12, 0},
+      {"sample_efficiency/redq_s6001", RunGroup::sample_efficiency, "redq", "", "", 8, 6001},
+      {"sample_efficiency/crossq-tuned_s6005", RunGroup::sample_efficiency, "crossq", "tuned", "", 8, 6005},
   };
   for (const auto& c : cases) {
     std::string reason;
@@ -58,6 +60,9 @@ TEST(RunId, RefusesWhatIsNotARunOfTheStudyAndSaysWhy) {
       {"main/sax_s42", "algorithm 'sax'"},
       {"main/astar-tuned_s42", "astar has no preset"},
       {"main/sac-fancy_s42", "unknown preset 'fancy'"},
+      {"sample_efficiency/td3_s42", "algorithm 'td3' has no runs in sample_efficiency"},
+      {"sample_efficiency/astar_s42", "algorithm 'astar' has no runs in sample_efficiency"},
+      {"sample_efficiency/sac_o4_s42", "has no runs in sample_efficiency"},
       {"main/sac-_s42", "empty preset"},
       {"ablation/ppo_no_energy_s42", "algorithm 'ppo' has no runs in ablation"},
       {"ablation/sac_nothing_s42", "unknown reward mode 'nothing'"},
@@ -130,6 +135,29 @@ TEST(StudyPlan, OnePresetKeepsTodaysIds) {
   const auto all = ids(ag::apps::plan_experiment("all", o));
   EXPECT_NE(std::find(all.begin(), all.end(), "ablation/sac_standard_s123"), all.end());
   EXPECT_NE(std::find(all.begin(), all.end(), "density/dqn_o16_s42"), all.end());
+}
+
+TEST(StudyPlan, SampleEfficiencyIsAGroupOfItsOwnAtTheStudysBudget) {
+  ag::apps::StudyOptions o;
+  o.seeds = {6001, 6002};
+  o.presets = {"tuned"};
+  o.steps = 50'000;
+  o.eval_every = 2'500;
+  const auto runs = ag::apps::plan_experiment("sample_efficiency", o);
+  const std::vector<std::string> expected = {"sample_efficiency/sac_s6001",    "sample_efficiency/sac_s6002",
+                                             "sample_efficiency/redq_s6001",   "sample_efficiency/redq_s6002",
+                                             "sample_efficiency/crossq_s6001", "sample_efficiency/crossq_s6002"};
+  EXPECT_EQ(ids(runs), expected);  // no main runs, no A*+P
+  for (const auto& r : runs) {
+    EXPECT_EQ(r.spec.steps, 50'000) << r.id;
+    EXPECT_EQ(r.spec.eval_every, 2'500) << r.id;
+    EXPECT_EQ(r.spec.preset, "tuned") << r.id;
+    EXPECT_EQ(r.spec.algo_config, ag::apps::preset_config(r.run.algo, "tuned")) << r.id;
+    EXPECT_TRUE(r.spec.extra_evals.empty()) << r.id;
+  }
+  const auto all = ids(ag::apps::plan_experiment("all", o));
+  EXPECT_EQ(std::find_if(all.begin(), all.end(), [](const std::string& id) { return id.rfind("sample_efficiency/", 0) == 0; }),
+            all.end());
 }
 
 TEST(StudyPlan, SeveralPresetsPutThePresetInTheLearnedRunsIdsAndPlanAStarOnce) {

@@ -1,7 +1,7 @@
 // Checkpoint state of the agents: an agent restored from a saved state (into
 // a fresh agent of the same config and seed, with its environment) trains on
 // exactly as the original does — for each of SAC (also with held actions and
-// n-step returns in assembly), PPO, DQN, TD3 and CrossQ (its batch norms'
+// n-step returns in assembly), PPO, DQN, TD3, REDQ and CrossQ (its batch norms'
 // running statistics), saved
 // mid-episode, with a partly filled buffer or rollout. A state from a network
 // of another shape is refused naming the entry. And the non-finite guard.
@@ -9,6 +9,7 @@
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
 #include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <aerograd/rl/td3.hpp>
 
@@ -46,6 +47,13 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     c.critic_hidden = hidden;
     c.warmup = 50;  // ~150 updates before the save: the running statistics have moved
     return std::make_unique<CrossQAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
+  }
+  if (algo == "redq") {  // 3 critics, 3 updates per decision
+    RedqConfig c = off_policy(RedqConfig::paper());
+    c.ensemble_size = 3;
+    c.updates_per_step = 3;
+    c.policy_delay = 3;
+    return std::make_unique<RedqAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
   }
   if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), test::drone_observations(), test::continuous_actions(), 11);
   if (algo == "dqn" || algo == "dqn_assembly") {
@@ -150,7 +158,7 @@ TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "dqn_assembly", "td3", "crossq"),
+INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "dqn_assembly", "td3", "crossq", "redq"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(EnvState, RoundTripContinuesTheEpisodeAndTheStreams) {

@@ -5,6 +5,7 @@
 #include <aerograd/rl/crossq.hpp>
 
 #include <gtest/gtest.h>
+#include <support/drone.hpp>
 
 #include <cmath>
 #include <numbers>
@@ -302,6 +303,54 @@ TEST(CrossQLosses, ActorLossGradcheckThroughCriticsFrozenInEvaluationMode) {
   EXPECT_TRUE(all_zero(critics));
   std::size_t k = 0;
   for (Parameter<double>* b : joined(n.q1.buffers(), n.q2.buffers())) EXPECT_EQ(b->value, before[k++]) << b->name;
+}
+
+// ---------------------------------------------------------------- the agent
+
+ag::rl::CrossQConfig small_config() {
+  ag::rl::CrossQConfig c = ag::rl::CrossQConfig::paper();
+  c.hidden = {16, 16};
+  c.critic_hidden = {32, 32};
+  c.warmup = 100;
+  c.batch_size = 16;
+  c.replay_capacity = 1000;
+  return c;
+}
+
+TEST(CrossQAgent, ActorStepsEveryPolicyDelayUpdatesAndTheStatisticsEveryUpdate) {
+  ag::rl::CrossQAgent agent(small_config(), ag::test::drone_observations(), ag::test::continuous_actions(), 4);
+  ag::test::DroneGym env = ag::test::drone_for(agent, {}, 4);
+  agent.train(env, 120, {});
+  for (int k = 0; k < 9; ++k) {
+    const Mat<float> actor_before = agent.actor().parameters().front()->value;
+    const Mat<float> stats_before = agent.q1().buffers().front()->value;
+    agent.update();
+    EXPECT_EQ(agent.actor().parameters().front()->value != actor_before, agent.updates_done() % 3 == 0)
+        << "update " << agent.updates_done();
+    EXPECT_NE(agent.q1().buffers().front()->value, stats_before);  // one train-mode forward per update
+  }
+}
+
+TEST(CrossQAgent, SameSeedGivesBitwiseIdenticalTraining) {
+  auto run = [](std::uint64_t seed) {
+    ag::rl::CrossQAgent agent(small_config(), ag::test::drone_observations(), ag::test::continuous_actions(), seed);
+    ag::test::DroneGym env = ag::test::drone_for(agent, {}, seed);
+    agent.train(env, 300, {});
+    return agent.q2().buffers().back()->value;
+  };
+  EXPECT_EQ(run(9), run(9));
+  EXPECT_NE(run(9), run(10));
+}
+
+TEST(CrossQAgent, BatchOfOneRowIsRefused) {
+  ag::rl::CrossQConfig c = small_config();
+  c.batch_size = 1;
+  try {
+    ag::rl::CrossQAgent agent(c, ag::test::drone_observations(), ag::test::continuous_actions(), 1);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("batch_size = 1"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -99,14 +99,15 @@ CrossQConfig CrossQConfig::paper() {
 }
 
 CrossQConfig CrossQConfig::tuned() {
-  // The drone recipe SAC's tuned preset uses (tune_off_policy) on the paper's
-  // CrossQ, with SAC's width for every network; docs/tuning.md has the
-  // selection runs.
+  // The drone recipe SAC's tuned preset uses (tune_off_policy: 2 updates per
+  // decision among it) on the paper's CrossQ, with SAC's actor width and
+  // 256-wide critics. Chosen on selection seeds 42 and 123 at 50,000 steps
+  // (docs/tuning.md, "REDQ and CrossQ"): final success 92.5 / 2.5 %, against
+  // 22.5 / 5.0 % at 1 update per decision and 0 / 0 % with learning rates 3e-4.
   CrossQConfig c = paper();
   tune_off_policy(c);
   c.hidden = {128, 128};
   c.critic_hidden = {256, 256};
-  c.updates_per_step = 1;
   c.alpha = 0.2;
   return c;
 }
@@ -133,8 +134,10 @@ RedqConfig RedqConfig::paper() {
 
 RedqConfig RedqConfig::tuned() {
   // The drone recipe SAC's tuned preset uses, with SAC's width, N = 10 and
-  // M = 2, and the update-to-data ratio the study's budget affords
-  // (docs/tuning.md: the cost per run and the selection runs).
+  // M = 2, and the update-to-data ratio the study's budget affords: 10
+  // updates per decision, the actor once per decision (docs/tuning.md, "REDQ
+  // and CrossQ": the cost per run; on selection seeds 42 and 123 at 50,000
+  // steps, final success 92.5 / 90.0 %; the one setting tried).
   RedqConfig c = paper();
   tune_off_policy(c);
   c.hidden = {128, 128};

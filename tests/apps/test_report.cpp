@@ -1,5 +1,6 @@
 // The study report on synthetic run directories whose per-episode outcomes
 // are chosen here, so every expected table value is worked out by hand.
+#include "algorithms.hpp"
 #include "archive.hpp"
 #include "commands.hpp"
 #include "report/analysis.hpp"
@@ -1381,6 +1382,9 @@ TEST(CommittedResults, EveryStudyWithRunsReportsByteForByteAsCommitted) {
   // deployment claims' verdicts among it, is the tool's too.
   if (fs::exists(results / "transfer" / "report.json"))
     EXPECT_NE(std::find(checked.begin(), checked.end(), "transfer"), checked.end());
+  // So is the sample_efficiency study (the paper's future work), with its runs.
+  if (fs::exists(results / "sample-efficiency" / "report.json"))
+    EXPECT_NE(std::find(checked.begin(), checked.end(), "sample-efficiency"), checked.end());
   std::string list;
   for (const auto& s : skipped) list += " " + s;
   std::printf("checked %zu studies; skipped (no runs committed):%s\n", checked.size(), list.c_str());
@@ -1414,6 +1418,41 @@ TEST(CommittedResults, TheReadmeClaimsTableIsTheHeldOutStudysClaimsMd) {
 // crashes.csv; the committed CSV is what the crash analysis makes of the
 // committed evaluations next to it, crash for crash, and every one of the
 // held-out study's crashes is in it.
+// results/sample-efficiency answers the paper's future-work question as the
+// docs say: SAC, REDQ and CrossQ on the same held-out seeds, none of them a
+// selection seed (42, 123), every run at the group's budget, each run's raw
+// files committed, and the claims table holding the six future-work claims.
+TEST(CommittedResults, TheSampleEfficiencyStudyIsTheGroupOnHeldOutSeeds) {
+  const fs::path study = fs::path(AEROGRAD_SOURCE_DIR) / "results" / "sample-efficiency";
+  if (!fs::exists(study / "report.json")) GTEST_SKIP() << "no results/sample-efficiency";
+  const nlohmann::json report = nlohmann::json::parse(slurp(study / "report.json"));
+  const auto& group = report.at("sample_efficiency");
+  const std::set<std::uint64_t> seeds = group.at("seeds").get<std::set<std::uint64_t>>();
+  EXPECT_EQ(seeds, (std::set<std::uint64_t>{6001, 6002, 6003}));
+  std::vector<std::string> methods;
+  for (const auto& m : group.at("methods")) {
+    methods.push_back(m.at("method").get<std::string>());
+    EXPECT_EQ(m.at("runs").get<int>(), 3) << m.dump();
+  }
+  EXPECT_EQ(methods, (std::vector<std::string>{"sac", "redq", "crossq"}));
+  for (const std::string algo : {"sac", "redq", "crossq"})
+    for (const std::uint64_t seed : seeds) {
+      const fs::path run = study / "sample_efficiency" / (algo + "_s" + std::to_string(seed));
+      for (const char* file : {"config.json", "curve.csv", "episodes.csv", "eval.json", "COMPLETE"})
+        EXPECT_TRUE(fs::exists(run / file)) << run / file;
+      const nlohmann::json config = nlohmann::json::parse(slurp(run / "config.json"));
+      EXPECT_EQ(config.at("steps").get<long>(), 50'000) << run;
+      EXPECT_EQ(config.at("eval_every").get<long>(), 2'500) << run;
+      EXPECT_EQ(config.at("preset").get<std::string>(), "tuned") << run;
+      EXPECT_EQ(config.at("algo_config"), ag::apps::preset_config(algo, "tuned")) << run;
+    }
+  const std::string claims = slurp(study / "claims.md");
+  for (const char* text : {"REDQ reaches 50 % success", "REDQ's learning curve lies above SAC's",
+                           "REDQ ends the budget at SAC's final success", "CrossQ reaches 50 % success",
+                           "CrossQ's learning curve lies above SAC's", "CrossQ ends the budget at SAC's final success"})
+    EXPECT_NE(claims.find(text), std::string::npos) << text;
+}
+
 TEST(CommittedResults, TheHeldOutCrashesCsvIsTheAnalysisOfTheCommittedPaths) {
   const fs::path paths = fs::path(AEROGRAD_SOURCE_DIR) / "results" / "tuned-heldout-paths";
   namespace report = ag::apps::report;

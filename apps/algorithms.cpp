@@ -3,6 +3,7 @@
 #include <aerograd/env/drone_env.hpp>
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/droq.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -272,6 +273,13 @@ std::vector<MemoryPart> memory_parts(const rl::RedqConfig& c) {
   return off_policy_parts(c, 4 * actor + n * 5 * critic, widths, kAct);
 }
 
+std::vector<MemoryPart> memory_parts(const rl::DroqConfig& c) {
+  const double actor = mlp_floats(kObs, c.hidden, 2 * kAct), critic = mlp_floats(kObs + kAct, c.hidden, 1);
+  // Each hidden layer adds its dropout and layer-norm values to the critics' passes.
+  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + 2 * 3 * mlp_widths(kObs + kAct, c.hidden, 1);
+  return off_policy_parts(c, 4 * actor + 2 * 5 * critic, widths, kAct);
+}
+
 std::vector<MemoryPart> memory_parts(const rl::DqnConfig& c) {
   const double out = env::kNumDiscreteActions + 1;
   return off_policy_parts(c, 5 * mlp_floats(kObs, c.hidden, out), mlp_widths(kObs, c.hidden, out), 1);
@@ -342,6 +350,7 @@ const std::vector<Algorithm>& algorithms() {
       algorithm<rl::Td3Config, rl::Td3Agent>("td3", A::continuous),
       algorithm<rl::CrossQConfig, rl::CrossQAgent>("crossq", A::continuous),
       algorithm<rl::RedqConfig, rl::RedqAgent>("redq", A::continuous),
+      algorithm<rl::DroqConfig, rl::DroqAgent>("droq", A::continuous),
       algorithm<rl::PpoConfig, rl::PpoAgent>("ppo", A::continuous),
       algorithm<rl::DqnConfig, rl::DqnAgent>("dqn", A::discrete),
   };

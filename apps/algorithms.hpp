@@ -19,7 +19,7 @@
 
 namespace ag::apps {
 
-const std::vector<std::string>& algorithm_names();  // sac, td3, crossq, redq, ppo, dqn
+const std::vector<std::string>& algorithm_names();  // sac, td3, crossq, redq, droq, ppo, dqn
 const std::vector<std::string>& preset_names();     // paper, tuned
 
 // Throws std::invalid_argument naming the value and the allowed ones.

@@ -97,7 +97,7 @@ void run_experiment(ExperimentOptions& o) {
     throw std::invalid_argument("--train-on-quadrotor: only the transfer experiment trains on the quadrotor (this is " +
                                 o.name + ")");
   if (o.algos_given) {
-    refuse_empty_items("--algos", o.algos, "allowed: sac, td3, crossq, redq, ppo, dqn");
+    refuse_empty_items("--algos", o.algos, "allowed: sac, td3, crossq, redq, droq, ppo, dqn");
     o.study.algos = split_list(o.algos);
   }
   if (o.presets.empty() || o.presets.front() == ',' || o.presets.back() == ',' ||

@@ -129,7 +129,7 @@ void register_train(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("train", "Train one agent and write its run directory");
   cmd->add_option("--algo", o->algo, "Algorithm")
       ->required()
-      ->check(CLI::IsMember({"sac", "td3", "crossq", "redq", "ppo", "dqn", "astar", "random"}));
+      ->check(CLI::IsMember({"sac", "td3", "crossq", "redq", "droq", "ppo", "dqn", "astar", "random"}));
   cmd->add_option("--preset", o->preset, "Hyperparameter preset")
       ->capture_default_str()
       ->check(CLI::IsMember({"paper", "tuned"}));

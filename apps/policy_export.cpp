@@ -3,6 +3,7 @@
 #include <aerograd/env/drone_env.hpp>
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/droq.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -140,6 +141,13 @@ PolicyNetwork policy_network(rl::Agent& agent) {
     last.weight = Mat<float>(last.weight.leftCols(env::kActDim));
     last.bias = Mat<float>(last.bias.leftCols(env::kActDim));
     net.head = PolicyHead::tanh;
+  } else if (auto* droq = dynamic_cast<rl::DroqAgent*>(&agent)) {
+    net.obs_scale = scale_factors(droq->config().obs_scale);  // SAC's actor and head
+    net.layers = layers_of(droq->actor());
+    PolicyLayer& last = net.layers.back();
+    last.weight = Mat<float>(last.weight.leftCols(env::kActDim));
+    last.bias = Mat<float>(last.bias.leftCols(env::kActDim));
+    net.head = PolicyHead::tanh;
   } else if (auto* redq = dynamic_cast<rl::RedqAgent*>(&agent)) {
     net.obs_scale = scale_factors(redq->config().obs_scale);  // SAC's actor and head
     net.layers = layers_of(redq->actor());
@@ -161,7 +169,7 @@ PolicyNetwork policy_network(rl::Agent& agent) {
     net.head = PolicyHead::argmax;
     net.argmax_first = dqn->config().dueling ? 1 : 0;
   } else {
-    throw std::invalid_argument("policy_network: agent '" + agent.name() + "' (allowed: sac, td3, crossq, redq, ppo, dqn)");
+    throw std::invalid_argument("policy_network: agent '" + agent.name() + "' (allowed: sac, td3, crossq, redq, droq, ppo, dqn)");
   }
   return net;
 }

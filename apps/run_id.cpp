@@ -28,7 +28,7 @@ bool read_seed(const std::string& s, std::uint64_t& out) {
 
 // The algorithms each group holds.
 const std::vector<std::string>& group_algos(RunGroup g) {
-  static const std::vector<std::string> main = {"sac", "td3", "crossq", "redq", "ppo", "dqn", "astar", "random"};
+  static const std::vector<std::string> main = {"sac", "td3", "crossq", "redq", "droq", "ppo", "dqn", "astar", "random"};
   static const std::vector<std::string> sac = {"sac"};
   static const std::vector<std::string> density = {"sac", "dqn", "astar"};
   static const std::vector<std::string> transfer = {"sac", "td3", "ppo", "dqn", "astar"};

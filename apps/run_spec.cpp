@@ -14,7 +14,7 @@ using nlohmann::json;
 
 namespace {
 
-const std::vector<std::string> kPolicies = {"sac", "td3", "crossq", "redq", "ppo", "dqn", "astar", "random"};
+const std::vector<std::string> kPolicies = {"sac", "td3", "crossq", "redq", "droq", "ppo", "dqn", "astar", "random"};
 
 
 template <class T>
@@ -107,7 +107,7 @@ env::EnvConfig env_config_from_json(const json& j) {
 
 void RunSpec::validate() const {
   if (std::find(kPolicies.begin(), kPolicies.end(), algo) == kPolicies.end())
-    throw std::invalid_argument("unknown algorithm '" + algo + "' (allowed: sac, td3, crossq, redq, ppo, dqn, astar, random)");
+    throw std::invalid_argument("unknown algorithm '" + algo + "' (allowed: sac, td3, crossq, redq, droq, ppo, dqn, astar, random)");
   if (trains() && steps < 1) throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be >= 1");
   if (steps > kMaxSteps)
     throw std::invalid_argument("steps = " + std::to_string(steps) + ": must be at most " + std::to_string(kMaxSteps));

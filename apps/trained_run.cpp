@@ -15,7 +15,7 @@ TrainedRun load_trained_run(const std::filesystem::path& run_dir) {
   run.spec = read_complete_run(run_dir);  // its COMPLETE marker vouches for config.json
   if (run.spec.algo == "astar" || run.spec.algo == "random")
     throw std::invalid_argument(run_dir.string() + ": a run of '" + run.spec.algo +
-                                "' has no trained weights (allowed: runs of sac, td3, crossq, redq, ppo, dqn)");
+                                "' has no trained weights (allowed: runs of sac, td3, crossq, redq, droq, ppo, dqn)");
   // An `eval` run holds no weights: those stay in the run it evaluated.
   if (run.spec.evaluates_weights())
     throw std::invalid_argument(run_dir.string() + ": an evaluation of " +

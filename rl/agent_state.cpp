@@ -3,6 +3,7 @@
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/decision_assembly.hpp>
 #include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/droq.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/replay_buffer.hpp>
@@ -258,6 +259,22 @@ void RedqAgent::visit_state(StateVisitor& v) {
   v.adam("alpha.adam", *alpha_opt_);
   v.value("alpha", alpha_);
   v.rng("rng", rng_);  // the subsets are drawn from it: no other state
+  buffer_.visit_state(v, "replay");
+  v.value("steps", steps_done_);
+  v.value("updates", updates_done_);
+  v.value("episodes", episodes_done_);
+  v.episode("episode", episode_);
+  assembly_.visit_state(v, "assembly", 0);
+  v.vector("assembly.slot_discount", slot_discount_);
+}
+
+void DroqAgent::visit_state(StateVisitor& v) {
+  v.parameters(parameters());
+  v.adam("actor.adam", *actor_opt_);
+  v.adam("critic.adam", *critic_opt_);
+  v.adam("alpha.adam", *alpha_opt_);
+  v.value("alpha", alpha_);
+  v.rng("rng", rng_);  // the dropout masks are drawn from it too
   buffer_.visit_state(v, "replay");
   v.value("steps", steps_done_);
   v.value("updates", updates_done_);

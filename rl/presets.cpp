@@ -5,6 +5,7 @@
 // tests/apps/data/frozen_presets.json.
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/droq.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -139,6 +140,35 @@ RedqConfig RedqConfig::tuned() {
   // and CrossQ": the cost per run; on selection seeds 42 and 123 at 50,000
   // steps, final success 92.5 / 90.0 %; the one setting tried).
   RedqConfig c = paper();
+  tune_off_policy(c);
+  c.hidden = {128, 128};
+  c.updates_per_step = 10;
+  c.policy_delay = 10;
+  return c;
+}
+
+// ---------------------------------------------------------------- DroQ
+
+DroqConfig DroqConfig::paper() {
+  // Hiraoka et al. 2022 (their hyperparameter table): 2 critics with dropout
+  // 0.01 and layer normalisation, update-to-data 20 with the actor once per
+  // 20 critic updates (the REDQ code it is built on), 256 x 256 networks,
+  // batch 256, learning rates 3e-4, tau 0.005, the learned temperature. The
+  // task's own fields (replay capacity, warm-up, gamma) are the paper preset's.
+  DroqConfig c;
+  c.dropout = 0.01;
+  c.updates_per_step = 20;
+  c.policy_delay = 20;
+  c.hidden = {256, 256};
+  c.batch_size = 256;
+  c.auto_alpha = true;
+  return c;
+}
+
+DroqConfig DroqConfig::tuned() {
+  // The drone recipe with REDQ tuned's update-to-data 10 and SAC's width. Not
+  // chosen on any seed and not run in a study (docs/tuning.md).
+  DroqConfig c = paper();
   tune_off_policy(c);
   c.hidden = {128, 128};
   c.updates_per_step = 10;

@@ -97,12 +97,12 @@ bool classify(Run& run, const std::string& id, std::string& reason) {
 
 }  // namespace
 
-const std::vector<std::string> kMethods = {"sac", "td3", "redq", "crossq", "ppo", "dqn", "astar", "random"};
+const std::vector<std::string> kMethods = {"sac", "td3", "redq", "crossq", "droq", "ppo", "dqn", "astar", "random"};
 
 std::string display(const std::string& algo) {
   static const std::map<std::string, std::string> names = {{"sac", "SAC"},     {"td3", "TD3"},     {"ppo", "PPO"},
                                                            {"dqn", "DQN"},     {"astar", "A*+P"}, {"random", "Random"},
-                                                           {"redq", "REDQ"},   {"crossq", "CrossQ"}};
+                                                           {"redq", "REDQ"},   {"crossq", "CrossQ"}, {"droq", "DroQ"}};
   const auto it = names.find(algo);
   return it == names.end() ? algo : it->second;
 }

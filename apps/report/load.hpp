@@ -65,7 +65,7 @@ struct Study {
 };
 
 // The algorithms in the report's order.
-extern const std::vector<std::string> kMethods;  // sac td3 redq crossq ppo dqn astar random
+extern const std::vector<std::string> kMethods;  // sac td3 redq crossq droq ppo dqn astar random
 std::string display(const std::string& algo);    // "SAC", "A*+P", ...
 bool is_learned(const std::string& algo);
 

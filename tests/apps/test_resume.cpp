@@ -237,7 +237,8 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
                                            ResumeCase{"td3", 9000, 1001, "tuned"},
                                            // batch norms' running statistics in the checkpoint
                                            ResumeCase{"crossq", 9000, 1001, "tuned"},
-                                           ResumeCase{"redq", 6000, 1001, "tuned"}),
+                                           ResumeCase{"redq", 6000, 1001, "tuned"},
+                                           ResumeCase{"droq", 6000, 1001, "tuned"}),
                          [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.name(); });
 
 // ---------------------------------------------------------------- signals

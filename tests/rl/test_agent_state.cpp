@@ -1,13 +1,14 @@
 // Checkpoint state of the agents: an agent restored from a saved state (into
 // a fresh agent of the same config and seed, with its environment) trains on
 // exactly as the original does — for each of SAC (also with held actions and
-// n-step returns in assembly), PPO, DQN, TD3, REDQ and CrossQ (its batch norms'
+// n-step returns in assembly), PPO, DQN, TD3, REDQ, DroQ and CrossQ (its batch norms'
 // running statistics), saved
 // mid-episode, with a partly filled buffer or rollout. A state from a network
 // of another shape is refused naming the entry. And the non-finite guard.
 #include <aerograd/rl/agent_state.hpp>
 #include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/droq.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -54,6 +55,13 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     c.updates_per_step = 3;
     c.policy_delay = 3;
     return std::make_unique<RedqAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
+  }
+  if (algo == "droq") {  // dropout masks from the agent's stream
+    DroqConfig c = off_policy(DroqConfig::paper());
+    c.updates_per_step = 3;
+    c.policy_delay = 3;
+    c.dropout = 0.1;
+    return std::make_unique<DroqAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
   }
   if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), test::drone_observations(), test::continuous_actions(), 11);
   if (algo == "dqn" || algo == "dqn_assembly") {
@@ -158,7 +166,7 @@ TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "dqn_assembly", "td3", "crossq", "redq"),
+INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "ppo", "dqn", "dqn_assembly", "td3", "crossq", "redq", "droq"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(EnvState, RoundTripContinuesTheEpisodeAndTheStreams) {

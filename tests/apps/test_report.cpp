@@ -1414,6 +1414,33 @@ TEST(CommittedResults, TheReadmeClaimsTableIsTheHeldOutStudysClaimsMd) {
   EXPECT_EQ(readme, committed);
 }
 
+// The README's section on the paper's future work quotes the sample-efficiency
+// study's claims table, row for row.
+TEST(CommittedResults, TheReadmeFutureWorkTableIsTheSampleEfficiencyStudysClaimsMd) {
+  const fs::path source = fs::path(AEROGRAD_SOURCE_DIR);
+  if (!fs::exists(source / "results" / "sample-efficiency" / "claims.md")) GTEST_SKIP();
+  auto table_after = [](const std::string& text, const std::string& marker) {
+    std::vector<std::string> rows;
+    std::istringstream in(text);
+    std::string line;
+    bool found = marker.empty(), inside = false;
+    while (std::getline(in, line)) {
+      if (!found) {
+        found = line.rfind(marker, 0) == 0;
+        continue;
+      }
+      if (line.rfind("| Claim |", 0) == 0) inside = true;
+      if (inside && line.rfind("|", 0) != 0) break;
+      if (inside) rows.push_back(line);
+    }
+    return rows;
+  };
+  const auto committed = table_after(slurp(source / "results" / "sample-efficiency" / "claims.md"), "");
+  const auto readme = table_after(slurp(source / "README.md"), "### The paper's future work");
+  ASSERT_GT(committed.size(), 2u) << "results/sample-efficiency/claims.md holds no claims table";
+  EXPECT_EQ(readme, committed);
+}
+
 // docs/safety.md's held-out crash tables count results/tuned-heldout-paths/
 // crashes.csv; the committed CSV is what the crash analysis makes of the
 // committed evaluations next to it, crash for crash, and every one of the
@@ -1428,11 +1455,11 @@ TEST(CommittedResults, TheSampleEfficiencyStudyIsTheGroupOnHeldOutSeeds) {
   const nlohmann::json report = nlohmann::json::parse(slurp(study / "report.json"));
   const auto& group = report.at("sample_efficiency");
   const std::set<std::uint64_t> seeds = group.at("seeds").get<std::set<std::uint64_t>>();
-  EXPECT_EQ(seeds, (std::set<std::uint64_t>{6001, 6002, 6003}));
+  EXPECT_EQ(seeds, (std::set<std::uint64_t>{6001, 6002, 6003, 6004, 6005}));
   std::vector<std::string> methods;
   for (const auto& m : group.at("methods")) {
     methods.push_back(m.at("method").get<std::string>());
-    EXPECT_EQ(m.at("runs").get<int>(), 3) << m.dump();
+    EXPECT_EQ(m.at("runs").get<int>(), 5) << m.dump();
   }
   EXPECT_EQ(methods, (std::vector<std::string>{"sac", "redq", "crossq"}));
   for (const std::string algo : {"sac", "redq", "crossq"})

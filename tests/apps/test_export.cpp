@@ -387,7 +387,7 @@ TEST(ExportBadInput, RefusesWhatIsNotACompleteTrainedRun) {
   };
   const std::vector<Case> cases = {
       {{"export", "--run", "missing", "--out", "out"}, {"missing", "not a run directory"}},
-      {{"export", "--run", "astar", "--out", "out"}, {"astar", "no trained weights", "sac, td3, ppo, dqn"}},
+      {{"export", "--run", "astar", "--out", "out"}, {"astar", "no trained weights", "sac, td3, crossq, redq, droq, ppo, dqn"}},
       {{"export", "--run", "half", "--out", "out"}, {"half", "not a complete run"}},
       {{"export", "--run", "run", "--out", "out", "--prefix", "1policy"}, {"--prefix '1policy'", "C identifier"}},
       {{"export", "--run", "run", "--out", "out", "--prefix", "my-policy"}, {"my-policy", "C identifier"}},

@@ -1,8 +1,11 @@
 #include "algorithms.hpp"
 
 #include <aerograd/env/drone_env.hpp>
+#include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/droq.hpp>
 #include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <aerograd/rl/td3.hpp>
 
@@ -14,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <concepts>
 #include <functional>
 #include <limits>
 #include <map>
@@ -271,6 +275,30 @@ std::vector<MemoryPart> memory_parts(const rl::Td3Config& c) {
   return off_policy_parts(c, 5 * actor + 2 * 5 * critic, widths, kAct);
 }
 
+std::vector<MemoryPart> memory_parts(const rl::CrossQConfig& c) {
+  // No target networks; the joint forward runs twice the batch through the critics.
+  const double actor = mlp_floats(kObs, c.hidden, 2 * kAct), critic = mlp_floats(kObs + kAct, c.critic_hidden, 1);
+  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + 2 * 2 * 2 * mlp_widths(kObs + kAct, c.critic_hidden, 1);
+  std::vector<MemoryPart> parts = off_policy_parts(c, 4 * actor + 2 * 4 * critic, widths, kAct);
+  parts.front().field += " and critic_hidden = " + hidden_text(c.critic_hidden);
+  return parts;
+}
+
+std::vector<MemoryPart> memory_parts(const rl::RedqConfig& c) {
+  // N critics and their N targets.
+  const double n = c.ensemble_size;
+  const double actor = mlp_floats(kObs, c.hidden, 2 * kAct), critic = mlp_floats(kObs + kAct, c.hidden, 1);
+  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + n * mlp_widths(kObs + kAct, c.hidden, 1);
+  return off_policy_parts(c, 4 * actor + n * 5 * critic, widths, kAct);
+}
+
+std::vector<MemoryPart> memory_parts(const rl::DroqConfig& c) {
+  const double actor = mlp_floats(kObs, c.hidden, 2 * kAct), critic = mlp_floats(kObs + kAct, c.hidden, 1);
+  // Each hidden layer adds its dropout and layer-norm values to the critics' passes.
+  const double widths = mlp_widths(kObs, c.hidden, 2 * kAct) + 2 * 3 * mlp_widths(kObs + kAct, c.hidden, 1);
+  return off_policy_parts(c, 4 * actor + 2 * 5 * critic, widths, kAct);
+}
+
 std::vector<MemoryPart> memory_parts(const rl::DqnConfig& c) {
   const double out = env::kNumDiscreteActions + 1;
   return off_policy_parts(c, 5 * mlp_floats(kObs, c.hidden, out), mlp_widths(kObs, c.hidden, out), 1);
@@ -328,7 +356,7 @@ struct Algorithm {
 // Lagrangian variant (SAC, PPO) also tuned-lag.
 template <class Config>
 std::vector<std::string> presets_of() {
-  if constexpr (requires { Config::tuned_lag(); })
+  if constexpr (requires { { Config::tuned_lag() } -> std::same_as<Config>; })
     return {"paper", "tuned", "tuned-lag"};
   else
     return {"paper", "tuned"};
@@ -336,7 +364,7 @@ std::vector<std::string> presets_of() {
 
 template <class Config>
 Config preset_of(const std::string& preset) {
-  if constexpr (requires { Config::tuned_lag(); })
+  if constexpr (requires { { Config::tuned_lag() } -> std::same_as<Config>; })
     if (preset == "tuned-lag") return Config::tuned_lag();
   return preset == "paper" ? Config::paper() : Config::tuned();
 }
@@ -369,6 +397,9 @@ const std::vector<Algorithm>& algorithms() {
   static const std::vector<Algorithm> table = {
       algorithm<rl::SacConfig, rl::SacAgent>("sac", A::continuous),
       algorithm<rl::Td3Config, rl::Td3Agent>("td3", A::continuous),
+      algorithm<rl::CrossQConfig, rl::CrossQAgent>("crossq", A::continuous),
+      algorithm<rl::RedqConfig, rl::RedqAgent>("redq", A::continuous),
+      algorithm<rl::DroqConfig, rl::DroqAgent>("droq", A::continuous),
       algorithm<rl::PpoConfig, rl::PpoAgent>("ppo", A::continuous),
       algorithm<rl::DqnConfig, rl::DqnAgent>("dqn", A::discrete),
   };

@@ -19,7 +19,7 @@
 
 namespace ag::apps {
 
-const std::vector<std::string>& algorithm_names();  // sac, td3, ppo, dqn
+const std::vector<std::string>& algorithm_names();  // sac, td3, crossq, redq, droq, ppo, dqn
 const std::vector<std::string>& preset_names();     // paper, tuned, tuned-lag
 // The presets an algorithm has: paper and tuned, and tuned-lag for sac and ppo.
 const std::vector<std::string>& algorithm_presets(const std::string& algo);

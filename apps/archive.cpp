@@ -56,12 +56,12 @@ ArchiveResult archive_study(const fs::path& root_in, const fs::path& dest_in, bo
   for (const auto& g : groups) {
     bool known = false;
     for (RunGroup group : {RunGroup::main, RunGroup::ablation, RunGroup::robustness, RunGroup::density, RunGroup::transfer,
-                           RunGroup::safety})
+                            RunGroup::safety, RunGroup::sample_efficiency})
       known = known || g == to_string(group);
     if (!known)
-      throw std::invalid_argument(
-          "archive: --groups '" + g +
-          "' is not a group of the study (allowed: main, ablation, robustness, density, transfer, safety)");
+      throw std::invalid_argument("archive: --groups '" + g +
+                                  "' is not a group of the study (allowed: main, ablation, robustness, density, transfer, "
+                                  "safety, sample_efficiency)");
   }
   if (!fs::is_directory(root_in))
     throw std::invalid_argument("archive: study root '" + root_in.string() + "' is not a directory");

@@ -97,7 +97,7 @@ void run_experiment(ExperimentOptions& o) {
     throw std::invalid_argument("--train-on-quadrotor: only the transfer experiment trains on the quadrotor (this is " +
                                 o.name + ")");
   if (o.algos_given) {
-    refuse_empty_items("--algos", o.algos, "allowed: sac, td3, ppo, dqn");
+    refuse_empty_items("--algos", o.algos, "allowed: sac, td3, crossq, redq, droq, ppo, dqn");
     o.study.algos = split_list(o.algos);
   }
   if (o.presets.empty() || o.presets.front() == ',' || o.presets.back() == ',' ||
@@ -277,7 +277,9 @@ void register_experiment(CLI::App& app) {
                   "on the quadrotor, SAC retrained with domain randomisation and on the quadrotor; not in all) | "
                   "safety (SAC and PPO at tuned and tuned-lag, each also evaluated with the shield, each also "
                   "trained with the tilted rays and evaluated with and without the shield, and A*+P; ignores "
-                  "--preset and --algos; not in all)")
+                  "--preset and --algos; not in all) | "
+                  "sample_efficiency (SAC, REDQ and CrossQ at --steps, curve every --eval-every; no main runs, "
+                  "not in all)")
       ->required()
       ->check(CLI::IsMember(experiment_names()));
   cmd->add_option("--out", o->out,

@@ -218,6 +218,15 @@ void plan_safety(const StudyOptions& o, std::vector<PlannedRun>& out) {
   }
 }
 
+// The same protocol as main's runs (8 obstacles, the final 40-episode
+// evaluation, a curve point every eval_every steps), without the robustness
+// evaluations: only the learning speed is asked about.
+void plan_sample_efficiency(const StudyOptions& o, std::vector<PlannedRun>& out) {
+  for (const auto& preset : o.presets)
+    for (const auto& algo : sample_efficiency_algos())
+      for (auto seed : o.seeds) add(out, make_id(RunGroup::sample_efficiency, algo, preset, seed, o), base_spec(algo, preset, seed, o));
+}
+
 }  // namespace
 
 const std::vector<SafetyVariant>& safety_variants() {
@@ -242,6 +251,11 @@ const std::vector<std::string>& safety_algos() {
 const std::vector<std::string>& safety_presets() {
   static const std::vector<std::string> p = {"tuned", "tuned-lag"};
   return p;
+}
+
+const std::vector<std::string>& sample_efficiency_algos() {
+  static const std::vector<std::string> algos = {"sac", "redq", "crossq"};
+  return algos;
 }
 
 env::EnvConfig transfer_eval_env() {
@@ -296,8 +310,8 @@ void StudyOptions::validate() const {
 }
 
 const std::vector<std::string>& experiment_names() {
-  static const std::vector<std::string> names = {"main",     "ablation", "robustness", "efficiency",
-                                                  "density",  "transfer", "safety",     "all"};
+  static const std::vector<std::string> names = {"main",    "ablation", "robustness",        "efficiency", "density",
+                                                  "transfer", "safety", "sample_efficiency", "all"};
   return names;
 }
 
@@ -331,8 +345,12 @@ std::vector<PlannedRun> plan_experiment(const std::string& name, const StudyOpti
     return runs;
   }
   // Ablation's "full" mode, robustness's clean condition, efficiency's curves
-  // and density's k = 8 all come from the main runs.
-  plan_main(o, runs);
+  // and density's k = 8 all come from the main runs; sample_efficiency is a
+  // group of its own.
+  if (name == "sample_efficiency")
+    plan_sample_efficiency(o, runs);
+  else
+    plan_main(o, runs);
   if (name == "ablation" || name == "all") plan_ablation(o, runs);
   if (name == "robustness" || name == "all") plan_robustness(o, runs);
   if (name == "density" || name == "all") plan_density(o, runs);

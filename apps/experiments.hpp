@@ -19,6 +19,10 @@
 //                                  budget), trained; and A*+P (safety/astar_s<seed>)
 //   safety/<algo>-<preset>_shield_s<seed>  the same weights evaluated with the shield
 //                                  (env/shield.hpp); safety_variants() lists the variants
+//   sample_efficiency/<algo>_s<seed> SAC, REDQ and CrossQ on the 8-obstacle task at the study's
+//                                  --steps and --eval-every (docs/experiments: 50,000 and 2,500):
+//                                  how few steps each needs (the paper's future work, limitations 1).
+//                                  Not part of "all", and without main's runs.
 // With several presets (StudyOptions::presets = paper, tuned) every learned
 // run is planned once per preset and its id carries the preset after the
 // algorithm: main/sac-tuned_s42, ablation/sac-paper_no_energy_s42,
@@ -64,7 +68,10 @@ struct PlannedRun {
   RunSpec spec;
 };
 
-const std::vector<std::string>& experiment_names();  // main ablation robustness efficiency density transfer safety all
+// main ablation robustness efficiency density transfer safety sample_efficiency all
+const std::vector<std::string>& experiment_names();
+// The learned agents of the sample_efficiency group: sac, redq, crossq.
+const std::vector<std::string>& sample_efficiency_algos();
 
 // The transfer group's variants besides the plain evaluation: dr, quadrotor.
 const std::vector<std::string>& transfer_variants();

@@ -28,11 +28,12 @@ bool read_seed(const std::string& s, std::uint64_t& out) {
 
 // The algorithms each group holds.
 const std::vector<std::string>& group_algos(RunGroup g) {
-  static const std::vector<std::string> main = {"sac", "td3", "ppo", "dqn", "astar", "random"};
+  static const std::vector<std::string> main = {"sac", "td3", "crossq", "redq", "droq", "ppo", "dqn", "astar", "random"};
   static const std::vector<std::string> sac = {"sac"};
   static const std::vector<std::string> density = {"sac", "dqn", "astar"};
   static const std::vector<std::string> transfer = {"sac", "td3", "ppo", "dqn", "astar"};
   static const std::vector<std::string> safety = {"sac", "ppo", "astar"};
+  static const std::vector<std::string> sample_efficiency = sample_efficiency_algos();
   switch (g) {
     case RunGroup::main: return main;
     case RunGroup::ablation:
@@ -40,6 +41,7 @@ const std::vector<std::string>& group_algos(RunGroup g) {
     case RunGroup::density: return density;
     case RunGroup::transfer: return transfer;
     case RunGroup::safety: return safety;
+    case RunGroup::sample_efficiency: return sample_efficiency;
   }
   return main;
 }
@@ -64,6 +66,7 @@ std::string check(const RunId& r) {
   switch (r.group) {
     case RunGroup::main:
     case RunGroup::density:
+    case RunGroup::sample_efficiency:
       if (!r.variant.empty()) return "no variant in " + std::string(to_string(r.group));
       break;
     case RunGroup::ablation:
@@ -107,6 +110,7 @@ std::string_view to_string(RunGroup group) {
     case RunGroup::density: return "density";
     case RunGroup::transfer: return "transfer";
     case RunGroup::safety: return "safety";
+    case RunGroup::sample_efficiency: return "sample_efficiency";
   }
   return "main";
 }
@@ -114,7 +118,7 @@ std::string_view to_string(RunGroup group) {
 const char* run_id_forms() {
   return "main/ALGO[-PRESET]_sSEED, ablation/sac[-PRESET]_MODE_sSEED, robustness/sac[-PRESET]_COND_sSEED, "
          "density/ALGO[-PRESET]_oK_sSEED, transfer/ALGO[-PRESET][_dr|_quadrotor]_sSEED, "
-         "safety/ALGO-PRESET[_VARIANT]_sSEED";
+         "safety/ALGO-PRESET[_VARIANT]_sSEED, sample_efficiency/ALGO[-PRESET]_sSEED";
 }
 
 std::string RunId::name() const {
@@ -153,6 +157,8 @@ std::optional<RunId> RunId::parse(const std::string& id, std::string* reason) {
     r.group = RunGroup::transfer;
   else if (group == "safety")
     r.group = RunGroup::safety;
+  else if (group == "sample_efficiency")
+    r.group = RunGroup::sample_efficiency;
   else
     return fail("unknown group '" + group + "'");
   const auto s = rest.rfind("_s");

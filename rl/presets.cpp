@@ -4,8 +4,11 @@
 // PPO, `tuned-lag` (tuned with the Lagrangian cost budget). The test
 // AlgorithmConfig.EveryPresetIsTheFrozenOne compares all of them with
 // tests/apps/data/frozen_presets.json.
+#include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/droq.hpp>
 #include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <aerograd/rl/td3.hpp>
 
@@ -92,6 +95,104 @@ Td3Config Td3Config::tuned() {
   tune_off_policy(c);
   c.n_step = 5;
   c.exploration_sigma = 0.3;
+  return c;
+}
+
+// ---------------------------------------------------------------- CrossQ
+
+CrossQConfig CrossQConfig::paper() {
+  // Bhatt et al. 2024 (their Table of hyperparameters, as SB3-contrib's
+  // CrossQ defaults): learning rate 1e-3 for every network, Adam beta1 0.5,
+  // batch 256, policy delay 3, update-to-data 1, the learned temperature,
+  // no target networks, actor 256 x 256, critics 2048 x 2048, batch-norm
+  // momentum 0.01 (Flax 0.99) and eps 1e-3. The task's own fields (replay
+  // capacity, warm-up, gamma) are the paper preset's.
+  CrossQConfig c;
+  c.hidden = {256, 256};
+  c.critic_hidden = {2048, 2048};
+  c.actor_lr = c.critic_lr = c.alpha_lr = 1e-3;
+  c.batch_size = 256;
+  c.auto_alpha = true;
+  c.alpha = 1.0;  // SB3's initial temperature with "auto"
+  c.policy_delay = 3;
+  c.adam_beta1 = 0.5;
+  return c;
+}
+
+CrossQConfig CrossQConfig::tuned() {
+  // The drone recipe SAC's tuned preset uses (tune_off_policy: 2 updates per
+  // decision among it) on the paper's CrossQ, with SAC's actor width and
+  // 256-wide critics. Chosen on selection seeds 42 and 123 at 50,000 steps
+  // (docs/tuning.md, "REDQ and CrossQ"): final success 92.5 / 2.5 %, against
+  // 22.5 / 5.0 % at 1 update per decision and 0 / 0 % with learning rates 3e-4.
+  CrossQConfig c = paper();
+  tune_off_policy(c);
+  c.hidden = {128, 128};
+  c.critic_hidden = {256, 256};
+  c.alpha = 0.2;
+  return c;
+}
+
+// ---------------------------------------------------------------- REDQ
+
+RedqConfig RedqConfig::paper() {
+  // Chen et al. 2021 (their hyperparameter table and the authors' code):
+  // N = 10 critics, M = 2 in the target's minimum, update-to-data G = 20,
+  // the actor once per G critic updates on the mean of all N, learning rate
+  // 3e-4, batch 256, 256 x 256 networks, tau 0.005, the learned temperature
+  // (target entropy -|A|). The task's own fields (replay capacity, warm-up,
+  // gamma) are the paper preset's.
+  RedqConfig c;
+  c.ensemble_size = 10;
+  c.target_subset = 2;
+  c.updates_per_step = 20;
+  c.policy_delay = 20;
+  c.hidden = {256, 256};
+  c.batch_size = 256;
+  c.auto_alpha = true;
+  return c;
+}
+
+RedqConfig RedqConfig::tuned() {
+  // The drone recipe SAC's tuned preset uses, with SAC's width, N = 10 and
+  // M = 2, and the update-to-data ratio the study's budget affords: 10
+  // updates per decision, the actor once per decision (docs/tuning.md, "REDQ
+  // and CrossQ": the cost per run; on selection seeds 42 and 123 at 50,000
+  // steps, final success 92.5 / 90.0 %; the one setting tried).
+  RedqConfig c = paper();
+  tune_off_policy(c);
+  c.hidden = {128, 128};
+  c.updates_per_step = 10;
+  c.policy_delay = 10;
+  return c;
+}
+
+// ---------------------------------------------------------------- DroQ
+
+DroqConfig DroqConfig::paper() {
+  // Hiraoka et al. 2022 (their hyperparameter table): 2 critics with dropout
+  // 0.01 and layer normalisation, update-to-data 20 with the actor once per
+  // 20 critic updates (the REDQ code it is built on), 256 x 256 networks,
+  // batch 256, learning rates 3e-4, tau 0.005, the learned temperature. The
+  // task's own fields (replay capacity, warm-up, gamma) are the paper preset's.
+  DroqConfig c;
+  c.dropout = 0.01;
+  c.updates_per_step = 20;
+  c.policy_delay = 20;
+  c.hidden = {256, 256};
+  c.batch_size = 256;
+  c.auto_alpha = true;
+  return c;
+}
+
+DroqConfig DroqConfig::tuned() {
+  // The drone recipe with REDQ tuned's update-to-data 10 and SAC's width. Not
+  // chosen on any seed and not run in a study (docs/tuning.md).
+  DroqConfig c = paper();
+  tune_off_policy(c);
+  c.hidden = {128, 128};
+  c.updates_per_step = 10;
+  c.policy_delay = 10;
   return c;
 }
 

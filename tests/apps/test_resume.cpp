@@ -239,8 +239,12 @@ INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeAfterSigkill,
                                            ResumeCase{"sac", 9000, 1001, "tuned"},
                                            ResumeCase{"td3", 9000, 1001, "tuned"},
                                            // the tilted readings, noisy, are part of the environment's state
-                                           ResumeCase{"sac", 6000, 1001, "tuned", {"--tilted-rays", "--noise", "0.05"},
-                                                      "_tilted"}),
+                                           ResumeCase{"sac", 10000, 1001, "tuned", {"--tilted-rays", "--noise", "0.05"},
+                                                      "_tilted"},
+                                           // batch norms' running statistics in the checkpoint
+                                           ResumeCase{"crossq", 9000, 1001, "tuned"},
+                                           ResumeCase{"redq", 6000, 1001, "tuned"},
+                                           ResumeCase{"droq", 6000, 1001, "tuned"}),
                          [](const ::testing::TestParamInfo<ResumeCase>& info) { return info.param.name(); });
 
 // ---------------------------------------------------------------- signals

@@ -2,12 +2,16 @@
 // a fresh agent of the same config and seed, with its environment) trains on
 // exactly as the original does — for each of SAC (also with held actions and
 // n-step returns in assembly), SAC-Lag and PPO-Lag (the cost critic, the
-// buffer's or rollout's costs and the multiplier), PPO, DQN and TD3, saved
+// buffer's or rollout's costs and the multiplier), PPO, DQN, TD3, REDQ, DroQ
+// and CrossQ (its batch norms' running statistics), saved
 // mid-episode, with a partly filled buffer or rollout. A state from a network
 // of another shape is refused naming the entry. And the non-finite guard.
 #include <aerograd/rl/agent_state.hpp>
+#include <aerograd/rl/crossq.hpp>
 #include <aerograd/rl/dqn.hpp>
+#include <aerograd/rl/droq.hpp>
 #include <aerograd/rl/ppo.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/sac.hpp>
 #include <aerograd/rl/td3.hpp>
 
@@ -50,6 +54,26 @@ std::unique_ptr<Agent> make(const std::string& algo, int width) {
     c.lagrange_init = 1;  // so that a period without a crash moves it too
     c.lagrange_warmup = 300;
     return std::make_unique<SacAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
+  }
+  if (algo == "crossq") {  // the batch norms' running statistics are state too
+    CrossQConfig c = off_policy(CrossQConfig::tuned());
+    c.critic_hidden = hidden;
+    c.warmup = 50;  // ~150 updates before the save: the running statistics have moved
+    return std::make_unique<CrossQAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
+  }
+  if (algo == "redq") {  // 3 critics, 3 updates per decision
+    RedqConfig c = off_policy(RedqConfig::paper());
+    c.ensemble_size = 3;
+    c.updates_per_step = 3;
+    c.policy_delay = 3;
+    return std::make_unique<RedqAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
+  }
+  if (algo == "droq") {  // dropout masks from the agent's stream
+    DroqConfig c = off_policy(DroqConfig::paper());
+    c.updates_per_step = 3;
+    c.policy_delay = 3;
+    c.dropout = 0.1;
+    return std::make_unique<DroqAgent>(c, test::drone_observations(), test::continuous_actions(), 11);
   }
   if (algo == "td3") return std::make_unique<Td3Agent>(off_policy(Td3Config::paper()), test::drone_observations(), test::continuous_actions(), 11);
   if (algo == "dqn" || algo == "dqn_assembly") {
@@ -110,6 +134,10 @@ TEST_P(AgentState, RestoredAgentContinuesBitForBit) {
   // 1,003 steps: mid-episode, past warm-up, buffer wrapped, PPO mid-rollout.
   original->train(env, 1'003, {});
   Saved saved = save(*original, env);
+  if (algo == "crossq") {
+    EXPECT_FALSE(dynamic_cast<CrossQAgent&>(*original).q1().buffers().front()->value.isZero(0.0))
+        << "the running statistics should have moved before the save";
+  }
 
   auto restored = make(algo, 16);
   test::DroneGym restored_env = test::drone_for(*restored, ec, 5);
@@ -177,7 +205,7 @@ TEST_P(AgentState, StateOfAnotherNetworkShapeIsRefusedNamingTheEntry) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "sac_lag", "ppo", "ppo_lag", "dqn", "dqn_assembly", "td3"),
+INSTANTIATE_TEST_SUITE_P(Agents, AgentState, ::testing::Values("sac", "sac_assembly", "sac_lag", "ppo", "ppo_lag", "dqn", "dqn_assembly", "td3", "crossq", "redq", "droq"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(EnvState, RoundTripContinuesTheEpisodeAndTheStreams) {

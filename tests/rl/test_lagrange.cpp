@@ -3,6 +3,9 @@
 // accounting, and the section of the configs' field table that keeps every
 // config without the option as it was.
 #include <aerograd/rl/config_fields.hpp>
+#include <aerograd/rl/crossq.hpp>
+#include <aerograd/rl/droq.hpp>
+#include <aerograd/rl/redq.hpp>
 #include <aerograd/rl/lagrange.hpp>
 #include <aerograd/rl/ppo.hpp>
 #include <aerograd/rl/sac.hpp>
@@ -119,6 +122,25 @@ TEST(LagrangianConfig, FieldsAreValidatedByTheOwningConfig) {
   p = PpoConfig::tuned_lag();
   p.lagrange_init = 200;  // above lagrange_max = 100
   EXPECT_THROW(p.validate(), std::invalid_argument);
+}
+
+// The agents built on SAC's config without its cost critic refuse the cost
+// budget rather than train without it.
+TEST(LagrangianConfig, AgentsWithoutACostCriticRefuseIt) {
+  auto expect_refused = [](auto config, const std::string& name) {
+    config.validate();  // off: fine
+    config.lagrangian = true;
+    try {
+      config.validate();
+      FAIL() << name << ": no error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(name + ".lagrangian"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("no cost critic"), std::string::npos) << e.what();
+    }
+  };
+  expect_refused(CrossQConfig::tuned(), "CrossQConfig");
+  expect_refused(RedqConfig::tuned(), "RedqConfig");
+  expect_refused(DroqConfig::tuned(), "DroqConfig");
 }
 
 // Every key of the section is listed (for --set and the unknown-key check)

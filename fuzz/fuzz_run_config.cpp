@@ -62,8 +62,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string_view rest(reinterpret_cast<const char*>(data) + 1, size - 1);
   const unsigned mode = selector % 3;
   const auto& algos = ag::apps::algorithm_names();
-  const auto& presets = ag::apps::preset_names();
   const std::string& algo = algos[(selector / 3) % algos.size()];
+  // Only the presets this algorithm has (tuned-lag: SAC and PPO).
+  const auto& presets = ag::apps::algorithm_presets(algo);
   const std::string& preset = presets[(selector / 3 / algos.size()) % presets.size()];
 
   if (mode == 1) {

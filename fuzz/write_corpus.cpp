@@ -148,8 +148,9 @@ int main(int argc, char** argv) {
     const auto& algos = ag::apps::algorithm_names();
     const auto& presets = ag::apps::preset_names();
     // fuzz_set_override: bit 0 train (0) or study (1), then the algorithm
-    // (train: its index; study: a bit mask of --algos), bit 7 the preset.
-    for (std::size_t p = 0; p < presets.size(); ++p) {
+    // (train: its index; study: a bit mask of --algos), bit 7 the preset:
+    // paper or tuned, the two every algorithm has.
+    for (std::size_t p = 0; p < 2; ++p) {
       for (std::size_t a = 0; a < algos.size(); ++a) {
         const json config = ag::apps::preset_config(algos[a], presets[p]);
         std::string train_sets, study_sets;

@@ -7,6 +7,10 @@
 #   bash scripts/setup.sh sanitize  install what is missing, then the whole suite again in the
 #                                   sanitizer build, on the other GEMM backend (eigen), and the
 #                                   fuzzers (scripts/sanitize-and-fuzz.sh, docs/sanitizers.md)
+# and, for the benchmarks (bench/README.md):
+#   bash scripts/setup.sh bench     install what is missing (with libtorch-dev), build the SAC and
+#                                   GEMM benchmarks, run one sitting of the SAC update's ratios
+#                                   against libtorch (scripts/bench-sac-sitting.sh)
 # Environment: AEROGRAD_BUILD_DIR (default: build), AEROGRAD_JOBS (default: nproc).
 set -euo pipefail
 
@@ -14,15 +18,17 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 mode=${1:-}
 t0=$(date +%s)
 case "$mode" in
-  run|test|sanitize) ;;
-  *) echo "usage: bash scripts/setup.sh run|test|sanitize   (got '${mode}')" >&2; exit 2 ;;
+  run|test|sanitize|bench) ;;
+  *) echo "usage: bash scripts/setup.sh run|test|sanitize|bench   (got '${mode}')" >&2; exit 2 ;;
 esac
 
 # Debian packages the build needs; the test suite needs a few more.
 packages=(cmake g++ make git libeigen3-dev libxsmm-dev googletest libgtest-dev libbenchmark-dev
           libcli11-dev libboost-dev nlohmann-json3-dev gnuplot-nox parallel
           pybind11-dev python3-dev python3-numpy)
-if [ "$mode" != run ]; then
+# The libtorch SAC update the bench holds the tape's against (not a dependency of the build).
+[ "$mode" = bench ] && packages+=(libtorch-dev)
+if [ "$mode" = test ] || [ "$mode" = sanitize ]; then
   # clang + its runtime libraries (ASan, UBSan, libFuzzer: only recommended by
   # clang, so named) and llvm (llvm-symbolizer, for readable sanitizer reports).
   packages+=(slurmctld slurmd slurm-client munge clang libclang-rt-14-dev llvm)
@@ -70,7 +76,10 @@ echo "== configuring and building in $build"
 # -DAEROGRAD_GEMM=xsmm: libxsmm's kernels under the tape's products (installed above).
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DAEROGRAD_PYTHON=ON -DAEROGRAD_GEMM=xsmm >/dev/null
 
-if [ "$mode" = run ]; then
+if [ "$mode" = bench ]; then
+  cmake --build "$build" -j "$jobs" --target bench_sac bench_gemm
+  AEROGRAD_BUILD_DIR=$build exec bash "$root/scripts/bench-sac-sitting.sh"
+elif [ "$mode" = run ]; then
   # Only the tool the study needs, not the tests and benchmarks.
   cmake --build "$build" -j "$jobs" --target aerograd
   # A small study at the paper's protocol: SAC at the paper's preset and at the

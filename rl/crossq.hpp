@@ -32,6 +32,7 @@
 #include <aerograd/rl/obs_scale.hpp>
 #include <aerograd/rl/off_policy.hpp>
 #include <aerograd/rl/replay_buffer.hpp>
+#include <aerograd/rl/squashed_gaussian.hpp>
 #include <aerograd/rl/sac.hpp>
 
 #include <cstdint>
@@ -169,8 +170,6 @@ class CrossQAgent : public Agent {
   BatchNormCritic<float>& q2() { return q2_; }
 
  private:
-  void fill_normal(Mat<float>& m);
-  void policy_mean_row(const Eigen::Ref<const Eigen::VectorXd>& obs);  // the actor's output at obs into actor_out_
 
   CrossQConfig config_;
   gym::Box observation_space_;
@@ -191,9 +190,7 @@ class CrossQAgent : public Agent {
   // actor's (critics in Mode::eval), the temperature's, and one for the
   // diagnostics' probes (Mode::eval).
   Tape<float> critic_tape_, actor_tape_, alpha_tape_, probe_tape_;
-  Mat<float> obs_row_, actor_out_;
-  Eigen::VectorXd u_;
-  gym::Action action_;
+  SquashedGaussianActing acting_;  // act / act_deterministic's workspaces (rl/squashed_gaussian.hpp)
   ObsScale obs_scale_;
   Mat<float> unit_seed_;
   DecisionAssembly assembly_;

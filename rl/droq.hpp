@@ -23,6 +23,7 @@
 #include <aerograd/rl/obs_scale.hpp>
 #include <aerograd/rl/off_policy.hpp>
 #include <aerograd/rl/replay_buffer.hpp>
+#include <aerograd/rl/squashed_gaussian.hpp>
 #include <aerograd/rl/sac.hpp>
 
 #include <cstdint>
@@ -140,8 +141,6 @@ class DroqAgent : public Agent {
   DropoutCritic<float>& q1_target() { return q1_target_; }
 
  private:
-  void fill_normal(Mat<float>& m);
-  void policy_mean_row(const Eigen::Ref<const Eigen::VectorXd>& obs);
 
   DroqConfig config_;
   gym::Box observation_space_;
@@ -159,9 +158,7 @@ class DroqAgent : public Agent {
   Batch batch_;
   Mat<float> noise_, next_noise_, log_pi_;
   Tape<float> critic_tape_, actor_tape_, alpha_tape_, probe_tape_;
-  Mat<float> obs_row_, actor_out_;
-  Eigen::VectorXd u_;
-  gym::Action action_;
+  SquashedGaussianActing acting_;  // act / act_deterministic's workspaces (rl/squashed_gaussian.hpp)
   ObsScale obs_scale_;
   Mat<float> unit_seed_;
   DecisionAssembly assembly_;

@@ -107,10 +107,7 @@ RedqAgent::RedqAgent(const RedqConfig& config, const gym::Box& observation_space
       log_pi_(Mat<float>::Zero(config_.batch_size, 1)),
       subset_(static_cast<std::size_t>(config_.target_subset)),
       members_(static_cast<std::size_t>(config_.ensemble_size)),
-      obs_row_(Mat<float>::Zero(1, obs_dim_)),
-      actor_out_(Mat<float>::Zero(1, 2 * act_dim_)),
-      u_(Eigen::VectorXd::Zero(act_dim_)),
-      action_{Eigen::VectorXd::Zero(act_dim_), -1},
+      acting_(obs_dim_, act_dim_),
       obs_scale_(config_.obs_scale, obs_dim_, "RedqConfig"),
       unit_seed_(Mat<float>::Ones(1, 1)),
       assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale, obs_dim_, act_dim_),
@@ -136,10 +133,6 @@ std::vector<Parameter<float>*> RedqAgent::parameters() {
   return all;
 }
 
-void RedqAgent::fill_normal(Mat<float>& m) {
-  for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = static_cast<float>(rng_.normal());
-}
-
 // The first M of a partial Fisher-Yates shuffle of 0..N-1: M distinct members, uniformly.
 void RedqAgent::draw_subset() {
   std::iota(members_.begin(), members_.end(), 0);
@@ -151,27 +144,13 @@ void RedqAgent::draw_subset() {
   }
 }
 
-void RedqAgent::policy_mean_row(const Eigen::Ref<const Eigen::VectorXd>& obs) {
-  to_row(obs, obs_row_);
-  obs_scale_.apply(obs_row_);
-  actor_.infer(obs_row_, actor_out_);
-}
-
 const gym::Action& RedqAgent::act_deterministic(const Eigen::Ref<const Eigen::VectorXd>& obs) {
-  policy_mean_row(obs);
-  for (int j = 0; j < act_dim_; ++j) u_(j) = std::tanh(static_cast<double>(actor_out_(0, j)));
-  action_ = box_action_.to_env(u_);
-  return action_;
+  return acting_.deterministic(actor_, obs_scale_, box_action_, obs);
 }
 
 const Eigen::VectorXd& RedqAgent::act(const Eigen::Ref<const Eigen::VectorXd>& obs) {
-  policy_mean_row(obs);
-  const float lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
-  for (int j = 0; j < act_dim_; ++j) {
-    const float sigma = std::exp(std::clamp(actor_out_(0, act_dim_ + j), lo, hi));
-    u_(j) = std::tanh(static_cast<double>(actor_out_(0, j) + sigma * static_cast<float>(rng_.normal())));
-  }
-  return u_;
+  return acting_.sample(actor_, obs_scale_, obs, static_cast<float>(config_.log_std_min),
+                        static_cast<float>(config_.log_std_max), rng_);
 }
 
 Diagnostics RedqAgent::diagnostics(const TaskProbe& task) {
@@ -212,7 +191,7 @@ void RedqAgent::update() {
                                       static_cast<float>(config_.critic_huber_delta)};
 
   draw_subset();
-  fill_normal(next_noise_);
+  fill_normal(next_noise_, rng_);
   critic_tape_.clear();
   const Var<float> critic_loss = redq_critic_loss(
       critic_tape_, actor_, RedqCritics<float>{q_, q_target_},
@@ -227,7 +206,7 @@ void RedqAgent::update() {
   ++updates_done_;
   if (updates_done_ % config_.policy_delay != 0) return;
 
-  fill_normal(noise_);
+  fill_normal(noise_, rng_);
   actor_tape_.clear();
   const Var<float> actor_loss = redq_actor_loss(actor_tape_, actor_, q_, batch_.obs, noise_, options, &log_pi_);
   require_finite_loss(actor_loss.item(), "REDQ actor loss", steps_done_);
@@ -235,15 +214,9 @@ void RedqAgent::update() {
   if (clip > 0) nn::clip_grad_norm(actor_opt_->parameters(), clip);
   actor_opt_->step_and_zero_grad();
 
-  if (config_.auto_alpha) {
-    alpha_tape_.clear();
-    const Var<float> alpha_loss =
-        sac_alpha_loss(alpha_tape_, log_alpha_, log_pi_, static_cast<float>(config_.target_entropy));
-    require_finite_loss(alpha_loss.item(), "REDQ temperature loss", steps_done_);
-    alpha_tape_.backward(alpha_loss, unit_seed_);
-    alpha_opt_->step_and_zero_grad();
-    alpha_ = std::exp(log_alpha_.value(0, 0));
-  }
+  if (config_.auto_alpha)
+    alpha_ = sac_temperature_step(alpha_tape_, log_alpha_, *alpha_opt_, log_pi_,
+                                  static_cast<float>(config_.target_entropy), "REDQ temperature loss", steps_done_);
 }
 
 void RedqAgent::train(gym::Env& env, long steps, const TrainCallbacks& callbacks) {

@@ -25,6 +25,7 @@
 #include <aerograd/rl/obs_scale.hpp>
 #include <aerograd/rl/off_policy.hpp>
 #include <aerograd/rl/replay_buffer.hpp>
+#include <aerograd/rl/squashed_gaussian.hpp>
 #include <aerograd/rl/sac.hpp>
 
 #include <cstdint>
@@ -127,9 +128,7 @@ class RedqAgent : public Agent {
   nn::MLPEnsemble<float>& q_target() { return q_target_; }
 
  private:
-  void fill_normal(Mat<float>& m);
   void draw_subset();  // M distinct indices of N into subset_ (a partial Fisher-Yates shuffle)
-  void policy_mean_row(const Eigen::Ref<const Eigen::VectorXd>& obs);
 
   RedqConfig config_;
   gym::Box observation_space_;
@@ -147,9 +146,7 @@ class RedqAgent : public Agent {
   Mat<float> noise_, next_noise_, log_pi_;
   std::vector<int> subset_, members_;
   Tape<float> critic_tape_, actor_tape_, alpha_tape_, probe_tape_;
-  Mat<float> obs_row_, actor_out_;
-  Eigen::VectorXd u_;
-  gym::Action action_;
+  SquashedGaussianActing acting_;  // act / act_deterministic's workspaces (rl/squashed_gaussian.hpp)
   ObsScale obs_scale_;
   Mat<float> unit_seed_;
   DecisionAssembly assembly_;

@@ -115,6 +115,16 @@ Var<T> sac_alpha_loss(Tape<T>& tape, Parameter<T>& log_alpha, const Mat<T>& log_
   return -mean(mul(tape.param(log_alpha), entropy_gap));
 }
 
+float sac_temperature_step(Tape<float>& tape, Parameter<float>& log_alpha, nn::Adam<float>& opt,
+                           const Mat<float>& log_pi, float target_entropy, const char* what, long step) {
+  tape.clear();
+  const Var<float> loss = sac_alpha_loss(tape, log_alpha, log_pi, target_entropy);
+  require_finite_loss(loss.item(), what, step);
+  tape.backward(loss);
+  opt.step_and_zero_grad();
+  return std::exp(log_alpha.value(0, 0));
+}
+
 #define AG_SAC_INSTANTIATE(T)                                                                              \
   template PolicySample<T> sac_policy_sample(Tape<T>&, nn::MLP<T>&, Var<T>, const Mat<T>&, T, T);          \
   template Var<T> sac_td_target(Tape<T>&, nn::MLP<T>&, const TwinCritics<T>&, const TransitionBatch<T>&,   \
@@ -167,10 +177,7 @@ SacAgent::SacAgent(const SacConfig& config, const gym::Box& observation_space, c
       noise_(Mat<float>::Zero(config_.batch_size, act_dim_)),
       next_noise_(Mat<float>::Zero(config_.batch_size, act_dim_)),
       log_pi_(Mat<float>::Zero(config_.batch_size, 1)),
-      obs_row_(Mat<float>::Zero(1, obs_dim_)),
-      actor_out_(Mat<float>::Zero(1, 2 * act_dim_)),
-      u_(Eigen::VectorXd::Zero(act_dim_)),
-      action_{Eigen::VectorXd::Zero(act_dim_), -1},
+      acting_(obs_dim_, act_dim_),
       obs_scale_(config_.obs_scale, obs_dim_, "SacConfig"),
       unit_seed_(Mat<float>::Ones(1, 1)),
       assembly_(config_.action_repeat, config_.n_step, config_.gamma, config_.reward_scale, obs_dim_, act_dim_,
@@ -213,29 +220,13 @@ std::vector<Parameter<float>*> SacAgent::parameters() {
   return all;
 }
 
-void SacAgent::fill_normal(Mat<float>& m) {
-  for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = static_cast<float>(rng_.normal());
-}
-
 const gym::Action& SacAgent::act_deterministic(const Eigen::Ref<const Eigen::VectorXd>& obs) {
-  to_row(obs, obs_row_);
-  obs_scale_.apply(obs_row_);
-  actor_.infer(obs_row_, actor_out_);
-  for (int j = 0; j < act_dim_; ++j) u_(j) = std::tanh(static_cast<double>(actor_out_(0, j)));
-  action_ = box_action_.to_env(u_);
-  return action_;
+  return acting_.deterministic(actor_, obs_scale_, box_action_, obs);
 }
 
 const Eigen::VectorXd& SacAgent::act(const Eigen::Ref<const Eigen::VectorXd>& obs) {
-  to_row(obs, obs_row_);
-  obs_scale_.apply(obs_row_);
-  actor_.infer(obs_row_, actor_out_);
-  const float lo = static_cast<float>(config_.log_std_min), hi = static_cast<float>(config_.log_std_max);
-  for (int j = 0; j < act_dim_; ++j) {
-    const float sigma = std::exp(std::clamp(actor_out_(0, act_dim_ + j), lo, hi));
-    u_(j) = std::tanh(static_cast<double>(actor_out_(0, j) + sigma * static_cast<float>(rng_.normal())));
-  }
-  return u_;
+  return acting_.sample(actor_, obs_scale_, obs, static_cast<float>(config_.log_std_min),
+                        static_cast<float>(config_.log_std_max), rng_);
 }
 
 Diagnostics SacAgent::diagnostics(const TaskProbe& task) {
@@ -284,7 +275,7 @@ void SacAgent::update() {
   // terminal mask, y = r + 1 * (1 - m) (...) with 1 - m = gamma^k (1 - terminated).
   const bool n_step = variable_discount();
   if (n_step) fold_slot_discounts(batch_, slot_discount_, bootstrap_terminated_);
-  fill_normal(next_noise_);
+  fill_normal(next_noise_, rng_);
   critic_tape_.clear();
   const SacLossOptions<float> critic_options{n_step ? 1.0f : gamma, alpha_, lo, hi,
                                               static_cast<float>(config_.critic_huber_delta)};
@@ -314,7 +305,7 @@ void SacAgent::update() {
     qc_opt_->step_and_zero_grad();
   }
 
-  fill_normal(noise_);
+  fill_normal(noise_, rng_);
   actor_tape_.clear();
   const Var<float> actor_loss =
       qc_ ? sac_lagrangian_actor_loss(actor_tape_, actor_, q1_, q2_, *qc_, batch_.obs, noise_, critic_options,
@@ -326,15 +317,9 @@ void SacAgent::update() {
   actor_opt_->step_and_zero_grad();
   last_actor_loss_ = actor_loss.item();
 
-  if (config_.auto_alpha) {
-    alpha_tape_.clear();
-    const Var<float> alpha_loss =
-        sac_alpha_loss(alpha_tape_, log_alpha_, log_pi_, static_cast<float>(config_.target_entropy));
-    require_finite_loss(alpha_loss.item(), "SAC temperature loss", steps_done_);
-    alpha_tape_.backward(alpha_loss, unit_seed_);
-    alpha_opt_->step_and_zero_grad();
-    alpha_ = std::exp(log_alpha_.value(0, 0));
-  }
+  if (config_.auto_alpha)
+    alpha_ = sac_temperature_step(alpha_tape_, log_alpha_, *alpha_opt_, log_pi_,
+                                  static_cast<float>(config_.target_entropy), "SAC temperature loss", steps_done_);
 
   nn::polyak_update(critic_target_params_, critic_params_, static_cast<float>(config_.tau));
   if (qc_) nn::polyak_update(qc_target_->parameters(), qc_->parameters(), static_cast<float>(config_.tau));

@@ -21,6 +21,7 @@
 #include <aerograd/rl/off_policy.hpp>
 #include <aerograd/rl/off_policy_config.hpp>
 #include <aerograd/rl/replay_buffer.hpp>
+#include <aerograd/rl/squashed_gaussian.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -140,6 +141,13 @@ Var<T> sac_lagrangian_actor_loss(Tape<T>& tape, nn::MLP<T>& actor, nn::MLP<T>& q
 template <class T>
 Var<T> sac_alpha_loss(Tape<T>& tape, Parameter<T>& log_alpha, const Mat<T>& log_pi, T target_entropy);
 
+// The temperature's step after an actor step, as SAC and the agents built like
+// it (REDQ, DroQ, CrossQ) take it: sac_alpha_loss on `tape` (cleared first)
+// with that step's log pi, backward, one step of `opt`; returns the new
+// alpha = exp(log_alpha). A non-finite loss throws, naming `what` and `step`.
+float sac_temperature_step(Tape<float>& tape, Parameter<float>& log_alpha, nn::Adam<float>& opt,
+                           const Mat<float>& log_pi, float target_entropy, const char* what, long step);
+
 // ---- the agent (float)
 
 class SacAgent : public Agent {
@@ -202,7 +210,6 @@ class SacAgent : public Agent {
   Rng& rng() { return rng_; }
 
  private:
-  void fill_normal(Mat<float>& m);
 
   SacConfig config_;
   gym::Box observation_space_;
@@ -221,9 +228,7 @@ class SacAgent : public Agent {
   // A tape per step: each records the same graph every update, so its node
   // buffers keep their shapes and nothing is allocated after the first one.
   Tape<float> critic_tape_, actor_tape_, alpha_tape_;
-  Mat<float> obs_row_, actor_out_;  // one-row workspaces for act / act_deterministic
-  Eigen::VectorXd u_;              // the last action in [-1, 1]^m: act()'s result
-  gym::Action action_;              // act_deterministic()'s result
+  SquashedGaussianActing acting_;  // act / act_deterministic's workspaces (rl/squashed_gaussian.hpp)
   ObsScale obs_scale_;              // config_.obs_scale (rl/obs_scale.hpp)
   Mat<float> unit_seed_;            // the 1x1 backward seed, kept so backward allocates nothing
   // Transition assembly (rl/decision_assembly.hpp, shared with TD3): the

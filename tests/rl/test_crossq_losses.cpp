@@ -5,6 +5,7 @@
 #include <aerograd/rl/crossq.hpp>
 
 #include <gtest/gtest.h>
+#include <support/squashed_gaussian.hpp>
 #include <support/drone.hpp>
 
 #include <cmath>
@@ -12,6 +13,8 @@
 
 namespace {
 using ag::Mat;
+using ag::test::hcat;
+using ag::test::infer;
 using ag::Parameter;
 using ag::Tape;
 using ag::Var;
@@ -26,12 +29,6 @@ constexpr double kLogStdMin = -4, kLogStdMax = 2, kMomentum = 0.1, kEps = 1e-3;
 Mat<double> randn(ag::Rng& rng, Eigen::Index r, Eigen::Index c, double scale = 1) {
   Mat<double> m(r, c);
   for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = scale * rng.normal();
-  return m;
-}
-
-Mat<double> hcat(const Mat<double>& a, const Mat<double>& b) {
-  Mat<double> m(a.rows(), a.cols() + b.cols());
-  m << a, b;
   return m;
 }
 
@@ -78,12 +75,6 @@ ag::rl::SacLossOptions<double> options(double gamma, double alpha, double huber_
   return {gamma, alpha, kLogStdMin, kLogStdMax, huber_delta};
 }
 
-Mat<double> infer(const MLP<double>& net, const Mat<double>& x) {
-  Mat<double> out;
-  net.infer(x, out);
-  return out;
-}
-
 // Batch norm of x per column with statistics (mean, var), then gain and bias.
 Mat<double> normalise(const Mat<double>& x, const Mat<double>& mean, const Mat<double>& var, const Parameter<double>& gain,
                       const Parameter<double>& bias) {
@@ -117,23 +108,10 @@ Mat<double> reference_critic(const BatchNormCritic<double>& q, const Mat<double>
   return h;
 }
 
-// The squashed-Gaussian sample with the naive log(1 - tanh^2): (action, log pi).
+// The squashed-Gaussian sample in double (tests/support/squashed_gaussian.hpp): (action, log pi).
 std::pair<Mat<double>, Mat<double>> reference_sample(const MLP<double>& actor, const Mat<double>& obs,
                                                      const Mat<double>& noise) {
-  const Mat<double> out = infer(actor, obs);
-  Mat<double> a(obs.rows(), kAct), logp(obs.rows(), 1);
-  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
-    double lp = 0;
-    for (int j = 0; j < kAct; ++j) {
-      const double ls = std::clamp(out(i, kAct + j), kLogStdMin, kLogStdMax);
-      const double u = out(i, j) + std::exp(ls) * noise(i, j);
-      a(i, j) = std::tanh(u);
-      lp += -0.5 * noise(i, j) * noise(i, j) - ls - 0.5 * std::log(2 * std::numbers::pi) -
-            std::log(1 - std::tanh(u) * std::tanh(u));
-    }
-    logp(i, 0) = lp;
-  }
-  return {a, logp};
+  return ag::test::reference_squashed_sample(actor, obs, noise, kLogStdMin, kLogStdMax);
 }
 
 // The target y of the paper, from the joint batch through the reference critics.

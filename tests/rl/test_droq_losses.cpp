@@ -5,6 +5,7 @@
 #include <aerograd/rl/droq.hpp>
 
 #include <gtest/gtest.h>
+#include <support/squashed_gaussian.hpp>
 #include <support/drone.hpp>
 
 #include <cmath>
@@ -12,6 +13,7 @@
 
 namespace {
 using ag::Mat;
+using ag::test::hcat;
 using ag::Parameter;
 using ag::Tape;
 using ag::nn::Activation;
@@ -25,12 +27,6 @@ constexpr double kLogStdMin = -4, kLogStdMax = 2;
 Mat<double> randn(ag::Rng& rng, Eigen::Index r, Eigen::Index c) {
   Mat<double> m(r, c);
   for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = rng.normal();
-  return m;
-}
-
-Mat<double> hcat(const Mat<double>& a, const Mat<double>& b) {
-  Mat<double> m(a.rows(), a.cols() + b.cols());
-  m << a, b;
   return m;
 }
 
@@ -89,23 +85,10 @@ Mat<double> reference_critic(DropoutCritic<double>& q, const Mat<double>& x) {
   return h;
 }
 
+// The squashed-Gaussian sample in double (tests/support/squashed_gaussian.hpp): (action, log pi).
 std::pair<Mat<double>, Mat<double>> reference_sample(const MLP<double>& actor, const Mat<double>& obs,
                                                      const Mat<double>& noise) {
-  Mat<double> out;
-  actor.infer(obs, out);
-  Mat<double> a(obs.rows(), kAct), logp(obs.rows(), 1);
-  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
-    double lp = 0;
-    for (int j = 0; j < kAct; ++j) {
-      const double ls = std::clamp(out(i, kAct + j), kLogStdMin, kLogStdMax);
-      const double u = out(i, j) + std::exp(ls) * noise(i, j);
-      a(i, j) = std::tanh(u);
-      lp += -0.5 * noise(i, j) * noise(i, j) - ls - 0.5 * std::log(2 * std::numbers::pi) -
-            std::log(1 - std::tanh(u) * std::tanh(u));
-    }
-    logp(i, 0) = lp;
-  }
-  return {a, logp};
+  return ag::test::reference_squashed_sample(actor, obs, noise, kLogStdMin, kLogStdMax);
 }
 
 TEST(DroqLosses, WithoutDropoutTheLossesAreTheFormulas) {

@@ -6,6 +6,7 @@
 #include <aerograd/rl/sac.hpp>
 
 #include <gtest/gtest.h>
+#include <support/squashed_gaussian.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +15,8 @@
 
 namespace {
 using ag::Mat;
+using ag::test::hcat;
+using ag::test::infer;
 using ag::Parameter;
 using ag::Tape;
 using ag::nn::Activation;
@@ -64,36 +67,10 @@ ag::rl::SacLossOptions<double> options(double gamma, double alpha, double log_st
   return {gamma, alpha, log_std_min, log_std_max, huber_delta};
 }
 
-Mat<double> infer(const MLP<double>& net, const Mat<double>& x) {
-  Mat<double> out;
-  net.infer(x, out);
-  return out;
-}
-
-Mat<double> hcat(const Mat<double>& a, const Mat<double>& b) {
-  Mat<double> m(a.rows(), a.cols() + b.cols());
-  m << a, b;
-  return m;
-}
-
-// The squashed-Gaussian sample written out with the naive log(1 - tanh^2):
-// fine in double away from saturation. Returns (action, log pi).
+// The squashed-Gaussian sample in double (tests/support/squashed_gaussian.hpp): (action, log pi).
 std::pair<Mat<double>, Mat<double>> reference_sample(const MLP<double>& actor, const Mat<double>& obs,
                                                      const Mat<double>& noise) {
-  const Mat<double> out = infer(actor, obs);
-  Mat<double> a(obs.rows(), kAct), logp(obs.rows(), 1);
-  for (Eigen::Index i = 0; i < obs.rows(); ++i) {
-    double lp = 0;
-    for (int j = 0; j < kAct; ++j) {
-      const double ls = std::clamp(out(i, kAct + j), kLogStdMin, kLogStdMax);
-      const double u = out(i, j) + std::exp(ls) * noise(i, j);
-      a(i, j) = std::tanh(u);
-      lp += -0.5 * noise(i, j) * noise(i, j) - ls - 0.5 * std::log(2 * std::numbers::pi) -
-            std::log(1 - std::tanh(u) * std::tanh(u));
-    }
-    logp(i, 0) = lp;
-  }
-  return {a, logp};
+  return ag::test::reference_squashed_sample(actor, obs, noise, kLogStdMin, kLogStdMax);
 }
 
 TEST(SacLosses, PreconditionLogStdAwayFromClampEdges) {

@@ -6,6 +6,7 @@
 #include <aerograd/rl/td3.hpp>
 
 #include <gtest/gtest.h>
+#include <support/squashed_gaussian.hpp>
 #include <support/drone.hpp>
 
 #include <algorithm>
@@ -20,6 +21,8 @@
 
 namespace {
 using ag::Mat;
+using ag::test::hcat;
+using ag::test::infer;
 using ag::Parameter;
 using ag::Tape;
 using ag::nn::Activation;
@@ -30,18 +33,6 @@ constexpr int kObs = 4, kAct = 2, kBatch = 5;
 Mat<double> randn(ag::Rng& rng, Eigen::Index r, Eigen::Index c) {
   Mat<double> m(r, c);
   for (Eigen::Index i = 0; i < m.size(); ++i) m(i) = rng.normal();
-  return m;
-}
-
-Mat<double> infer(const MLP<double>& net, const Mat<double>& x) {
-  Mat<double> out;
-  net.infer(x, out);
-  return out;
-}
-
-Mat<double> hcat(const Mat<double>& a, const Mat<double>& b) {
-  Mat<double> m(a.rows(), a.cols() + b.cols());
-  m << a, b;
   return m;
 }
 

@@ -60,7 +60,12 @@ if [ -f /usr/include/torch/csrc/api/include/torch/torch.h ]; then
     rm -rf "$tmp"
     mv "$blas_dir.tmp" "$blas_dir"
   fi
-  blas_lib=$(dirname "$(find "$blas_dir" -name 'libblas.so.3' | head -1)")
+  blas_so=$(find "$blas_dir" -name 'libblas.so.3' | head -1)
+  if [ -z "$blas_so" ]; then
+    echo "bench-sac-sitting: no libblas.so.3 in $blas_dir (remove it to unpack libopenblas0-serial again)" >&2
+    exit 1
+  fi
+  blas_lib=$(dirname "$blas_so")
 else
   echo "== libtorch-dev is not installed: the libtorch columns are left out (scripts/setup.sh bench installs it)"
 fi

@@ -147,7 +147,7 @@ class Tape {
   template <class Derived>
   Var<T> constant(const Eigen::MatrixBase<Derived>& v) {
     const int o = push(false);
-    nodes_[static_cast<std::size_t>(o)]->value = v;
+    node(o).value = v;
     return {this, o};
   }
 
@@ -198,15 +198,16 @@ class Tape {
 
   // ---- the node level, reached by op.hpp through detail::TapeAccess
   const Mat<T>& value(int id) const {
-    const detail::Node<T>& n = *nodes_[static_cast<std::size_t>(id)];
+    const detail::Node<T>& n = node(id);
     return n.param ? n.param->value : n.value;
   }
-  bool requires_grad(int id) const { return nodes_[static_cast<std::size_t>(id)]->requires_grad; }
+  bool requires_grad(int id) const { return node(id).requires_grad; }
   const Mat<T>& grad(int id) const {
-    const detail::Node<T>& n = *nodes_[static_cast<std::size_t>(id)];
+    const detail::Node<T>& n = node(id);
     return n.param ? n.param->grad : n.grad;
   }
   detail::Node<T>& node(int id) { return *nodes_[static_cast<std::size_t>(id)]; }
+  const detail::Node<T>& node(int id) const { return *nodes_[static_cast<std::size_t>(id)]; }
 
   // What Var::grad() shows: zero where the last pass did not reach, so that a
   // stale buffer (kept for reuse) never passes for a gradient.
@@ -220,7 +221,7 @@ class Tape {
   // Appends a node (reusing an old one's memory) and returns its index.
   int push(bool requires_grad) {
     if (static_cast<std::size_t>(size_) == nodes_.size()) nodes_.push_back(std::make_unique<detail::Node<T>>());
-    detail::Node<T>& n = *nodes_[static_cast<std::size_t>(size_)];
+    detail::Node<T>& n = node(size_);
     n.param = nullptr;
     n.requires_grad = requires_grad && grad_enabled_;
     n.has_grad = false;
@@ -233,7 +234,7 @@ class Tape {
   // gradients need no zeroing pass.
   template <class Expr>
   void accumulate(int id, const Expr& g) {
-    detail::Node<T>& n = *nodes_[static_cast<std::size_t>(id)];
+    detail::Node<T>& n = node(id);
     if (n.param) {
       n.param->grad.noalias() += g;
     } else if (n.has_grad) {
@@ -250,7 +251,7 @@ class Tape {
   // dst, which then has the node's shape, when true.
   template <class Write>
   void accumulate_with(int id, Write write) {
-    detail::Node<T>& n = *nodes_[static_cast<std::size_t>(id)];
+    detail::Node<T>& n = node(id);
     if (n.param) {
       write(n.param->grad, true);
     } else if (n.has_grad) {
@@ -267,7 +268,7 @@ class Tape {
   // time but the compiler vectorises.
   template <class F>
   void accumulate_each(int id, F f) {
-    detail::Node<T>& n = *nodes_[static_cast<std::size_t>(id)];
+    detail::Node<T>& n = node(id);
     Mat<T>* dst = n.param ? &n.param->grad : &n.grad;
     const bool assign = !n.param && !n.has_grad;
     if (assign) {
@@ -286,7 +287,7 @@ class Tape {
   // Node id's gradient buffer for ops that scatter into part of it (slices,
   // gathers): zeroed on the first contribution of a pass.
   Mat<T>& grad_buffer(int id) {
-    detail::Node<T>& n = *nodes_[static_cast<std::size_t>(id)];
+    detail::Node<T>& n = node(id);
     if (n.param) return n.param->grad;
     if (!n.has_grad) {
       const Mat<T>& v = n.value;
@@ -319,7 +320,7 @@ class Tape {
     if (p.grad.rows() != p.value.rows() || p.grad.cols() != p.value.cols())
       p.grad.setZero(p.value.rows(), p.value.cols());
     const int o = push(rg);
-    detail::Node<T>& n = *nodes_[static_cast<std::size_t>(o)];
+    detail::Node<T>& n = node(o);
     n.param = &p;
     n.param_version = p.version;
     return {this, o};
@@ -429,18 +430,18 @@ void Tape<T>::run_backward(Var<T> root, const Seed& seed) {
   // closures of the ops that consumed them (a critic's weights in the actor's
   // gradient), so a changed frozen parameter would mix values just as silently.
   for (int i = 0; i <= root.id; ++i) {
-    detail::Node<T>& n = *nodes_[static_cast<std::size_t>(i)];
+    detail::Node<T>& n = node(i);
     if (n.param && n.param->version != n.param_version)
       throw std::logic_error("backward(): parameter '" + n.param->name +
                              "' changed after the tape read it; record the graph again");
   }
   // Nodes after the root are cleared too: an earlier pass from a later root
   // reached them, and this one does not.
-  for (int i = 0; i < size_; ++i) nodes_[static_cast<std::size_t>(i)]->has_grad = false;
+  for (int i = 0; i < size_; ++i) node(i).has_grad = false;
   if (!requires_grad(root.id)) return;
   accumulate(root.id, seed);
   for (int i = root.id; i >= 0; --i) {
-    detail::Node<T>& n = *nodes_[static_cast<std::size_t>(i)];
+    detail::Node<T>& n = node(i);
     if (n.has_grad && n.backward) n.backward(*this);
   }
 }
